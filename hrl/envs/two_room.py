@@ -1,0 +1,153 @@
+"""The continuous 2D two-room world of thesis §1.4 and §2.3.1 (Fig. 2.1).
+
+The agent is a point in a 105 × 50 m field split by two obstacles into two rooms joined by a
+10 m doorway. Each action moves it 5 m up, down, left or right; a move whose straight segment
+would touch an obstacle or leave the field fails and the agent stays put (the step still counts).
+Arriving within 5 m of the goal pays 1000 and ends the run; a run is cut after 1000 steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import dm_env
+import numpy as np
+from dm_env import specs
+
+#: Action indices, in the thesis's order (§1.4): up, down, left, right.
+UP, DOWN, LEFT, RIGHT = 0, 1, 2, 3
+ACTION_NAMES = ("up", "down", "left", "right")
+#: Unit displacement of each action.
+DIRECTIONS = np.array([[0.0, 1.0], [0.0, -1.0], [-1.0, 0.0], [1.0, 0.0]])
+
+Box = tuple[float, float, float, float]  # (x_min, x_max, y_min, y_max), closed
+
+
+@dataclasses.dataclass(frozen=True)
+class TwoRoomConfig:
+    """Geometry and reward of the 2D world (DESIGN.md, '2D world')."""
+
+    width: float = 105.0
+    """Field extent along x in metres (Fig. 2.1)."""
+    height: float = 50.0
+    """Field extent along y in metres (Fig. 2.1)."""
+    obstacles: tuple[Box, ...] = ((50.0, 55.0, 0.0, 20.0), (50.0, 55.0, 30.0, 50.0))
+    """Closed rectangles the agent may not touch; they leave a doorway at y in (20, 30)."""
+    step_size: float = 5.0
+    """Length of every move in metres (§1.4)."""
+    start_area: Box = (0.0, 45.0, 0.0, 50.0)
+    """Starts are uniform in this rectangle (§2.3.1)."""
+    goal: tuple[float, float] = (95.0, 5.0)
+    """Centre of the goal area (§2.3.1)."""
+    goal_radius: float = 5.0
+    """The run ends on arriving strictly closer than this to the goal (Table 2.1)."""
+    goal_reward: float = 1000.0
+    """Reward for reaching the goal (Table 2.1); every other step pays 0."""
+    max_steps: int = 1000
+    """A run is cut after this many steps (§2.3.1)."""
+
+    def __post_init__(self):
+        if not (self.width > 0 and self.height > 0 and self.step_size > 0):
+            raise ValueError(
+                f"width, height and step_size must be > 0, got {self.width}, {self.height}, "
+                f"{self.step_size}"
+            )
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
+        if self.goal_radius <= 0:
+            raise ValueError(f"goal_radius must be > 0, got {self.goal_radius}")
+
+
+def segment_blocked(p: np.ndarray, q: np.ndarray, config: TwoRoomConfig) -> bool:
+    """Whether the axis-aligned move from ``p`` to ``q`` leaves the field or touches an obstacle.
+
+    Both the segment and the obstacles are closed sets, so grazing an obstacle's edge blocks.
+    """
+    if not (0.0 <= q[0] <= config.width and 0.0 <= q[1] <= config.height):
+        return True
+    x_lo, x_hi = min(p[0], q[0]), max(p[0], q[0])
+    y_lo, y_hi = min(p[1], q[1]), max(p[1], q[1])
+    for bx0, bx1, by0, by1 in config.obstacles:
+        if x_lo <= bx1 and bx0 <= x_hi and y_lo <= by1 and by0 <= y_hi:
+            return True
+    return False
+
+
+def next_position(p: np.ndarray, action: int, config: TwoRoomConfig) -> np.ndarray:
+    """The position after ``action`` from ``p``: moved by one step, or ``p`` if the move fails."""
+    q = p + config.step_size * DIRECTIONS[action]
+    return p.copy() if segment_blocked(p, q, config) else q
+
+
+def in_goal(p: np.ndarray, config: TwoRoomConfig) -> bool:
+    """Whether ``p`` lies strictly within ``goal_radius`` of the goal."""
+    return bool(np.hypot(p[0] - config.goal[0], p[1] - config.goal[1]) < config.goal_radius)
+
+
+def sample_start(rng: np.random.Generator, config: TwoRoomConfig) -> np.ndarray:
+    """A start position drawn uniformly from the start area."""
+    x0, x1, y0, y1 = config.start_area
+    return np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)])
+
+
+class TwoRoom(dm_env.Environment):
+    """The 2D two-room world as a ``dm_env.Environment``; the observation is the position (x, y).
+
+    Args:
+        seed: seeds the generator that draws the start positions.
+        config: the world's geometry and reward; Fig. 2.1's world by default.
+    """
+
+    def __init__(self, seed: int | np.random.SeedSequence | None = None,
+                 config: TwoRoomConfig | None = None):
+        self._config = config or TwoRoomConfig()
+        self._rng = np.random.default_rng(seed)
+        self._position = np.zeros(2)
+        self._steps = 0
+        self._reset_next_step = True
+
+    @property
+    def config(self) -> TwoRoomConfig:
+        """The world's configuration."""
+        return self._config
+
+    @property
+    def position(self) -> np.ndarray:
+        """The agent's current position (a copy)."""
+        return self._position.copy()
+
+    def reset(self) -> dm_env.TimeStep:
+        """Starts a run at a uniformly drawn position in the start area."""
+        self._position = sample_start(self._rng, self._config)
+        self._steps = 0
+        self._reset_next_step = False
+        return dm_env.restart(self._position.copy())
+
+    def step(self, action) -> dm_env.TimeStep:
+        """Moves the agent; ends the run at the goal (reward 1000) or after ``max_steps``."""
+        if self._reset_next_step:
+            return self.reset()
+        action = int(action)
+        if not 0 <= action < len(DIRECTIONS):
+            raise ValueError(f"action must be one of 0..3 (up, down, left, right), got {action}")
+        self._position = next_position(self._position, action, self._config)
+        self._steps += 1
+        observation = self._position.copy()
+        if in_goal(self._position, self._config):
+            self._reset_next_step = True
+            return dm_env.termination(reward=self._config.goal_reward, observation=observation)
+        if self._steps >= self._config.max_steps:
+            self._reset_next_step = True
+            return dm_env.truncation(reward=0.0, observation=observation)
+        return dm_env.transition(reward=0.0, observation=observation)
+
+    def observation_spec(self) -> specs.BoundedArray:
+        """The position (x, y) in metres, inside the field."""
+        return specs.BoundedArray(
+            shape=(2,), dtype=np.float64, minimum=[0.0, 0.0],
+            maximum=[self._config.width, self._config.height], name="position",
+        )
+
+    def action_spec(self) -> specs.DiscreteArray:
+        """Four moves: 0 up, 1 down, 2 left, 3 right."""
+        return specs.DiscreteArray(num_values=len(DIRECTIONS), dtype=int, name="move")
