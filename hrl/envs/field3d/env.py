@@ -1,0 +1,2 @@
+"""Stub."""
+HumanoidField = None
