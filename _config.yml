@@ -1,0 +1,80 @@
+# Jupyter Book 1 configuration for the hrl replication book.
+# Build from the repository root, warnings as errors:
+#   jupyter-book build --all -W .
+# The build must work offline: no launch buttons, no repository links, no external resources
+# beyond the MathJax script that the HTML references.
+
+title: "hrl: Practical Hierarchical RL in Continuous Domains, replicated"
+author: The hrl replication
+
+# The repository root also holds README.md, data/, tests/, the library and CI scripts:
+# build only the pages listed in _toc.yml, and keep Sphinx out of everything else.
+only_build_toc_files: true
+exclude_patterns:
+  - _build
+  - .venv
+  - data
+  - tests
+  - hrl
+  - hrl.egg-info
+  - .ci
+  - benchmarks
+  - "**.ipynb_checkpoints"
+  - README.md
+
+# Every chapter is a MyST text notebook that loads cached results from data/ and plots them.
+# Execute them all on every build; a cell that raises fails the build.
+execute:
+  execute_notebooks: force
+  allow_errors: false
+  timeout: 600
+  stderr_output: show
+  run_in_temp: false
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - dollarmath
+    - colon_fence
+    - deflist
+    - substitution
+
+bibtex_bibfiles:
+  - book/references.bib
+
+# Offline: no Binder/JupyterHub/Colab/Thebe launch buttons and no repository links.
+launch_buttons:
+  notebook_interface: classic
+  binderhub_url: ""
+  jupyterhub_url: ""
+  colab_url: ""
+  thebe: false
+
+repository:
+  url: ""
+  path_to_book: ""
+  branch: main
+
+html:
+  use_repository_button: false
+  use_issues_button: false
+  use_edit_page_button: false
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  extra_footer: ""
+  comments:
+    hypothesis: false
+    utterances: false
+
+latex:
+  latex_documents:
+    targetname: hrl.tex
+
+sphinx:
+  config:
+    bibtex_reference_style: label
+    bibtex_default_style: alpha
+    # Equations: numbered per chapter ("(2.1)") in numbered chapters; refer with {eq}`label`.
+    math_numfig: true
+    numfig_secnum_depth: 1
+    html_show_copyright: false

@@ -1,0 +1,15 @@
+# Table of contents (Jupyter Book 1, sphinx-external-toc "jb-book" format).
+# Only the files listed here are built (only_build_toc_files: true in _config.yml).
+# The chapters of the replication go in a second, numbered part, so that our chapter N is the
+# thesis's chapter N and the ledger stays unnumbered.
+format: jb-book
+root: book/intro
+parts:
+  - caption: Reading this replication
+    chapters:
+      - file: book/deviations
+  - caption: The replication
+    numbered: true
+    chapters:
+      - file: book/ch1_environments
+      - file: book/ch2_rl

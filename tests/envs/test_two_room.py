@@ -1,0 +1,128 @@
+import dm_env
+import numpy as np
+import pytest
+from absl.testing import absltest
+from dm_env import test_utils
+
+from hrl.envs.two_room import (
+    DIRECTIONS,
+    DOWN,
+    LEFT,
+    RIGHT,
+    UP,
+    TwoRoom,
+    TwoRoomConfig,
+    in_goal,
+    next_position,
+    segment_blocked,
+)
+
+CFG = TwoRoomConfig()
+
+
+class TwoRoomContractTest(test_utils.EnvironmentTestMixin, absltest.TestCase):
+    """dm_env's protocol checks; a short run cut lets them see ends of runs too."""
+
+    def make_object_under_test(self):
+        return TwoRoom(seed=0, config=TwoRoomConfig(max_steps=7))
+
+    def make_action_sequence(self):
+        return [a % 4 for a in range(40)]
+
+
+def at(x, y):
+    return np.array([x, y], dtype=float)
+
+
+@pytest.mark.parametrize("p, action", [
+    (at(47.0, 10.0), RIGHT),   # 47 -> 52 crosses into the lower obstacle
+    (at(45.0, 10.0), RIGHT),   # 45 -> 50 touches its left face
+    (at(57.0, 40.0), LEFT),    # 57 -> 52 enters the upper obstacle from the right
+    (at(52.5, 25.0), DOWN),    # inside the doorway, 25 -> 20 touches the lower obstacle's top
+    (at(52.5, 27.0), UP),      # 27 -> 32 enters the upper obstacle
+    (at(2.0, 30.0), LEFT),     # would leave the field at x < 0
+    (at(100.5, 30.0), RIGHT),  # would leave at x > 105
+    (at(20.0, 47.0), UP),      # y > 50
+    (at(20.0, 3.0), DOWN),     # y < 0
+])
+def test_blocked_moves_leave_agent_in_place(p, action):
+    assert segment_blocked(p, p + 5.0 * DIRECTIONS[action], CFG)
+    np.testing.assert_array_equal(next_position(p, action, CFG), p)
+
+
+@pytest.mark.parametrize("p, action, expected", [
+    (at(47.0, 25.0), RIGHT, at(52.0, 25.0)),   # through the doorway
+    (at(52.0, 25.0), RIGHT, at(57.0, 25.0)),
+    (at(52.5, 22.0), UP, at(52.5, 27.0)),      # up and down inside the doorway
+    (at(10.0, 45.0), UP, at(10.0, 50.0)),      # onto the field's edge is allowed
+    (at(49.0, 10.0), LEFT, at(44.0, 10.0)),
+])
+def test_free_moves(p, action, expected):
+    np.testing.assert_allclose(next_position(p, action, CFG), expected)
+
+
+def test_walk_through_doorway_to_goal_pays_1000_and_ends():
+    env = TwoRoom(seed=0)
+    env.reset()
+    env._position = at(45.0, 25.0)
+    for _ in range(9):                      # 45 -> 90 along y = 25
+        ts = env.step(RIGHT)
+        assert ts.mid() and ts.reward == 0.0
+    for _ in range(3):                      # 25 -> 10
+        ts = env.step(DOWN)
+        assert ts.mid()
+    ts = env.step(DOWN)                     # (90, 5): distance 5 is not < 5
+    assert ts.mid() and not in_goal(at(90.0, 5.0), CFG)
+    ts = env.step(RIGHT)                    # (95, 5): the goal
+    assert ts.last() and ts.discount == 0.0 and ts.reward == 1000.0
+    assert env.step(UP).first()             # the next step starts a new run
+
+
+def test_cut_at_1000_steps():
+    env = TwoRoom(seed=3)
+    env.reset()
+    env._position = at(0.0, 0.0)
+    for i in range(1, 1001):
+        ts = env.step(LEFT if i % 2 else DOWN)  # always blocked in the corner
+        np.testing.assert_array_equal(ts.observation, [0.0, 0.0])
+        if i < 1000:
+            assert ts.mid()
+    assert ts.last() and ts.discount == 1.0  # a truncation, not a termination
+
+
+def test_same_seed_same_episode():
+    def episode(seed):
+        env, rng = TwoRoom(seed=seed), np.random.default_rng(99)
+        obs = [env.reset().observation]
+        for _ in range(50):
+            obs.append(env.step(rng.integers(4)).observation)
+        return np.array(obs)
+    np.testing.assert_array_equal(episode(7), episode(7))
+    assert not np.array_equal(episode(7), episode(8))
+
+
+def test_starts_uniform_in_start_area():
+    env = TwoRoom(seed=1)
+    starts = np.array([env.reset().observation for _ in range(4000)])
+    assert starts[:, 0].min() >= 0 and starts[:, 0].max() <= 45
+    assert starts[:, 1].min() >= 0 and starts[:, 1].max() <= 50
+    # uniform: means within 4 standard errors of the centre (22.5, 25)
+    se = np.array([45, 50]) / np.sqrt(12 * len(starts))
+    assert np.all(np.abs(starts.mean(0) - [22.5, 25.0]) < 4 * se)
+
+
+def test_bad_action_and_config():
+    env = TwoRoom(seed=0)
+    env.reset()
+    with pytest.raises(ValueError, match="action must be one of 0..3"):
+        env.step(4)
+    with pytest.raises(ValueError, match="max_steps"):
+        TwoRoomConfig(max_steps=0)
+
+
+def test_specs():
+    env = TwoRoom(seed=0)
+    assert env.action_spec().num_values == 4
+    ts = env.reset()
+    assert isinstance(ts, dm_env.TimeStep)
+    env.observation_spec().validate(ts.observation)

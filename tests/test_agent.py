@@ -1,0 +1,93 @@
+import numpy as np
+import pytest
+
+from hrl.agent import Agent, AgentParams, Experience, greedy_action, run_episode
+from hrl.envs.two_room import RIGHT, TwoRoom, TwoRoomConfig
+from hrl.hedger import HedgerParams
+
+
+def test_greedy_ties_broken_uniformly():
+    rng = np.random.default_rng(0)
+    q = np.array([1.0, 3.0, 3.0, 3.0])
+    picks = np.bincount([greedy_action(q, rng) for _ in range(6000)], minlength=4)
+    assert picks[0] == 0
+    # each of the three tied actions about 2000 times: 4 standard deviations of a binomial
+    assert np.all(np.abs(picks[1:] - 2000) < 4 * np.sqrt(6000 * (1 / 3) * (2 / 3)))
+    assert greedy_action(np.array([0.0, 5.0, 1.0]), rng) == 1
+
+
+@pytest.mark.parametrize("epsilon", [0.0, 0.1, 0.5])
+def test_exploration_rate(epsilon):
+    # With a Q-function that prefers RIGHT everywhere, a non-RIGHT action only comes from
+    # exploring: P = epsilon * 3/4.
+    agent = Agent(4, 2, HedgerParams(k_min=1, hull="none"), AgentParams(epsilon=epsilon),
+                  np.random.default_rng(1))
+    for a in range(4):
+        agent.q.add([10.0, 10.0], a, 10.0 if a == RIGHT else 1.0)
+    n = 4000
+    other = sum(agent.act(np.array([10.0, 10.0])) != RIGHT for _ in range(n))
+    p = epsilon * 0.75
+    assert abs(other - n * p) <= 4 * np.sqrt(n * p * (1 - p)) + 1e-9
+
+
+class RecordingQ:
+    """Stands in for the Q-function and records the order of training."""
+
+    def __init__(self):
+        self.trained = []
+        self.params = HedgerParams()
+        self.n_actions = 4
+
+    def train(self, state, action, reward, next_state, discount):
+        self.trained.append(int(state[0]))
+
+
+def make_agent(replay):
+    agent = Agent(4, 2, HedgerParams(), AgentParams(replay=replay), np.random.default_rng(0))
+    agent.q = RecordingQ()
+    return agent
+
+
+def exp(i, reward=0.0):
+    return Experience(np.array([i, 0.0]), 0, reward, np.array([i + 1, 0.0]), 0.99)
+
+
+@pytest.mark.parametrize("replay, after_failure, after_success", [
+    ("reward", [], [3, 2, 1, 0]),
+    ("episode_end", [2, 1, 0], [3, 2, 1, 0]),
+    ("online", [0, 1, 2], [0, 1, 2, 3, 3, 2, 1, 0]),
+])
+def test_reverse_experience_cache(replay, after_failure, after_success):
+    agent = make_agent(replay)
+    for i in range(3):                       # a run without reward
+        agent.observe(exp(i))
+    agent.end_run()
+    assert agent.q.trained == after_failure
+    agent.q.trained = []
+    for i in range(3):                       # a run ending in reward: newest first
+        agent.observe(exp(i))
+    agent.observe(exp(3, reward=1000.0))
+    agent.end_run()
+    assert agent.q.trained == after_success
+
+
+def test_run_learns_only_from_reward_and_records_trajectory():
+    env = TwoRoom(seed=0, config=TwoRoomConfig(max_steps=30))
+    agent = Agent(4, 2, HedgerParams(), AgentParams(), np.random.default_rng(0))
+    result = run_episode(env, agent)
+    assert result.steps == 30 and not result.reached_goal and len(agent.q) == 0
+    assert result.trajectory.shape == (31, 2)
+    # a run that starts next to the goal: RIGHT reaches it; every step of it is replayed once
+    env = TwoRoom(seed=0, config=TwoRoomConfig(start_area=(85.0, 85.0, 5.0, 5.0)))
+    agent = Agent(4, 2, HedgerParams(), AgentParams(epsilon=1.0), np.random.default_rng(3))
+    result = run_episode(env, agent)
+    assert result.reached_goal and len(agent.q) == result.steps
+    # replayed newest first: the first sample stored is the step into the goal
+    assert agent.q.states[0] == pytest.approx(result.trajectory[-2])
+
+
+def test_bad_agent_params():
+    with pytest.raises(ValueError, match="epsilon must be in"):
+        AgentParams(epsilon=1.5)
+    with pytest.raises(ValueError, match="replay must be one of"):
+        AgentParams(replay="sometimes")

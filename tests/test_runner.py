@@ -1,0 +1,108 @@
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from hrl.cli import main
+from hrl.experiments import get, parse_seeds, run, run_seed, store
+from hrl.experiments.runner import greedy_map, rows_equal
+from hrl.hedger import HedgerParams, QFunction
+
+SHORT = dataclasses.replace(get("2d-flat-wa"), name="short", runs=4, seeds=3)
+
+
+@pytest.mark.parametrize("text, seeds", [
+    ("0-29", list(range(30))), ("3", [3]), ("0,2,5-7", [0, 2, 5, 6, 7]), ("4,4", [4]),
+])
+def test_parse_seeds(text, seeds):
+    assert parse_seeds(text) == seeds
+
+
+@pytest.mark.parametrize("text", ["5-2", "-1", "a", "1-", "", "0-x"])
+def test_parse_seeds_rejects(text):
+    with pytest.raises(ValueError, match="bad seed range"):
+        parse_seeds(text)
+
+
+def test_unknown_experiment_names_the_known_ones():
+    with pytest.raises(ValueError, match="2d-flat-wa"):
+        get("2d-flat-xx")
+
+
+@pytest.mark.parametrize("name", ["2d-flat-wa", "2d-flat-lwr"])
+def test_rerun_reproduces_cached_rows(name):
+    # The committed cache must be what the committed code produces: rerun the first runs of
+    # seed 0 (a shorter run gives exactly the first rows of the full one).
+    cached = store.load_runs(name)
+    experiment = get(name)
+    rows, arrays = run_seed(experiment, 0, runs=8)
+    assert rows_equal(rows, cached[(cached.seed == 0) & (cached.run < 8)])
+    np.testing.assert_array_equal(arrays["trajectory_1"],
+                                  store.load_seed(name, 0)["trajectory_1"])
+
+
+def test_serial_and_parallel_agree_and_resume(tmp_path):
+    run(SHORT, [0, 1], jobs=1, out=tmp_path / "serial", progress=False)
+    run(SHORT, [0, 1], jobs=2, out=tmp_path / "parallel", progress=False)
+    a = store.load_runs("short", tmp_path / "serial")
+    b = store.load_runs("short", tmp_path / "parallel")
+    assert rows_equal(a, b) and len(a) == 2 * SHORT.runs
+    for seed in (0, 1):
+        sa, sb = store.load_seed("short", seed, tmp_path / "serial"), store.load_seed(
+            "short", seed, tmp_path / "parallel")
+        assert sa.keys() == sb.keys()
+        for key in sa:
+            np.testing.assert_array_equal(sa[key], sb[key])
+    # resuming runs only the missing seed and leaves the finished ones as they were
+    before = store.load_manifest("short", tmp_path / "serial")["seeds"]
+    run(SHORT, [0, 1, 2], jobs=1, out=tmp_path / "serial", progress=False)
+    after = store.load_manifest("short", tmp_path / "serial")
+    assert {k: after["seeds"][k] for k in before} == before
+    assert sorted(after["seeds"]) == ["0", "1", "2"]
+    assert sorted(store.load_runs("short", tmp_path / "serial").seed.unique()) == [0, 1, 2]
+    assert after["config"] == SHORT.config()
+    assert {"numpy", "scipy", "python"} <= set(after["packages"])
+    assert len(after["seeds"]["2"]["code"]["source_sha256"]) == 64
+
+
+def test_resume_refuses_other_config(tmp_path):
+    run(SHORT, [0], out=tmp_path, progress=False)
+    other = dataclasses.replace(SHORT, runs=5)
+    with pytest.raises(ValueError, match="different configuration"):
+        run(other, [1], out=tmp_path, progress=False)
+
+
+def test_atomic_write_keeps_old_file_on_failure(tmp_path):
+    path = tmp_path / "x.json"
+    store.write_json(path, {"a": 1})
+
+    def broken(p):
+        p.write_text("half")
+        raise RuntimeError("interrupted")
+    with pytest.raises(RuntimeError):
+        store.atomic_write(path, broken)
+    assert json.loads(path.read_text()) == {"a": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["x.json"]
+
+
+def test_greedy_map_marks_ties():
+    q = QFunction(2, 2, HedgerParams(k_min=1, hull="none", d_max=3.0))
+    q.add([1.0, 1.0], 1, 5.0)  # only action 1 is known, near (1, 1)
+    m = greedy_map(q, np.array([0.5, 1.5, 9.5]), np.array([0.5, 9.5]))
+    # within 3 m of (1, 1): action 1 beats the default 0; elsewhere both are 0 and tie
+    np.testing.assert_array_equal(m, [[1, 1, -1], [-1, -1, -1]])
+
+
+def test_cli(capsys, tmp_path):
+    assert main(["list"]) == 0
+    assert "2d-flat-lwr" in capsys.readouterr().out
+    assert main(["run", "nope"]) == 2
+    assert "unknown experiment 'nope'" in capsys.readouterr().err
+    assert main(["run", "2d-flat-wa", "--seeds", "3-1"]) == 2
+    assert "bad seed range" in capsys.readouterr().err
+    assert main(["run", "2d-flat-wa", "--jobs", "0", "--out", str(tmp_path)]) == 2
+    assert "jobs must be >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    assert "resumes" in capsys.readouterr().out
