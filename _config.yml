@@ -20,6 +20,10 @@ exclude_patterns:
   - .ci
   - benchmarks
   - "**.ipynb_checkpoints"
+  - .pytest_cache
+  - .ruff_cache
+  - "**/.pytest_cache"
+  - constraints.txt
   - README.md
 
 # Every chapter is a MyST text notebook that loads cached results from data/ and plots them.

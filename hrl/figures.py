@@ -45,7 +45,7 @@ def world_figure(config: TwoRoomConfig):
 
 def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
                     floor_label: str = "floor", refs: dict | None = None, ax=None,
-                    logy: bool = False):
+                    logy: bool = False, bands: bool = True, smooth: int = 1):
     """Mean-per-run curves with their 95% bands (Figs. 2.3–2.5).
 
     Args:
@@ -56,12 +56,17 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         refs: label → (run, value) points to mark, e.g. the thesis's reported values.
         ax: where to draw (a new figure by default).
         logy: a logarithmic vertical axis.
+        bands: whether to draw the 95% bands.
+        smooth: draw the centred rolling mean over this many runs (1: the curves as they are).
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(8, 4.5))
     for label, c in curves.items():
+        if smooth > 1:
+            c = c.rolling(smooth, center=True, min_periods=1).mean()
         line, = ax.plot(c.index, c["mean"], label=label, lw=1.6)
-        ax.fill_between(c.index, c["lo"], c["hi"], color=line.get_color(), alpha=0.2, lw=0)
+        if bands:
+            ax.fill_between(c.index, c["lo"], c["hi"], color=line.get_color(), alpha=0.2, lw=0)
     if floor is not None:
         ax.axhline(floor, color="black", ls="--", lw=1, label=floor_label)
     for label, (x, y) in (refs or {}).items():
@@ -69,6 +74,8 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         ax.annotate(label, (x, y), textcoords="offset points", xytext=(6, 6), fontsize=8)
     if logy:
         ax.set_yscale("log")
+    else:
+        ax.set_ylim(bottom=0)
     ax.set_xlabel("run")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)

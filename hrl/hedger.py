@@ -11,6 +11,12 @@ the prediction towards it.
 The maths lives in small pure functions (:func:`gaussian_weights`, :func:`hull_inside`,
 :func:`weighted_average`, :func:`local_regression`) that work on stacks of neighbourhoods, so
 that one call serves every action of a state. :class:`QFunction` holds the samples and the index.
+
+Speed (``benchmarks/bench_hedger.py``): the pseudo-inverses of eqs. 2.15–2.20 and of the LWR
+normal equations are eigen-decompositions only where a neighbourhood is rank-deficient or nearly
+so; for 2D states the well-conditioned rest (nearly all) is computed in closed form in centred
+coordinates, which gives the same numbers up to rounding. The tail of recent inserts is
+screened with one matrix product and merged into the tree's answer only where it can change it.
 """
 
 from __future__ import annotations
@@ -98,12 +104,94 @@ def _pinv_quadratic_forms(gram: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     return np.einsum("...np,...p->...n", np.square(proj), inv)
 
 
+#: The closed forms below are used where ``tr(G) · tr(G⁻¹)``, an upper bound on the condition
+#: number λmax/λmin of the Gram matrix G, is below this. There every eigenvalue is above
+#: ``2 · RANK_RTOL · λmax``, a margin far wider than ``eigh``'s rounding (~1e-15 λmax), so the
+#: pseudo-inverse is the inverse and the closed form gives the eigen-decomposition's numbers up
+#: to rounding (more accurately, being computed in centred coordinates). Other rows, rank-
+#: deficient or nearly so, take the eigen-decomposition.
+FAST_COND = 0.5 / RANK_RTOL
+
+
+_ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+
+def _inv2(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses of a stack of symmetric 2×2 matrices (m, 2, 2) and their determinants (m,).
+
+    The inverse is the adjugate over the determinant, and 0 where the determinant is not
+    positive (callers send those rows elsewhere).
+    """
+    det = s[:, 0, 0] * s[:, 1, 1] - np.square(s[:, 0, 1])
+    scale = _ADJUGATE_SIGNS / np.where(det > 0, det, np.inf)[:, None, None]
+    return s[:, ::-1, ::-1] * scale, det
+
+
+def _quadratic_forms(v: np.ndarray, inv: np.ndarray) -> np.ndarray:
+    """``vᵀ A v`` for the vectors v (m, n, p) of each stack against its matrix A (m, p, p)."""
+    return np.sum((v @ inv) * v, axis=-1)
+
+
+def _hull_closed_form_2d(rows: np.ndarray, w: np.ndarray, x: np.ndarray, intercept: bool):
+    """The hull test for 2D states in closed form: ``(inside, exact)`` per neighbourhood.
+
+    With the intercept, K̃ᵀK̃ = Mᵀ diag(S, n) M with M unit triangular, S the centred scatter
+    matrix and n the count, so x̃ᵀ(K̃ᵀK̃)⁻¹x̃ = 1/n + (x − x̄)ᵀS⁻¹(x − x̄) (and likewise each
+    leverage), computed in well-conditioned centred coordinates, and
+    tr((K̃ᵀK̃)⁻¹) = tr(S⁻¹) + x̄ᵀS⁻¹x̄ + 1/n. ``exact`` is False where the condition bound
+    tr(G) · tr(G⁻¹) reaches :data:`FAST_COND` (the caller recomputes those rows).
+
+    Args:
+        rows: (m, k, 2) neighbour states, zero where padded.
+        w: (m, k) 1.0 for real neighbours, 0.0 for padding; None where all are real.
+        x: (m, 2) queries.
+        intercept: with the intercept column.
+    """
+    k = rows.shape[1]
+    tr_g = (rows * rows).sum(axis=(1, 2))
+    if intercept:
+        n = float(k) if w is None else w.sum(axis=1)
+        inv_n = 1.0 / n
+        mean = rows.sum(axis=1) * (inv_n if w is None else inv_n[:, None])
+        # rows: the centred neighbours, the centred query and x̄ itself (2x̄ − x̄ = x̄ exactly)
+        v = np.concatenate([rows, x[:, None], 2.0 * mean[:, None]], axis=1) - mean[:, None]
+        if w is not None:
+            v[:, :k] *= w[..., None]
+        tr_g += n
+    else:
+        inv_n = 0.0  # no intercept term
+        v = np.concatenate([rows, x[:, None]], axis=1)
+    c = v[:, :k]
+    inv, det = _inv2(np.swapaxes(c, 1, 2) @ c)
+    forms = _quadratic_forms(v, inv)
+    lev_max = forms[:, :k].max(axis=1) + inv_n
+    inside = forms[:, k] + inv_n <= lev_max * (1.0 + HULL_RTOL)
+    tr_inv = inv[:, 0, 0] + inv[:, 1, 1] + inv_n
+    if intercept:
+        tr_inv += forms[:, k + 1]
+    return inside, (det > 0) & (tr_g * tr_inv < FAST_COND)
+
+
+def _hull_eigh(rows: np.ndarray, w: np.ndarray, x: np.ndarray, intercept: bool) -> np.ndarray:
+    """The hull test through the eigen-decomposition of the Gram matrix (any dimension)."""
+    x = x[:, None, :]
+    if intercept:
+        rows = np.concatenate([rows, w[..., None]], axis=-1)
+        x = np.concatenate([x, np.ones(x.shape[:-1] + (1,))], axis=-1)
+    gram = np.swapaxes(rows, -1, -2) @ rows
+    forms = _pinv_quadratic_forms(gram, np.concatenate([rows, x], axis=1))
+    leverage_max = forms[:, :-1].max(axis=1)
+    return forms[:, -1] <= leverage_max * (1.0 + HULL_RTOL)
+
+
 def hull_inside(neighbours: np.ndarray, mask: np.ndarray, query: np.ndarray,
                 intercept: bool = True) -> np.ndarray:
     """Cook's hidden-extrapolation test (eq. 2.20): is each query inside its neighbours' ellipse?
 
     With ``intercept`` the rows are K̃ = [K 1] and the query x̃ = [x 1] (DESIGN.md); without it,
     K and x as eq. 2.20 prints them. Inside iff x̃ᵀ(K̃ᵀK̃)⁺x̃ <= max_i v_ii with V = K̃(K̃ᵀK̃)⁺K̃ᵀ.
+    For 2D states, well-conditioned neighbourhoods are computed in closed form (the same
+    numbers up to rounding); the others, and other dimensions, through ``eigh``.
 
     Args:
         neighbours: (m, k, d) neighbour states; rows where ``mask`` is False are ignored.
@@ -114,20 +202,55 @@ def hull_inside(neighbours: np.ndarray, mask: np.ndarray, query: np.ndarray,
     Returns:
         (m,) boolean array.
     """
-    rows = np.where(mask[..., None], neighbours, 0.0)
-    x = query[:, None, :]
-    if intercept:
-        rows = np.concatenate([rows, mask[..., None].astype(float)], axis=-1)
-        x = np.concatenate([x, np.ones(x.shape[:-1] + (1,))], axis=-1)
-    gram = np.swapaxes(rows, -1, -2) @ rows
-    forms = _pinv_quadratic_forms(gram, np.concatenate([rows, x], axis=1))
-    leverage_max = forms[:, :-1].max(axis=1)
-    return forms[:, -1] <= leverage_max * (1.0 + HULL_RTOL)
+    w = mask.astype(float)
+    full = mask.all()
+    rows = neighbours if full else np.where(mask[..., None], neighbours, 0.0)
+    if neighbours.shape[-1] != 2:
+        return _hull_eigh(rows, w, query, intercept)
+    inside, exact = _hull_closed_form_2d(rows, None if full else w, query, intercept)
+    if not exact.all():
+        redo = ~exact
+        inside[redo] = _hull_eigh(rows[redo], w[redo], query[redo], intercept)
+    return inside
 
 
 def weighted_average(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Eq. 2.26: Σ w_i q_i / Σ w_i along the last axis (padded rows carry weight 0)."""
-    return np.sum(weights * values, axis=-1) / np.sum(weights, axis=-1)
+    return (weights * values).sum(axis=-1) / weights.sum(axis=-1)
+
+
+def _lwr_eigh(design: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Intercept of the minimum-norm least-squares fit (eigen-decomposition of the Gram)."""
+    gram = np.swapaxes(design, -1, -2) @ design
+    eigval, eigvec = np.linalg.eigh(gram)
+    keep = eigval > RANK_RTOL * eigval[..., -1:]
+    inv = np.where(keep, 1.0 / np.where(keep, eigval, 1.0), 0.0)
+    rhs = np.swapaxes(eigvec, -1, -2) @ (np.swapaxes(design, -1, -2) @ target)
+    beta = eigvec @ (inv[..., None] * rhs)
+    return beta[:, 0, 0]
+
+
+def _lwr_closed_form_2d(c: np.ndarray, values: np.ndarray, weights: np.ndarray):
+    """LWR for 2D states in closed form: ``(prediction, exact)`` per neighbourhood.
+
+    With c the query-centred states, the intercept is q̄ − βᵀc̄ with weighted means c̄, q̄ and
+    β = S⁻¹ Σ w_i (c_i − c̄)(q_i − q̄), S = Σ w_i (c_i − c̄)(c_i − c̄)ᵀ: the normal equations
+    solved by block elimination. As in :func:`_hull_closed_form_2d`, ``exact`` is False where
+    the Gram matrix's condition bound reaches :data:`FAST_COND`.
+    """
+    total = weights.sum(axis=1)
+    share = weights / total[:, None]
+    c_mean = (share[:, None] @ c)[:, 0]
+    q_mean = (share * values).sum(axis=1)
+    dc = c - c_mean[:, None]
+    wdc = np.swapaxes(dc * weights[..., None], 1, 2)
+    inv, det = _inv2(wdc @ dc)
+    beta = inv @ (wdc @ (values - q_mean[:, None])[..., None])
+    pred = q_mean - (beta[..., 0] * c_mean).sum(axis=1)
+    tr_inv = (inv[:, 0, 0] + inv[:, 1, 1] + 1.0 / total
+              + _quadratic_forms(c_mean[:, None], inv)[:, 0])
+    tr_g = total + (weights[..., None] * c * c).sum(axis=(1, 2))
+    return pred, (det > 0) & (tr_g * tr_inv < FAST_COND)
 
 
 def local_regression(neighbours: np.ndarray, values: np.ndarray, weights: np.ndarray,
@@ -138,6 +261,8 @@ def local_regression(neighbours: np.ndarray, values: np.ndarray, weights: np.nda
     (DESIGN.md). The fit is made in coordinates centred on the query, so the prediction is β₀;
     where the neighbours do not span the space the minimum-norm solution is taken (a
     pseudo-inverse, no ridge), which then does not depend on where the field's origin lies.
+    For 2D states, well-conditioned neighbourhoods are solved in closed form (the same numbers
+    up to rounding); the others, and other dimensions, through ``eigh``.
 
     Args:
         neighbours: (m, k, d) neighbour states (padded rows must have weight 0).
@@ -148,17 +273,20 @@ def local_regression(neighbours: np.ndarray, values: np.ndarray, weights: np.nda
     Returns:
         (m,) predictions.
     """
+    c = neighbours - query[:, None]
+    if neighbours.shape[-1] == 2:
+        pred, exact = _lwr_closed_form_2d(c, values, weights)
+        if exact.all():
+            return pred
+        redo = ~exact
+        c, values, weights = c[redo], values[redo], weights[redo]
     sw = np.sqrt(weights)[..., None]
-    design = np.concatenate([np.ones(neighbours.shape[:-1] + (1,)), neighbours - query[:, None]],
-                            axis=-1) * sw
-    target = values[..., None] * sw
-    gram = np.swapaxes(design, -1, -2) @ design
-    eigval, eigvec = np.linalg.eigh(gram)
-    keep = eigval > RANK_RTOL * eigval[..., -1:]
-    inv = np.where(keep, 1.0 / np.where(keep, eigval, 1.0), 0.0)
-    rhs = np.swapaxes(eigvec, -1, -2) @ (np.swapaxes(design, -1, -2) @ target)
-    beta = eigvec @ (inv[..., None] * rhs)
-    return beta[:, 0, 0]
+    design = np.concatenate([np.ones(c.shape[:-1] + (1,)), c], axis=-1) * sw
+    slow = _lwr_eigh(design, values[..., None] * sw)
+    if neighbours.shape[-1] != 2:
+        return slow
+    pred[redo] = slow
+    return pred
 
 
 # ----------------------------------------------------------------------------------------------
@@ -205,9 +333,12 @@ class QFunction:
         self.n_actions = n_actions
         self.state_dim = state_dim
         self._spacing = 4.0 * self.params.d_max + 1.0
-        self._points = np.empty((1024, state_dim + 1))  # joint coordinates
-        self._q = np.empty(1024)
-        self._actions = np.empty(1024, dtype=np.int64)
+        # zero-filled, so that gathering at the padding index -1 (the buffer's last row) reads
+        # finite numbers; padded neighbours carry weight 0 and are masked out of the hull test
+        self._points = np.zeros((1024, state_dim + 1))  # joint coordinates
+        self._sq_norms = np.zeros(1024)  # |joint point|², for screening the tail
+        self._q = np.zeros(1024)
+        self._actions = np.zeros(1024, dtype=np.int64)
         self._n = 0
         self._tree: cKDTree | None = None
         self._n_bulk = 0
@@ -248,24 +379,31 @@ class QFunction:
             raise ValueError(f"action must be in 0..{self.n_actions - 1}, got {action}")
         if self._n == len(self._q):
             grow = len(self._q)
-            self._points = np.concatenate([self._points, np.empty_like(self._points[:grow])])
-            self._q = np.concatenate([self._q, np.empty(grow)])
-            self._actions = np.concatenate([self._actions, np.empty(grow, dtype=np.int64)])
+            self._points = np.concatenate([self._points, np.zeros_like(self._points[:grow])])
+            self._sq_norms = np.concatenate([self._sq_norms, np.zeros(grow)])
+            self._q = np.concatenate([self._q, np.zeros(grow)])
+            self._actions = np.concatenate([self._actions, np.zeros(grow, dtype=np.int64)])
         i = self._n
         self._points[i, : self.state_dim] = state
         self._points[i, self.state_dim] = action * self._spacing
+        self._sq_norms[i] = self._points[i] @ self._points[i]
         self._q[i] = q
         self._actions[i] = action
         self._n += 1
         if self._n - self._n_bulk > tail_limit(self._n_bulk):
-            self._tree = cKDTree(self._points[: self._n])
+            # sliding-midpoint splits build about twice as fast and query as fast here
+            self._tree = cKDTree(self._points[: self._n], balanced_tree=False,
+                                 compact_nodes=False)
             self._n_bulk = self._n
         return i
 
     # -- search --------------------------------------------------------------------------------
 
     def _joint(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
-        return np.concatenate([states, actions[:, None] * self._spacing], axis=1)
+        x = np.empty((len(states), self.state_dim + 1))
+        x[:, : self.state_dim] = states
+        x[:, self.state_dim] = actions * self._spacing
+        return x
 
     def neighbours(self, states, actions) -> tuple[np.ndarray, np.ndarray]:
         """The at most ``k_max`` nearest samples of each query's action within ``d_max``.
@@ -278,37 +416,55 @@ class QFunction:
             ``(indices, distances)``, each (m, k_max), nearest first (ties in a fixed order),
             padded with -1 and inf.
         """
-        x = self._joint(np.asarray(states, dtype=float).reshape(-1, self.state_dim),
-                        np.asarray(actions, dtype=np.int64).reshape(-1))
+        return self._search(self._joint(np.asarray(states, dtype=float).reshape(-1,
+                                                                                self.state_dim),
+                                        np.asarray(actions, dtype=np.int64).reshape(-1)))
+
+    def _search(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`neighbours` for joint query points x (m, state_dim + 1)."""
         m, k = len(x), self.params.k_max
         if self._tree is not None:
             dist, idx = self._tree.query(x, k=k, distance_upper_bound=self._bound)
-            dist, idx = dist.reshape(m, k), idx.reshape(m, k)
+            if k == 1:
+                dist, idx = dist[:, None], idx[:, None]
         else:
-            dist, idx = np.full((m, k), np.inf), np.full((m, k), self._n_bulk)
-        tail = self._n - self._n_bulk
-        if tail:
-            cols = self._points[self._n_bulk: self._n].T
-            t_d2 = np.square(cols[0] - x[:, 0:1])
-            for j in range(1, x.shape[1]):
-                t_d2 += np.square(cols[j] - x[:, j: j + 1])
-            t_dist = np.sqrt(t_d2)
-            t_idx = np.arange(self._n_bulk, self._n)
-            if tail > k:
-                part = np.argpartition(t_dist, k - 1, axis=1)[:, :k]
-                t_dist = np.take_along_axis(t_dist, part, axis=1)
-                t_idx = part + self._n_bulk
-            else:
-                t_idx = np.broadcast_to(t_idx, (m, tail))
-            dist = np.concatenate([dist, t_dist], axis=1)
-            idx = np.concatenate([np.where(idx < self._n_bulk, idx, -1), t_idx], axis=1)
-            order = np.argsort(dist, axis=1, kind="stable")[:, :k]
-            dist = np.take_along_axis(dist, order, axis=1)
-            idx = np.take_along_axis(idx, order, axis=1)
-        outside = ~(dist <= self.params.d_max)
-        dist[outside] = np.inf
-        idx = np.where(outside, -1, idx)
+            dist, idx = np.full((m, k), np.inf), np.full((m, k), -1)
+        if self._n > self._n_bulk:
+            dist, idx = self._merge_tail(x, dist, idx)
+        # the tree's misses (index n_bulk, distance inf) and anything beyond d_max go
+        if not (dist[:, -1] <= self.params.d_max).all():  # rows are sorted: the last is the max
+            outside = ~(dist <= self.params.d_max)
+            dist = np.where(outside, np.inf, dist)
+            idx = np.where(outside, -1, idx)
         return idx, dist
+
+    def _merge_tail(self, x: np.ndarray, dist: np.ndarray, idx: np.ndarray):
+        """Merges the brute-force tail of recent inserts into the tree's k nearest.
+
+        A tail sample can only enter a row if it is no farther than the row's k-th distance (or
+        the search bound where the row has fewer). A screen, |t|² − 2 x·t <= r² − |x|² with a
+        slack above its rounding, finds the tail samples that may; when none does, which is the
+        rule once the tree is large, the tree's answer stands. Otherwise the exact distances of
+        those samples are merged in (a stable sort: tree first among ties).
+        """
+        tail = self._points[self._n_bulk: self._n]
+        reach2 = np.square(np.minimum(dist[:, -1], self._bound))
+        x_sq = (x * x).sum(axis=1)
+        limit = reach2 * (1.0 + 1e-12) - x_sq * (1.0 - 1e-12)  # slack 1e-12 (r² + |x|²)
+        screen = self._sq_norms[self._n_bulk: self._n] - 2.0 * (x @ tail.T) <= limit[:, None]
+        if not screen.any():
+            return dist, idx
+        cols = np.flatnonzero(screen.any(axis=0))
+        diff = tail[cols][None] - x[:, None]
+        t_dist = np.sqrt(np.square(diff).sum(axis=-1))
+        m, k = dist.shape
+        all_d = np.concatenate([dist, t_dist], axis=1)
+        all_i = np.empty(all_d.shape, dtype=idx.dtype)
+        all_i[:, :k] = idx
+        all_i[:, k:] = cols + self._n_bulk
+        order = np.argsort(all_d, axis=1, kind="stable")[:, :k]
+        rows = np.arange(m)[:, None]
+        return all_d[rows, order], all_i[rows, order]
 
     # -- Algorithm 1 ---------------------------------------------------------------------------
 
@@ -316,35 +472,47 @@ class QFunction:
         """Algorithm 1 for a batch of (state, action) queries."""
         p = self.params
         states = np.asarray(states, dtype=float).reshape(-1, self.state_dim)
-        idx, dist = self.neighbours(states, actions)
-        mask = idx >= 0
-        known = mask.sum(axis=1) >= p.k_min
-        q = np.full(len(states), p.q_default)
-        weights = np.zeros(idx.shape)
-        if known.any():
+        actions = np.asarray(actions, dtype=np.int64).reshape(-1)
+        idx, dist = self._search(self._joint(states, actions))
+        known = idx[:, p.k_min - 1] >= 0  # rows are sorted: k_min neighbours or more
+        rows = None  # all rows while every one is known, else the known rows' indices
+        x = states
+        if not known.all():
             rows = np.flatnonzero(known)
-            m_mask, m_idx, x = mask[rows], np.where(mask[rows], idx[rows], 0), states[rows]
-            pts = self._points[m_idx, : self.state_dim]
-            if p.hull != "none":
-                inside = hull_inside(pts, m_mask, x, intercept=p.hull == "intercept")
-                rows, m_mask, m_idx, x, pts = (a[inside] for a in (rows, m_mask, m_idx, x, pts))
-                known[:] = False
-                known[rows] = True
-            if len(rows):
-                w = np.where(m_mask, gaussian_weights(dist[rows], p.h), 0.0)
-                vals = self._q[m_idx]
-                if p.method == "wa":
-                    q[rows] = weighted_average(vals, w)
-                else:
-                    q[rows] = local_regression(pts, vals, w, x)
-                weights[rows] = w
-        neighbours = np.where(known[:, None] & mask, idx, -1)
+            if not len(rows):
+                return Prediction(q=np.full(len(states), p.q_default), known=known,
+                                  neighbours=np.full(idx.shape, -1), weights=np.zeros(idx.shape))
+            idx, dist, x = idx[rows], dist[rows], states[rows]
+        pts = self._points[idx, : self.state_dim]  # padding (-1) reads finite numbers
+        if p.hull != "none":
+            inside = hull_inside(pts, idx >= 0, x, intercept=p.hull == "intercept")
+            if not inside.all():
+                rows = np.flatnonzero(inside) if rows is None else rows[inside]
+                idx, dist, x, pts = idx[inside], dist[inside], x[inside], pts[inside]
+        w = gaussian_weights(dist, p.h)  # padded rows: distance inf, weight 0
+        vals = self._q[idx]
+        if p.method == "wa":
+            pred = weighted_average(vals, w)
+        else:
+            pred = local_regression(pts, vals, w, x)
+        if rows is None:
+            return Prediction(q=pred, known=known, neighbours=idx, weights=w)
+        m = len(states)
+        q = np.full(m, p.q_default)
+        q[rows] = pred
+        known = np.zeros(m, dtype=bool)
+        known[rows] = True
+        neighbours = np.full((m, p.k_max), -1)
+        neighbours[rows] = idx
+        weights = np.zeros((m, p.k_max))
+        weights[rows] = w
         return Prediction(q=q, known=known, neighbours=neighbours, weights=weights)
 
     def predict_all(self, state, actions=None) -> np.ndarray:
         """Predicted values of ``actions`` (all actions by default) in one state."""
         actions = np.arange(self.n_actions) if actions is None else np.asarray(actions)
-        states = np.broadcast_to(np.asarray(state, dtype=float), (len(actions), self.state_dim))
+        states = np.empty((len(actions), self.state_dim))
+        states[:] = state
         return self.predict(states, actions).q
 
     # -- Algorithm 2 ---------------------------------------------------------------------------
@@ -366,10 +534,12 @@ class QFunction:
             next_actions: the actions available in ``next_state`` (all by default).
         """
         p = self.params
-        state = np.asarray(state, dtype=float)
+        state = np.asarray(state, dtype=float).reshape(self.state_dim)
         if discount > 0.0:
             nxt = np.arange(self.n_actions) if next_actions is None else np.asarray(next_actions)
-            states = np.vstack([np.broadcast_to(next_state, (len(nxt), self.state_dim)), state])
+            states = np.empty((len(nxt) + 1, self.state_dim))
+            states[:-1] = next_state
+            states[-1] = state
             pred = self.predict(states, np.append(nxt, action))
             q_next = pred.q[:-1].max()
         else:
@@ -388,7 +558,8 @@ class QFunction:
 def tail_limit(n_bulk: int) -> int:
     """Largest brute-force tail before the tree is rebuilt over ``n_bulk`` indexed samples.
 
-    Rebuilding costs about n log n and a query scans the tail, so a tail of order √n balances
-    the two (see ``benchmarks/bench_hedger.py``).
+    Rebuilding costs about n log n and a query screens the tail, so a tail of order √n balances
+    the two (see ``benchmarks/bench_hedger.py``: at 100k samples a rebuild takes ~20 ms, i.e.
+    ~30 µs per insert, which shows in the mean cost per step but not in the median).
     """
     return max(32, int(2.0 * np.sqrt(n_bulk)))

@@ -5,9 +5,10 @@ an axis or leaves it where it is, so from a start (x0, y0) the agent only ever s
 lattice {(x0 + 5i, y0 + 5j)} inside the field. The lattice, and so the world seen from that
 start, is fixed by the start's *offset* (u, v) = (x0 mod 5, y0 mod 5): with u = 0 the field has
 22 columns, otherwise 21; the doorway holds one row of y when v = 0, otherwise two; and 1 to 4
-lattice points lie strictly within 5 m of the goal (95, 5), depending on (u, v). Each offset thus
-gives a small absorbing Markov chain (at most 22 × 11 states, 4 actions), and questions about
-random or epsilon-greedy behaviour have exact answers:
+lattice points lie strictly within 5 m of the goal (95, 5), depending on (u, v) (2, 3 or 4 off a
+set of measure zero; just 1 only at u = v = 0). Each offset thus gives a small absorbing Markov
+chain (at most 22 × 11 states, 4 actions), and questions about random or epsilon-greedy
+behaviour have exact answers:
 
 * :func:`random_walk_stats`: the length of a uniform random walk from a uniform start to the
   goal, capped at the run limit and uncapped. Nothing is learned before the first reward
@@ -21,13 +22,14 @@ random or epsilon-greedy behaviour have exact answers:
 Averaging over the continuous start area: a uniform start x0 in [a, b] is the same as a pair
 (offset u, lattice index i) with u + 5i in [a, b], every such pair having the same density. So
 offsets are taken on a midpoint grid over [0, 5)², and every (grid offset, lattice start point)
-pair gets the same weight. An offset therefore weighs in proportion to its number of lattice start
-points; for Fig. 2.1 that number is 9 × 10 at every offset off a set of measure zero (the start
-area's sides, 45 and 50 m, are whole multiples of 5 m), and the closed edge's extra lattice points
-at u = 0 or v = 0 are never on the grid, since midpoints are never 0. The chain only changes when
-the offset crosses a critical value (a field, obstacle or start-area edge, mod 5 m) or a lattice
-point crosses the goal circle, so offsets are grouped by that signature and each distinct chain is
-solved once, weighted by its share of the (offset, start point) pairs.
+pair gets the same weight (a 100 × 100 grid by default). An offset therefore weighs in proportion
+to its number of lattice start points. For Fig. 2.1 that number is 9 × 10 at every offset off a
+set of measure zero, because the start area's sides (45 and 50 m) are whole multiples of 5 m; the
+closed area's extra edge points at u = 0 or v = 0 (10 × 11 there) never occur on the grid, since
+midpoints are never 0. The chain only changes when the offset crosses a critical value (a field,
+obstacle or start-area edge, mod 5 m) or a lattice point crosses the goal circle, so offsets are
+grouped by that signature and each distinct chain is solved once, weighted by its share of the
+(offset, start point) pairs.
 
 The geometry is not re-implemented: states, moves and the goal come from
 :func:`hrl.envs.two_room.segment_blocked`, :func:`~hrl.envs.two_room.next_position` and
@@ -310,10 +312,9 @@ def _expected_steps(chain: LatticeChain, matrix: sp.csr_array, finite: np.ndarra
     g = np.flatnonzero(chain.goal)
     if len(g):
         rows = matrix[g]
-        with np.errstate(invalid="ignore"):
-            absorbed_or_finite = rows @ np.where(np.isfinite(h_next), h_next, 0.0)
-            leaks = rows @ (~np.isfinite(h_next)).astype(float)
-        h[g] = np.where(leaks > 0, np.inf, 1.0 + absorbed_or_finite)
+        finite_part = rows @ np.where(np.isfinite(h_next), h_next, 0.0)
+        leaks = rows @ (~np.isfinite(h_next)).astype(float)
+        h[g] = np.where(leaks > 0, np.inf, 1.0 + finite_part)
     return h
 
 
@@ -418,13 +419,20 @@ def _axis_signature(c: float, critical: list[float], step: float) -> tuple[int, 
 
 
 def _goal_signature(offset: tuple[float, float], config: TwoRoomConfig) -> frozenset:
-    """Lattice indices (i, j) of the points of ``offset``'s lattice that are in the goal."""
+    """Lattice indices (i, j) of the points of ``offset``'s lattice that are in the goal.
+
+    Only indices whose coordinate is within the goal radius of the goal's, and at most one
+    past the field, are tried; ``in_goal`` decides.
+    """
     step, r = config.step_size, config.goal_radius
-    (gx, gy), (u, v) = config.goal, offset
-    i_range = range(max(0, math.floor((gx - r - u) / step)), max(0, math.ceil((gx + r - u) / step)
-                                                                + 1))
-    j_range = range(max(0, math.floor((gy - r - v) / step)), max(0, math.ceil((gy + r - v) / step)
-                                                                + 1))
+
+    def index_range(centre: float, c: float, extent: float) -> range:
+        last = int((extent - c) // step) + 1
+        lo = max(0, math.floor((centre - r - c) / step))
+        return range(lo, min(last, math.ceil((centre + r - c) / step)) + 1)
+
+    i_range = index_range(config.goal[0], offset[0], config.width)
+    j_range = index_range(config.goal[1], offset[1], config.height)
     return frozenset((i, j) for i in i_range for j in j_range
                      if in_goal(_lattice_point(offset, i, j, step), config))
 
