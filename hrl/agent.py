@@ -107,15 +107,18 @@ class RunResult(NamedTuple):
     steps: int
     reached_goal: bool
     seconds: float
+    cpu_seconds: float
     trajectory: np.ndarray  # (steps + 1, state_dim) states visited
 
 
 def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
     """Runs one run of ``env`` with ``agent`` learning as its parameters say.
 
-    ``seconds`` is the wall-clock time of the whole run, environment and learning together.
+    ``seconds`` is the wall-clock time of the whole run, environment and learning together
+    (DESIGN.md); ``cpu_seconds`` is the process's CPU time over the same span, which a loaded
+    machine does not inflate.
     """
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     gamma = agent.q.params.gamma
     ts = env.reset()
     state = ts.observation
@@ -135,4 +138,5 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
             reached = terminal
             break
     agent.end_run()
-    return RunResult(steps, reached, time.perf_counter() - start, np.array(trajectory))
+    return RunResult(steps, reached, time.perf_counter() - start,
+                     time.process_time() - cpu_start, np.array(trajectory))

@@ -34,6 +34,9 @@ HULLS = ("intercept", "origin", "none")
 #: zero, which makes the inverse of eq. 2.15 a pseudo-inverse for rank-deficient neighbourhoods
 #: (states on the 5 m lattice are often collinear).
 RANK_RTOL = 1e-10
+#: The index is asked for this many times k_max candidates, so that exact ties (repeated
+#: states) can be settled by sample index as brute force does.
+TIE_WIDTH = 2
 #: Relative slack on the hull test's ``<=``: a query that coincides with a neighbour has exactly
 #: that neighbour's leverage, and rounding must not decide whether it is inside.
 HULL_RTOL = 1e-9
@@ -219,15 +222,26 @@ def weighted_average(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
     return (weights * values).sum(axis=-1) / weights.sum(axis=-1)
 
 
-def _lwr_eigh(design: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Intercept of the minimum-norm least-squares fit (eigen-decomposition of the Gram)."""
-    gram = np.swapaxes(design, -1, -2) @ design
-    eigval, eigvec = np.linalg.eigh(gram)
+def _lwr_eigh(c: np.ndarray, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """LWR through the eigen-decomposition of the weighted scatter matrix (any dimension).
+
+    The intercept is left free and the slopes take the minimum-norm solution: with weighted
+    means c̄, q̄, β = S⁺ Σ w_i (c_i − c̄)(q_i − q̄) for S = Σ w_i (c_i − c̄)(c_i − c̄)ᵀ, and the
+    prediction at the query (c = 0) is q̄ − βᵀc̄. Where the neighbours span the space this is
+    the ordinary weighted fit; where they do not, a direction they do not vary along gets no
+    slope, so the prediction there is the fit at the query's projection onto their span.
+    """
+    share = weights / weights.sum(axis=1)[:, None]
+    c_mean = (share[:, None] @ c)[:, 0]
+    q_mean = (share * values).sum(axis=1)
+    dc = c - c_mean[:, None]
+    wdc = np.swapaxes(dc * weights[..., None], 1, 2)
+    eigval, eigvec = np.linalg.eigh(wdc @ dc)
     keep = eigval > RANK_RTOL * eigval[..., -1:]
     inv = np.where(keep, 1.0 / np.where(keep, eigval, 1.0), 0.0)
-    rhs = np.swapaxes(eigvec, -1, -2) @ (np.swapaxes(design, -1, -2) @ target)
+    rhs = np.swapaxes(eigvec, -1, -2) @ (wdc @ (values - q_mean[:, None])[..., None])
     beta = eigvec @ (inv[..., None] * rhs)
-    return beta[:, 0, 0]
+    return q_mean - (beta[..., 0] * c_mean).sum(axis=1)
 
 
 def _lwr_closed_form_2d(c: np.ndarray, values: np.ndarray, weights: np.ndarray):
@@ -258,9 +272,11 @@ def local_regression(neighbours: np.ndarray, values: np.ndarray, weights: np.nda
     """Locally weighted linear regression with an intercept, evaluated at each query.
 
     Weighted least squares: minimise Σ w_i (β₀ + βᵀ(K_i − x) − q_i)², i.e. rows scaled by √w_i
-    (DESIGN.md). The fit is made in coordinates centred on the query, so the prediction is β₀;
-    where the neighbours do not span the space the minimum-norm solution is taken (a
-    pseudo-inverse, no ridge), which then does not depend on where the field's origin lies.
+    (DESIGN.md), so the prediction at the query is β₀. Where the neighbours do not span the
+    space (collinear lattice states), the intercept stays free and the slopes take the
+    minimum-norm solution (a pseudo-inverse of the weighted scatter matrix, no ridge): the limit
+    of a vanishing ridge on the slopes alone, which reproduces constant data exactly and does not
+    depend on where the field's origin lies.
     For 2D states, well-conditioned neighbourhoods are solved in closed form (the same numbers
     up to rounding); the others, and other dimensions, through ``eigh``.
 
@@ -280,9 +296,7 @@ def local_regression(neighbours: np.ndarray, values: np.ndarray, weights: np.nda
             return pred
         redo = ~exact
         c, values, weights = c[redo], values[redo], weights[redo]
-    sw = np.sqrt(weights)[..., None]
-    design = np.concatenate([np.ones(c.shape[:-1] + (1,)), c], axis=-1) * sw
-    slow = _lwr_eigh(design, values[..., None] * sw)
+    slow = _lwr_eigh(c, values, weights)
     if neighbours.shape[-1] != 2:
         return slow
     pred[redo] = slow
@@ -421,22 +435,51 @@ class QFunction:
                                         np.asarray(actions, dtype=np.int64).reshape(-1)))
 
     def _search(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`neighbours` for joint query points x (m, state_dim + 1)."""
+        """:meth:`neighbours` for joint query points x (m, state_dim + 1).
+
+        The rule is brute force's: nearest first, and among samples at exactly the same
+        distance the lower index (the earlier sample) first. Repeated states make such ties the
+        rule on the lattice, so the index finds ``TIE_WIDTH`` times more candidates than needed
+        and sorts them by (distance, index); a row whose candidates are all as near as its k-th
+        (a tie wider than that) takes every sample within that distance from a ball query.
+        """
         m, k = len(x), self.params.k_max
+        wide = TIE_WIDTH * k
         if self._tree is not None:
-            dist, idx = self._tree.query(x, k=k, distance_upper_bound=self._bound)
-            if k == 1:
-                dist, idx = dist[:, None], idx[:, None]
+            dist, idx = self._tree.query(x, k=wide, distance_upper_bound=self._bound)
         else:
-            dist, idx = np.full((m, k), np.inf), np.full((m, k), -1)
+            dist, idx = np.full((m, wide), np.inf), np.full((m, wide), -1)
         if self._n > self._n_bulk:
             dist, idx = self._merge_tail(x, dist, idx)
+        last = dist[:, -1]  # the window's farthest candidate (rows come sorted by distance)
+        order = np.lexsort((idx, dist), axis=-1)[:, :k]
+        rows = np.arange(m)[:, None]
+        dist, idx = dist[rows, order], idx[rows, order]
+        kth = dist[:, -1]
+        for r in np.flatnonzero((last <= kth) & (kth <= self._bound)):
+            dist[r], idx[r] = self._exact_row(x[r], kth[r])
         # the tree's misses (index n_bulk, distance inf) and anything beyond d_max go
         if not (dist[:, -1] <= self.params.d_max).all():  # rows are sorted: the last is the max
             outside = ~(dist <= self.params.d_max)
             dist = np.where(outside, np.inf, dist)
             idx = np.where(outside, -1, idx)
         return idx, dist
+
+    def _exact_row(self, x: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """The k_max nearest of one query by (distance, index), from all within ``radius``."""
+        reach = radius * (1.0 + 1e-9)
+        cand = [] if self._tree is None else self._tree.query_ball_point(x, reach)
+        cand = np.asarray(cand, dtype=np.int64)
+        if self._n > self._n_bulk:
+            tail = np.arange(self._n_bulk, self._n)
+            t_dist = np.sqrt(np.square(self._points[tail] - x).sum(axis=-1))
+            cand = np.concatenate([cand, tail[t_dist <= reach]])
+        d = np.sqrt(np.square(self._points[cand] - x).sum(axis=-1))
+        size = self.params.k_max
+        order = np.lexsort((cand, d))[:size]
+        dist, idx = np.full(size, np.inf), np.full(size, -1)
+        dist[: len(order)], idx[: len(order)] = d[order], cand[order]
+        return dist, idx
 
     def _merge_tail(self, x: np.ndarray, dist: np.ndarray, idx: np.ndarray):
         """Merges the brute-force tail of recent inserts into the tree's k nearest.

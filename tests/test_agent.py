@@ -91,3 +91,35 @@ def test_bad_agent_params():
         AgentParams(epsilon=1.5)
     with pytest.raises(ValueError, match="replay must be one of"):
         AgentParams(replay="sometimes")
+
+
+class RecordingAgent:
+    """Records the experiences that run_episode hands over."""
+
+    def __init__(self, action):
+        self.q = type("Q", (), {"params": HedgerParams(gamma=0.9)})()
+        self.action, self.seen = action, []
+
+    def act(self, state):
+        return self.action
+
+    def observe(self, experience):
+        self.seen.append(experience)
+
+    def end_run(self):
+        pass
+
+
+def test_run_episode_discounts():
+    # into the goal: the last experience is terminal (discount 0), the others carry gamma
+    env = TwoRoom(seed=0, config=TwoRoomConfig(start_area=(80.0, 80.0, 5.0, 5.0)))
+    agent = RecordingAgent(RIGHT)
+    result = run_episode(env, agent)
+    assert result.reached_goal and result.steps == 3
+    assert [e.discount for e in agent.seen] == [0.9, 0.9, 0.0]
+    assert [e.reward for e in agent.seen] == [0.0, 0.0, 1000.0]
+    # a cut run is not terminal: every experience keeps gamma
+    env = TwoRoom(seed=0, config=TwoRoomConfig(max_steps=4))
+    agent = RecordingAgent(RIGHT)
+    result = run_episode(env, agent)
+    assert not result.reached_goal and [e.discount for e in agent.seen] == [0.9] * 4

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from hrl.hedger import (
+    RANK_RTOL,
     HedgerParams,
     QFunction,
     gaussian_weights,
@@ -61,12 +62,15 @@ def pinv_hull(nb, x, intercept):
 
 
 def lstsq_lwr(nb, q, w, x):
-    """Weighted least squares with rows scaled by √w, query-centred; the min-norm solution."""
+    """Weighted least squares (rows scaled by √w) with a free intercept and min-norm slopes."""
     nb, q, w = np.asarray(nb, float), np.asarray(q, float), np.asarray(w, float)
+    share = w / w.sum()
+    nb_mean, q_mean = share @ nb, share @ q
     sw = np.sqrt(w)
-    design = np.c_[np.ones(len(nb)), nb - x] * sw[:, None]
-    beta = np.linalg.lstsq(design, q * sw, rcond=None)[0]
-    return beta[0]
+    # the same rank decision as hrl: singular values below √RANK_RTOL of the largest are zero
+    slopes = np.linalg.lstsq((nb - nb_mean) * sw[:, None], (q - q_mean) * sw,
+                             rcond=np.sqrt(RANK_RTOL))[0]
+    return q_mean + slopes @ (x - nb_mean)
 
 
 def qf_with(samples, n_actions, state_dim, **params):
@@ -128,7 +132,8 @@ def test_neighbours_equal_brute_force_continuous(k_max, d_max, state_dim, n_acti
 
 @pytest.mark.parametrize("k_max,d_max,state_dim", [(10, 30.0, 2), (5, 10.0, 2), (7, 10.0, 4)])
 def test_neighbours_equal_brute_force_lattice_ties(k_max, d_max, state_dim):
-    """Lattice states with repeats: many ties, so compare the sorted distances."""
+    """Lattice states with repeats: many exact ties, settled as brute force does (lower index
+    first), so the very samples must agree, not only their distances."""
     rng = np.random.default_rng(state_dim + k_max)
     n_actions, n_total = 3, 1200
     states = rng.integers(0, 8, (n_total, state_dim)) * 5.0
@@ -145,8 +150,7 @@ def test_neighbours_equal_brute_force_lattice_ties(k_max, d_max, state_dim):
             ref = brute_neighbours(states[: n + 1], actions[: n + 1], qs, qa, k_max, d_max)
             for row, (r_idx, r_d) in enumerate(ref):
                 got_i, got_d = sorted_pairs(idx[row], dist[row])
-                assert len(got_i) == len(r_idx)
-                assert len(set(got_i.tolist())) == len(got_i)  # no sample twice
+                np.testing.assert_array_equal(got_i, r_idx)
                 np.testing.assert_allclose(got_d, r_d, rtol=1e-12, atol=1e-12)
                 # the reported distances are the returned samples' distances, same action
                 own = np.sqrt(np.sum(np.square(states[got_i] - qs[row]), axis=1))
@@ -155,12 +159,16 @@ def test_neighbours_equal_brute_force_lattice_ties(k_max, d_max, state_dim):
                 assert np.all(np.diff(got_d) >= 0)
 
 
-def test_neighbours_deterministic_ties():
-    qf = qf_with([((0.0, 0.0), 0, 1.0)] * 30 + [((5.0, 0.0), 0, 1.0)] * 30, 1, 2, k_min=1)
-    a = qf.neighbours([[2.5, 0.0]] * 3, [0, 0, 0])
-    b = qf.neighbours([[2.5, 0.0]] * 3, [0, 0, 0])
-    np.testing.assert_array_equal(a[0], b[0])
-    np.testing.assert_array_equal(a[0][0], a[0][1])
+def test_neighbours_ties_lower_index_first():
+    # 60 samples all 2.5 m from the query: the ten earliest win, in order, whether they sit in
+    # the tree or in the tail, and whatever the index's internal order.
+    qf = qf_with([((0.0, 0.0), 0, 1.0), ((5.0, 0.0), 0, 1.0)] * 30, 1, 2, k_min=1)
+    idx, dist = qf.neighbours([[2.5, 0.0]] * 3, [0, 0, 0])
+    assert idx.tolist() == [list(range(10))] * 3
+    np.testing.assert_array_equal(dist, 2.5)
+    for i in range(400):  # move them all into the tree
+        qf.add((200.0 + i, 0.0), 0, 0.0)
+    assert qf.neighbours([[2.5, 0.0]], [0])[0].tolist() == [list(range(10))]
 
 
 def test_neighbours_d_max_inclusive():
@@ -315,15 +323,18 @@ def test_local_regression_by_hand():
     w = np.array([[1.0, 0.3, 0.7, 0.0]])  # the last row is padding
     np.testing.assert_allclose(local_regression(nb, q, w, np.array([[1.0, 1.0]])), [4.0],
                                rtol=1e-12)
-    # two points at x = 0 (q = 1) and x = 2 (q = 5) on the line y = 0, weights 1 and 1.
-    # At the query (1, 0) the centred rows are [1, -1, 0] and [1, 1, 0]: β₀ − β₁ = 1,
-    # β₀ + β₁ = 5, the y column is zero and the min-norm β₂ = 0: the prediction is β₀ = 3.
-    # At (1, 7) the rows are [1, -1, -7] and [1, 1, -7]: β₁ = 2 and β₀ − 7β₂ = 3, whose
-    # minimum-norm solution is (β₀, β₂) = 3 (1, −7) / 50, so the prediction is β₀ = 0.06.
-    nb2 = np.array([[[0.0, 0.0], [2.0, 0.0]]] * 2)
-    got = local_regression(nb2, np.array([[1.0, 5.0]] * 2), np.ones((2, 2)),
-                           np.array([[1.0, 0.0], [1.0, 7.0]]))
-    np.testing.assert_allclose(got, [3.0, 0.06], rtol=1e-12)
+    # two points at x = 0 (q = 1) and x = 2 (q = 5) on the line y = 0, weights 1 and 1: the
+    # weighted means are (1, 0) and q̄ = 3, the slope along x is (5 - 1) / 2 = 2, and y, along
+    # which the points do not vary, gets no slope. So the prediction is 3 + 2 (x - 1): 3 at
+    # (1, 0) and at (1, 7), 5 at (2, 7), 1 at (0, -4); it does not shrink towards 0 off the line.
+    nb2 = np.array([[[0.0, 0.0], [2.0, 0.0]]] * 4)
+    got = local_regression(nb2, np.array([[1.0, 5.0]] * 4), np.ones((4, 2)),
+                           np.array([[1.0, 0.0], [1.0, 7.0], [2.0, 7.0], [0.0, -4.0]]))
+    np.testing.assert_allclose(got, [3.0, 3.0, 5.0, 1.0], rtol=1e-12)
+    # constant data on a line is reproduced anywhere
+    nb3 = np.array([[[x, 0.0] for x in (0.0, 5.0, 10.0, 15.0, 20.0)]])
+    got = local_regression(nb3, np.ones((1, 5)), np.full((1, 5), 0.4), np.array([[10.0, 25.0]]))
+    np.testing.assert_allclose(got, [1.0], rtol=1e-12)
 
 
 def test_local_regression_equals_lstsq():
@@ -576,3 +587,19 @@ def test_bad_action_raises():
         QFunction(0, 2)
     with pytest.raises(ValueError):
         QFunction(2, 0)
+
+
+def test_train_next_state_equal_to_state_and_few_neighbours():
+    # A blocked move: s' = s. Action 1 already holds one sample of value 50 at s (k_min = 1,
+    # no hull, WA), action 0 one of value 10. The next value is predicted before the new sample
+    # joins: q_next = max(10, 50) = 50, q_t = 50, q_new = 50 + 0.2 (0 + 0.9 * 50 - 50) = 49;
+    # the neighbour (weight 1, distance 0) moves to 50 + 0.2 * 1 * (49 - 50) = 49.8.
+    s = (10.0, 10.0)
+    qf = qf_with([(s, 0, 10.0), (s, 1, 50.0)], 2, 2, k_min=1, hull="none")
+    assert qf.train(s, 1, 0.0, s, 0.9) == pytest.approx(49.0)
+    np.testing.assert_allclose(qf.values, [10.0, 49.8, 49.0])
+    # with k_min = 3 the same sample is too few: the prediction is unknown (q_default 0), so
+    # q_new = 0 + 0.2 (0 + 0.9 * 0 - 0) = 0 and the lone neighbour keeps its value
+    qf = qf_with([(s, 0, 10.0), (s, 1, 50.0), (s, 1, 50.0)], 2, 2, k_min=3, hull="none")
+    assert qf.train(s, 1, 0.0, s, 0.9) == pytest.approx(0.0)
+    np.testing.assert_allclose(qf.values, [10.0, 50.0, 50.0, 0.0])

@@ -65,6 +65,9 @@ def _ablation(name: str, what: str, **changes) -> Experiment:
     base = _flat("wa")
     hedger = {k: v for k, v in changes.items() if k in HedgerParams.__dataclass_fields__}
     agent = {k: v for k, v in changes.items() if k in AgentParams.__dataclass_fields__}
+    unknown = set(changes) - set(hedger) - set(agent)
+    if unknown:
+        raise ValueError(f"unknown parameters {sorted(unknown)} for ablation {name!r}")
     return dataclasses.replace(
         base, name=f"{base.name}-{name}", description=f"Ablation of {base.name}: {what}.",
         hedger=dataclasses.replace(base.hedger, **hedger),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import sys
 import time
 from pathlib import Path
 
@@ -30,6 +31,9 @@ MAP_RESOLUTION = 1.0
 MAP_AFTER_RUNS = (0, -1)
 #: Runs whose trajectories are stored (Fig. 2.8 overlays run 1 on the policy after run 0).
 TRAJECTORY_RUNS = (0, 1)
+#: The library files whose code determines a seed's numbers; their hash goes in the manifest.
+SOURCES = ("hedger.py", "agent.py", "envs/two_room.py", "experiments/registry.py",
+           "experiments/runner.py")
 
 
 def map_grid(config: TwoRoomConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -79,7 +83,8 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
     rows, arrays = [], {"map_x": xs, "map_y": ys}
     for r in range(runs):
         result = run_episode(env, agent)
-        rows.append((seed, r, result.steps, result.seconds, result.reached_goal, len(agent.q)))
+        rows.append((seed, r, result.steps, result.seconds, result.cpu_seconds,
+                     result.reached_goal, len(agent.q)))
         if r in TRAJECTORY_RUNS:
             arrays[f"trajectory_{r}"] = result.trajectory.astype(np.float32)
         if r in map_runs:
@@ -116,6 +121,12 @@ def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | Non
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     folder = store.experiment_dir(experiment.name, out)
+    folder.mkdir(parents=True, exist_ok=True)
+    with store.exclusive(folder):
+        return _run_locked(experiment, seeds, jobs, folder, out, progress)
+
+
+def _run_locked(experiment, seeds, jobs, folder, out, progress) -> Path:
     manifest_path = folder / "manifest.json"
     runs_path = folder / "runs.csv"
     config = experiment.config()
@@ -130,7 +141,13 @@ def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | Non
         columns=store.RUN_COLUMNS)
     done = {int(s) for s in manifest["seeds"]} & set(table["seed"].astype(int))
     todo = [s for s in seeds if s not in done]
-    code = {"source_sha256": store.source_hash(), **store.git_version()}
+    code = {"source_sha256": store.source_hash(SOURCES), **store.git_version()}
+    other = sorted({s["code"]["source_sha256"][:12] for s in manifest["seeds"].values()}
+                   - {code["source_sha256"][:12]})
+    if other and todo:
+        print(f"hrl: warning: {folder} holds seeds made by other code (source {', '.join(other)}"
+              f", now {code['source_sha256'][:12]}); the manifest records which made each seed",
+              file=sys.stderr)
     bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
     results = Parallel(n_jobs=jobs, return_as="generator_unordered")(
         delayed(_seed_task)(experiment, s) for s in todo)
@@ -139,7 +156,8 @@ def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | Non
         table = pd.concat([table[table["seed"] != seed], rows]).sort_values(["seed", "run"])
         store.write_csv(runs_path, table)
         manifest["seeds"][str(seed)] = {"wall_seconds": round(wall, 3), "finished": store.now(),
-                                        "load_average": round(load, 2), "code": code}
+                                        "load_average": round(load, 2), "jobs": jobs,
+                                        "code": code}
         manifest.update(packages=store.package_versions(), machine=store.machine(),
                         jobs=jobs, updated=store.now(),
                         wall_seconds=round(sum(s["wall_seconds"]
@@ -152,8 +170,8 @@ def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | Non
 
 
 def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:
-    """Whether two tables of runs agree in everything but the wall-clock ``seconds``."""
-    cols = [c for c in store.RUN_COLUMNS if c != "seconds"]
+    """Whether two tables of runs agree in everything but the time measurements."""
+    cols = [c for c in store.RUN_COLUMNS if c not in store.TIME_COLUMNS]
     a = a[cols].sort_values(["seed", "run"]).reset_index(drop=True)
     b = b[cols].sort_values(["seed", "run"]).reset_index(drop=True)
     return a.astype("int64").equals(b.astype("int64"))

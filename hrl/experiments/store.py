@@ -2,7 +2,8 @@
 
 Layout of ``data/NAME/``:
 
-- ``runs.csv``: one row per seed and run (``seed, run, steps, seconds, reached_goal, samples``).
+- ``runs.csv``: one row per seed and run (``seed, run, steps, seconds, cpu_seconds,
+  reached_goal, samples``).
 - ``seeds/NNN.npz``: per seed, what the figures need beyond the table (policy maps, the first
   runs' trajectories).
 - ``manifest.json``: the config, the code version, package versions, machine, date and wall time.
@@ -10,6 +11,8 @@ Layout of ``data/NAME/``:
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
@@ -28,7 +31,9 @@ import pandas as pd
 DATA_DIR = Path(os.environ.get("HRL_DATA_DIR", Path(__file__).resolve().parents[2] / "data"))
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 PACKAGES = ("numpy", "scipy", "pandas", "dm-env", "joblib", "mujoco", "dm-control")
-RUN_COLUMNS = ("seed", "run", "steps", "seconds", "reached_goal", "samples")
+RUN_COLUMNS = ("seed", "run", "steps", "seconds", "cpu_seconds", "reached_goal", "samples")
+#: The columns that measure time: they differ between reruns; everything else must not.
+TIME_COLUMNS = ("seconds", "cpu_seconds")
 
 
 def atomic_write(path: Path, write) -> None:
@@ -39,6 +44,8 @@ def atomic_write(path: Path, write) -> None:
     os.close(fd)
     try:
         write(Path(tmp))
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
@@ -64,13 +71,31 @@ def write_npz(path: Path, **arrays) -> None:
     atomic_write(path, write)
 
 
-def source_hash() -> str:
-    """SHA-256 over the library's source files, so a result names the exact code that made it."""
+def source_hash(files) -> str:
+    """SHA-256 over the named library files (paths inside ``hrl/``).
+
+    A result thereby names the exact code that made it.
+    """
     h = hashlib.sha256()
-    for f in sorted(PACKAGE_DIR.rglob("*.py")):
-        h.update(str(f.relative_to(PACKAGE_DIR)).encode())
-        h.update(f.read_bytes())
+    for name in sorted(files):
+        h.update(name.encode())
+        h.update((PACKAGE_DIR / name).read_bytes())
     return h.hexdigest()
+
+
+@contextlib.contextmanager
+def exclusive(folder: Path):
+    """Holds ``folder``'s lock, so that two runs never write one experiment's cache at once."""
+    with open(Path(folder) / ".lock", "w") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ValueError(f"another `hrl run` is writing {folder}; wait for it to finish or "
+                             "choose another --out") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
 
 
 def git_version() -> dict:
@@ -123,7 +148,9 @@ def load_runs(name: str, data_dir: Path | None = None) -> pd.DataFrame:
     path = experiment_dir(name, data_dir) / "runs.csv"
     if not path.exists():
         raise FileNotFoundError(f"no cached results at {path}; make them with `hrl run {name}`")
-    return pd.read_csv(path)
+    runs = pd.read_csv(path)
+    finished = {int(s) for s in load_manifest(name, data_dir)["seeds"]}
+    return runs[runs["seed"].isin(finished)].reset_index(drop=True)
 
 
 def load_manifest(name: str, data_dir: Path | None = None) -> dict:

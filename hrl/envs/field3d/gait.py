@@ -60,10 +60,15 @@ class GaitParameters:
     """Factor on the amplitudes of the left and right overlays (Table 1.3 c, d)."""
     hip_pitch_offset: float = 60.0
     """C of joint 2, hip pitch, in degrees (Table 1.2: 60)."""
+    lateral_hip_pitch_offset: float | None = None
+    """C of hip pitch (deg) during the sideways gaits; None: the same as ``hip_pitch_offset``.
+    With the thesis's 60° the torso leans 28° forward, which tilts the hip-roll axis so that the
+    sideways sway also yaws the robot (it turns ~60° per option); a more upright torso does not."""
     turn_overlay: float = 0.0
-    """Amplitude (deg) of an extra hip yaw-pitch (joint 1) sinusoid in the sideways gaits, which
-    turns the feet against the sideways gaits' drift in heading; 0 in the thesis. Its sign is
-    that of the left gait; the right gait uses the opposite sign."""
+    """Amplitude A (deg) of an extra hip yaw-pitch (joint 1) term ``A sin(ωt + φ) − |A|`` in the
+    sideways gaits (offset so that it stays inside the joint's −90..1° range), which twists the
+    feet against the sideways gaits' drift in heading; 0 in the thesis. The left gait uses A,
+    the right gait −A."""
     turn_phase: float = np.pi / 2
     """Phase (rad) of the hip yaw-pitch overlay, like Table 1.3's φ."""
 
@@ -74,10 +79,12 @@ class GaitParameters:
                 raise ValueError(f"{field} must be finite, got {value}")
 
 
-#: Named parameter sets. 'calibrated' is the result of the calibration search (report.py).
+#: Named parameter sets. 'calibrated' is the result of the calibration search
+#: (``python -m hrl.envs.field3d.report calibrate``, data/field3d/calibration_chosen.json).
 GAIT_PRESETS: dict[str, GaitParameters] = {
     "literal": GaitParameters(),
-    "calibrated": GaitParameters(step_scale=3.0, sagittal_scale=4.0, lateral_scale=4.0),
+    "calibrated": GaitParameters(step_scale=2.5, sagittal_scale=3.0, lateral_scale=5.0,
+                                 lateral_hip_pitch_offset=36.0),
 }
 
 
@@ -106,16 +113,20 @@ def leg_terms(gait: str, params: GaitParameters = GaitParameters()) -> tuple[Ter
     """The left leg's eq. 1.1 terms for ``gait``: stepping plus overlay, scaled by ``params``."""
     check_gait(gait)
     terms = []
+    lateral = gait in ("left", "right")
     for joint, a, period, phase, c in STEPPING_TABLE:
         if joint == 2:
             c = params.hip_pitch_offset
+            if lateral and params.lateral_hip_pitch_offset is not None:
+                c = params.lateral_hip_pitch_offset
         terms.append((joint, a * params.step_scale, period, phase, c))
     scale = params.sagittal_scale if gait in ("forward", "backward") else params.lateral_scale
     for joint, a, period, phase, c in DIRECTION_TABLES[gait]:
         terms.append((joint, a * scale, period, phase, c))
-    if params.turn_overlay and gait in ("left", "right"):
+    if params.turn_overlay and lateral:
         sign = 1.0 if gait == "left" else -1.0
-        terms.append((1, sign * params.turn_overlay, 0.5, params.turn_phase, 0.0))
+        a = sign * params.turn_overlay
+        terms.append((1, a, 0.5, params.turn_phase, -abs(a)))
     return tuple(terms)
 
 

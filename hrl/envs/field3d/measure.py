@@ -116,8 +116,11 @@ class Walker:
 
 def chained_options(walker_: Walker, gaits: list[str], restand_on_fall: bool = True
                     ) -> list[OptionRecord]:
-    """Runs ``gaits`` one after another from a fresh stance; after a fall the robot is stood up
-    again in place (by placing it, not by a stand-up motion) if ``restand_on_fall``."""
+    """Runs ``gaits`` one after another from a fresh stance.
+
+    After a fall the robot is stood up again in place (by placing it, not by a stand-up motion)
+    if ``restand_on_fall``.
+    """
     walker_.stand()
     records = []
     for gait in gaits:
@@ -130,8 +133,11 @@ def chained_options(walker_: Walker, gaits: list[str], restand_on_fall: bool = T
 
 
 def summarise(records: list[OptionRecord]) -> dict[str, float]:
-    """Per-gait mean and sd of along/across, mean |turn| (deg), and the fall rate, as a flat
-    dict with keys like ``forward_along_mean``; plus ``fall_rate`` over all options."""
+    """Per-gait statistics of ``records`` as a flat dict.
+
+    Keys like ``forward_along_mean``: mean and sd of along/across, mean and mean absolute turn
+    (deg), fall rate per gait; plus ``fall_rate`` over all options.
+    """
     out: dict[str, float] = {}
     for gait in gait_lib.GAIT_NAMES:
         rows = [r for r in records if r.gait == gait and not r.fell]

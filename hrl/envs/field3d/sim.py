@@ -7,11 +7,13 @@ call of ``mujoco.rollout`` with no Python in the loop. States are MuJoCo's full 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from hrl.envs.field3d.walker import root_qpos_index
+from hrl.envs.field3d.walker import SERVO_GAMMA, VELOCITY_LIMIT, root_qpos_index
 
 #: The state MuJoCo saves and restores.
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -61,6 +63,46 @@ def run_controls(model: mujoco.MjModel, data: mujoco.MjData, controls: np.ndarra
     data.ctrl[:] = full[-1]
     mujoco.mj_forward(model, data)
     return states[0]
+
+
+#: Physics steps per agent cycle (the server's 0.02 s at our 5 ms step) in :func:`run_clamped`.
+AGENT_CYCLE = 0.02
+
+
+def run_clamped(model: mujoco.MjModel, data: mujoco.MjData, targets: np.ndarray,
+                actuators: np.ndarray, qpos_indices: np.ndarray,
+                velocity_limit: float = VELOCITY_LIMIT, gamma: float = SERVO_GAMMA,
+                cycle: float = AGENT_CYCLE, on_step: Callable[[], None] | None = None) -> None:
+    """Steps the physics once per row of ``targets`` with the server's velocity clamp.
+
+    Eq. 1.2 commands ω = γ(α_d − α), and the server clamps ω to ±``velocity_limit``. The
+    position actuator's torque is K(γ(u − α) − α̇) for its control u, so setting
+    u = α + clip(α_d − α, ±velocity_limit/γ) gives exactly the clamped servo. The control is
+    recomputed from the measured angles once per agent cycle (``cycle`` seconds), as the agent
+    does; this closes a loop through Python, so it is used only for the stand-up motions (the
+    gait's errors stay far below the ~61° where the clamp binds, and it runs open loop in
+    ``mujoco.rollout``).
+
+    Args:
+        model: the model.
+        data: the current state; advanced in place.
+        targets: desired angles α_d (rad), shape ``(n_steps, len(actuators))``.
+        actuators: the actuator ids the columns drive.
+        qpos_indices: the qpos addresses of the actuated joints, in the same order.
+        velocity_limit: the clamp on the commanded velocity (rad/s).
+        gamma: the servo's γ (s⁻¹).
+        cycle: seconds between updates of the control.
+        on_step: called after every physics step (e.g. to render), if given.
+    """
+    limit = velocity_limit / gamma
+    every = max(1, int(round(cycle / model.opt.timestep)))
+    for k, target in enumerate(np.asarray(targets, float)):
+        if k % every == 0:
+            angle = data.qpos[qpos_indices]
+            data.ctrl[actuators] = angle + np.clip(target - angle, -limit, limit)
+        mujoco.mj_step(model, data)
+        if on_step is not None:
+            on_step()
 
 
 def torso_pose(qpos: np.ndarray, root: int) -> tuple[float, float, float, float]:

@@ -13,8 +13,9 @@ Ranges: the server's, from the spec (see :data:`JOINT_TABLE` on the roll ranges)
 
 Motors: a MuJoCo ``position`` actuator with ``kp = K·γ`` and ``kv = K`` produces the torque
 ``τ = K(γ(α_d − α) − α̇)``, the velocity servo of eq. 1.2 (γ = 0.1 per degree = 5.73 s⁻¹), capped
-at ±10 N·m by ``forcerange``. The server's 6.14 rad/s clamp on the commanded velocity is not
-modelled (it only binds for errors above ~61°, i.e. during stand-ups).
+at ±10 N·m by ``forcerange``. The server's 6.14 rad/s clamp on the commanded velocity binds only
+for errors above ~61°: the gait never reaches it and runs open loop; the stand-up motions apply it
+once per agent cycle (:func:`hrl.envs.field3d.sim.run_clamped`).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from dm_control import mjcf
 SERVO_GAMMA = 0.1 * 180.0 / np.pi
 #: Torque cap of every joint motor (N·m).
 TORQUE_LIMIT = 10.0
-#: The server's clamp on the commanded joint velocity (rad/s); not modelled, see module doc.
+#: The server's clamp on the commanded joint velocity (rad/s); see the module doc.
 VELOCITY_LIMIT = 6.14
 #: Total mass of the spec's model (kg).
 TOTAL_MASS = 4.607
@@ -110,10 +111,15 @@ class WalkerConfig:
             raise ValueError(f"armature must be >= 0, got {self.armature}")
 
 
+#: Physics step of the calibrated body (s): 1/150 s, three steps per 0.02-s agent cycle. The
+#: calibration ran at 5 ms; ``report.py timestep-check`` shows the gait and the stand-ups match
+#: at 1/150 s within their spread (and not at 8 or 10 ms), and it simulates a third faster.
+CALIBRATED_TIMESTEP = 1 / 150
+
 #: Named body variants: the spec's body and the one the calibration chose (see gait.py).
 WALKER_PRESETS: dict[str, WalkerConfig] = {
     "literal": WalkerConfig(),
-    "calibrated": WalkerConfig(foot_scale=1.3),
+    "calibrated": WalkerConfig(foot_scale=1.3, servo_gain=10.0, timestep=CALIBRATED_TIMESTEP),
 }
 
 
@@ -247,17 +253,17 @@ def standalone(config: WalkerConfig | None = None) -> mjcf.RootElement:
 
 
 def joint_qpos_indices(model: mujoco.MjModel, prefix: str = "nao/") -> np.ndarray:
-    """qpos addresses of the 22 hinges in Table 1.1's order."""
+    """Qpos addresses of the 22 hinges in Table 1.1's order."""
     return np.array([model.joint(prefix + n).qposadr[0] for n in JOINT_NAMES])
 
 
 def joint_dof_indices(model: mujoco.MjModel, prefix: str = "nao/") -> np.ndarray:
-    """qvel addresses of the 22 hinges in Table 1.1's order."""
+    """Qvel addresses of the 22 hinges in Table 1.1's order."""
     return np.array([model.joint(prefix + n).dofadr[0] for n in JOINT_NAMES])
 
 
 def root_qpos_index(model: mujoco.MjModel) -> int:
-    """qpos address of the walker's free joint (the model's only one)."""
+    """Qpos address of the walker's free joint (the model's only one)."""
     free = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
     if len(free) != 1:
         raise ValueError(f"expected exactly one free joint, found {len(free)}")

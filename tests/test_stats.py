@@ -1,0 +1,35 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from hrl.stats import curve, mean_variance, per_experiment, welch
+
+
+def test_welch_against_hand_formula():
+    a = np.array([1.0, 2.0, 3.0, 4.0])
+    b = np.array([2.0, 4.0, 6.0, 8.0, 10.0])
+    # t = (2.5 - 6) / sqrt(1.6667/4 + 10/5) = -3.5 / 1.5546 = -2.2514; Welch-Satterthwaite
+    # df = (0.41667 + 2)^2 / (0.41667^2 / 3 + 2^2 / 4) = 5.8403 / 1.05787 = 5.5208
+    from scipy import stats
+    t = -3.5 / np.sqrt((5 / 3) / 4 + 10 / 5)
+    df = (5 / 12 + 2) ** 2 / ((5 / 12) ** 2 / 3 + 4 / 4)
+    assert t == pytest.approx(-2.2514, abs=1e-4) and df == pytest.approx(5.5208, abs=1e-4)
+    assert welch(a, b, "less") == pytest.approx(stats.t.cdf(t, df), rel=1e-10)
+    assert welch(a, b) == pytest.approx(2 * stats.t.cdf(t, df), rel=1e-10)
+    assert welch(a, b, "greater") == pytest.approx(1 - stats.t.cdf(t, df), rel=1e-10)
+    with pytest.raises(ValueError, match="alternative must be one of"):
+        welch(a, b, "bigger")
+
+
+def test_per_experiment_and_curve():
+    runs = pd.DataFrame({"seed": [0, 0, 1, 1], "run": [0, 1, 0, 1],
+                         "steps": [100, 20, 300, 40], "seconds": [1.0, 0.2, 2.0, 0.5]})
+    per = per_experiment(runs)
+    assert per.steps.tolist() == [120, 340] and per.seconds.tolist() == [1.2, 2.5]
+    assert per.seconds_per_step.tolist() == pytest.approx([0.01, 2.5 / 340])
+    assert mean_variance(per.steps) == (230.0, pytest.approx(24200.0))  # (110² · 2) / 1
+    c = curve(runs)
+    assert c["mean"].tolist() == [200.0, 30.0]
+    # the band is 1.96 standard errors: sd of (100, 300) is 141.42, / sqrt(2) = 100
+    assert (c["hi"] - c["mean"]).tolist() == pytest.approx([196.0, 19.6])
+    assert curve(runs, cumulative=True)["mean"].tolist() == [200.0, 230.0]
