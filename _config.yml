@@ -80,5 +80,12 @@ sphinx:
     bibtex_default_style: alpha
     # Equations: numbered per chapter ("(2.1)") in numbered chapters; refer with {eq}`label`.
     math_numfig: true
+    # Our figures are numbered by our chapters; each caption names the thesis figure it
+    # regenerates ("Thesis Fig. 2.3").
+    numfig_format:
+      figure: "Figure %s"
+      table: "Table %s"
+    # Markdown that a cell displays (our tables) is rendered with MyST, which knows tables.
+    nb_render_markdown_format: myst
     numfig_secnum_depth: 1
     html_show_copyright: false

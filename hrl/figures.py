@@ -69,9 +69,10 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
             ax.fill_between(c.index, c["lo"], c["hi"], color=line.get_color(), alpha=0.2, lw=0)
     if floor is not None:
         ax.axhline(floor, color="black", ls="--", lw=1, label=floor_label)
-    for label, (x, y) in (refs or {}).items():
+    for i, (label, (x, y)) in enumerate((refs or {}).items()):
         ax.plot(x, y, "kx", ms=9, mew=2)
-        ax.annotate(label, (x, y), textcoords="offset points", xytext=(6, 6), fontsize=8)
+        ax.annotate(label, (x, y), textcoords="offset points", xytext=(-6, 8 + 12 * i),
+                    fontsize=8, ha="right" if x > ax.get_xlim()[1] / 2 else "left")
     if logy:
         ax.set_yscale("log")
     else:
