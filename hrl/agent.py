@@ -39,9 +39,15 @@ class AgentParams:
 
 
 def greedy_action(q_values: np.ndarray, rng: np.random.Generator) -> int:
-    """Index of a greedy entry; ties are broken uniformly at random (DESIGN.md)."""
-    best = np.flatnonzero(q_values == q_values.max())
-    return int(best[0] if len(best) == 1 else best[rng.integers(len(best))])
+    """Index of a greedy entry; ties are broken uniformly at random with ``rng``.
+
+    The generator is drawn from only when there is a tie (plain Python: for a handful of
+    values it is several times faster than numpy).
+    """
+    values = q_values.tolist()
+    top = max(values)
+    best = [i for i, v in enumerate(values) if v == top]
+    return best[0] if len(best) == 1 else best[int(rng.integers(len(best)))]
 
 
 class Experience(NamedTuple):
@@ -94,8 +100,13 @@ class Agent:
 
     def replay(self) -> None:
         """Replays the stacked experiences newest first through Algorithm 2 and empties it."""
-        while self._stack:
-            self._train(self._stack.pop())
+        if not self._stack:
+            return
+        batch = self._stack[::-1]
+        self._stack.clear()
+        self.q.train_batch(np.array([e.state for e in batch]), [e.action for e in batch],
+                           [e.reward for e in batch], np.array([e.next_state for e in batch]),
+                           [e.discount for e in batch])
 
     def _train(self, e: Experience) -> None:
         self.q.train(e.state, e.action, e.reward, e.next_state, e.discount)

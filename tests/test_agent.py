@@ -41,6 +41,10 @@ class RecordingQ:
     def train(self, state, action, reward, next_state, discount):
         self.trained.append(int(state[0]))
 
+    def train_batch(self, states, actions, rewards, next_states, discounts):
+        for e in zip(states, actions, rewards, next_states, discounts, strict=True):
+            self.train(*e)
+
 
 def make_agent(replay):
     agent = Agent(4, 2, HedgerParams(), AgentParams(replay=replay), np.random.default_rng(0))

@@ -18,7 +18,6 @@ from hrl.hedger import (
     gaussian_weights,
     hull_inside,
     local_regression,
-    tail_limit,
     weighted_average,
 )
 
@@ -40,14 +39,9 @@ def brute_neighbours(states, actions, q_states, q_actions, k_max, d_max):
     return out
 
 
-def rebuild_points(n_total):
-    """Sample counts at which the index rebuilds its tree, from ``tail_limit``."""
-    n_bulk, points = 0, []
-    for n in range(1, n_total + 1):
-        if n - n_bulk > tail_limit(n_bulk):
-            n_bulk = n
-            points.append(n)
-    return points
+def checkpoints(n_total):
+    """Sample counts at which to compare with brute force: early, around leaf splits, late."""
+    return {1, 2, 7, 15, 16, 17, 33, 100, 257, 600, n_total}
 
 
 def pinv_hull(nb, x, intercept):
@@ -106,11 +100,7 @@ def test_neighbours_equal_brute_force_continuous(k_max, d_max, state_dim, n_acti
     states = rng.uniform(0, 1, (n_total, state_dim)) * scale
     actions = rng.integers(n_actions, size=n_total)
     qf = QFunction(n_actions, state_dim, HedgerParams(k_min=1, k_max=k_max, d_max=d_max))
-    rebuilds = rebuild_points(n_total)
-    assert len(rebuilds) > 10
-    checks = {1, 2, 7, n_total}
-    for r in rebuilds[:8] + rebuilds[-3:]:
-        checks |= {r - 1, r, r + 1}
+    checks = checkpoints(n_total)
     for n in range(n_total):
         qf.add(states[n], int(actions[n]), float(n))
         if n + 1 in checks:
@@ -139,8 +129,7 @@ def test_neighbours_equal_brute_force_lattice_ties(k_max, d_max, state_dim):
     states = rng.integers(0, 8, (n_total, state_dim)) * 5.0
     actions = rng.integers(n_actions, size=n_total)
     qf = QFunction(n_actions, state_dim, HedgerParams(k_min=1, k_max=k_max, d_max=d_max))
-    rebuilds = rebuild_points(n_total)
-    checks = {r + o for r in rebuilds[::3] for o in (-1, 0, 1)} | {n_total}
+    checks = checkpoints(n_total)
     for n in range(n_total):
         qf.add(states[n], int(actions[n]), 0.0)
         if n + 1 in checks:
@@ -469,7 +458,11 @@ def test_predict_all_matches_predict():
     s = np.array([50.0, 25.0])
     np.testing.assert_array_equal(qf.predict_all(s), qf.predict(np.tile(s, (4, 1)),
                                                                 np.arange(4)).q)
-    np.testing.assert_array_equal(qf.predict_all(s, [2, 0]), qf.predict_all(s)[[2, 0]])
+    some = qf.predict_all(s, [True, False, True, False])
+    np.testing.assert_array_equal(some[[0, 2]], qf.predict_all(s)[[0, 2]])
+    assert np.all(some[[1, 3]] == -np.inf)
+    with pytest.raises(ValueError, match="available"):
+        qf.predict_all(s, [False] * 4)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -551,7 +544,7 @@ def test_train_next_actions_restricts_the_max():
     e = math.exp(-1.0)
     q_t = (10 + 20 * e) / (1 + e)
     # only action 0 is available at s' (unknown there, 0): q_new = q_t + 0.5 (1 − q_t)
-    got = qf.train([0.0, 0.0], 0, 1.0, [10.0, 0.0], 0.9, next_actions=[0])
+    got = qf.train([0.0, 0.0], 0, 1.0, [10.0, 0.0], 0.9, available=[True, False])
     assert got == pytest.approx(q_t + 0.5 * (1 - q_t), rel=1e-12)
 
 

@@ -23,7 +23,7 @@ from hrl.agent import Agent, run_episode
 from hrl.envs.two_room import TwoRoom, TwoRoomConfig
 from hrl.experiments import store
 from hrl.experiments.registry import Experiment
-from hrl.hedger import QFunction
+from hrl.hedger import QFunction, warm_up
 
 #: Resolution of the stored policy maps (Figs. 2.6 and 2.8), in metres.
 MAP_RESOLUTION = 1.0
@@ -32,7 +32,7 @@ MAP_AFTER_RUNS = (0, -1)
 #: Runs whose trajectories are stored (Fig. 2.8 overlays run 1 on the policy after run 0).
 TRAJECTORY_RUNS = (0, 1)
 #: The library files whose code determines a seed's numbers; their hash goes in the manifest.
-SOURCES = ("hedger.py", "agent.py", "envs/two_room.py", "experiments/registry.py",
+SOURCES = ("hedger.py", "kernels.py", "agent.py", "envs/two_room.py", "experiments/registry.py",
            "experiments/runner.py")
 
 
@@ -73,6 +73,7 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
             first rows of the full one.
     """
     runs = experiment.runs if runs is None else runs
+    warm_up()  # so that no run's time includes loading the compiled kernels
     env_rng, agent_rng = seed_generators(seed)
     env = TwoRoom(env_rng, experiment.env)
     dim = env.observation_spec().shape[0]
