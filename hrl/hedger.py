@@ -293,12 +293,14 @@ class QFunction:
     def _reserve(self, samples: int) -> None:
         """Makes room for ``samples`` more samples and the index nodes their inserts may need."""
         n, nodes = self._counts[kernels.SAMPLES], self._counts[kernels.NODES]
+        need = kernels.NODES_PER_INSERT * samples + 1
+        if n + samples <= len(self._q) and nodes + need <= len(self._splits) and self._tree:
+            return
         if n + samples > len(self._q):
             grow = max(len(self._q), samples)
             self._points = _grow(self._points, grow)
             self._q = _grow(self._q, grow)
             self._actions = _grow(self._actions, grow)
-        need = kernels.NODES_PER_INSERT * samples + 1
         if nodes + need > len(self._splits):
             grow = max(len(self._splits), need)
             self._nodes = _grow(self._nodes, grow)
@@ -313,6 +315,7 @@ class QFunction:
         self._reserve(0)
         self._roots = np.append(self._roots, kernels.new_node(self._tree))
         self._all = np.ones(self.n_actions, dtype=bool)
+        self._tree = ()  # rebuilt with the new roots
         self._reserve(0)
         return self.n_actions - 1
 
@@ -340,10 +343,9 @@ class QFunction:
         actions = np.asarray(actions, dtype=np.int64).reshape(-1)
         if len(states) != len(actions):
             raise ValueError(f"got {len(states)} states but {len(actions)} actions")
-        bad = (actions < 0) | (actions >= self.n_actions)
-        if bad.any():
-            raise ValueError(f"actions must be in 0..{self.n_actions - 1}, got "
-                             f"{actions[bad][0]}")
+        if len(actions) and not 0 <= actions.min() <= actions.max() < self.n_actions:
+            bad = actions[(actions < 0) | (actions >= self.n_actions)][0]
+            raise ValueError(f"actions must be in 0..{self.n_actions - 1}, got {bad}")
         return states, actions
 
     # -- search --------------------------------------------------------------------------------

@@ -13,9 +13,9 @@ bucket of identical states (repeated lattice states) cannot split; it grows as a
 blocks and tries again when its size has doubled. A leaf keeps copies of its samples' states
 in its blocks, so that a search reads them contiguously. The arrays (``tree``, a tuple):
 
-* ``nodes`` (node_cap, 8) int64: per node the split coordinate (-1 for a leaf), the two
+* ``nodes`` (node_cap, 9) int64: per node the split coordinate (-1 for a leaf), the two
   children, the leaf's size, the size at which it tries a split again, the block's fill, the
-  next block of the chain and the chain's last block;
+  next block of the chain, the chain's last block, and whether the leaf holds one state only;
 * ``splits`` (node_cap,): split values (a sample goes left iff its coordinate <= split);
 * ``leaf_points`` (node_cap, LEAF_SIZE, d) and ``leaf_samples`` (node_cap, LEAF_SIZE): each
   block's states and sample indices;
@@ -45,8 +45,8 @@ from numba import njit
 #: Most samples in a leaf (and in each block of a chain) before it splits.
 LEAF_SIZE = 16
 #: Node fields in ``nodes``.
-DIM, LEFT, RIGHT, SIZE, RETRY, FILL, NEXT, LAST = range(8)
-N_NODE_FIELDS = 8
+DIM, LEFT, RIGHT, SIZE, RETRY, FILL, NEXT, LAST, UNIFORM = range(9)
+N_NODE_FIELDS = 9
 #: Fields of ``counts``.
 SAMPLES, NODES, DEPTH = range(3)
 #: Fields of the parameter vector ``cfg``.
@@ -77,6 +77,7 @@ def new_node(tree):
     nodes[i, RIGHT] = -1
     nodes[i, SIZE] = 0
     nodes[i, RETRY] = LEAF_SIZE + 1
+    nodes[i, UNIFORM] = 0
     nodes[i, FILL] = 0
     nodes[i, NEXT] = -1
     nodes[i, LAST] = i
@@ -140,8 +141,9 @@ def _split(tree, leaf, points, depth):
             hi = max(hi, v)
         if hi - lo > spread:
             dim, spread = c, hi - lo
-    if dim < 0:  # identical states: try again when the leaf has doubled
+    if dim < 0:  # identical states: try again when the leaf has doubled or a new state comes
         nodes[leaf, RETRY] = 2 * size
+        nodes[leaf, UNIFORM] = 1
         return
     coords = np.sort(points[members, dim])
     split = coords[(size - 1) // 2]
@@ -161,6 +163,7 @@ def _split(tree, leaf, points, depth):
     nodes[leaf, SIZE] = 0
     nodes[leaf, FILL] = 0
     nodes[leaf, NEXT] = -1
+    nodes[leaf, UNIFORM] = 0
     splits[leaf] = split
     counts[DEPTH] = max(counts[DEPTH], depth + 1)
 
@@ -177,6 +180,9 @@ def insert(state, action, value, points, values, actions, tree):
     while nodes[node, DIM] >= 0:
         node = nodes[node, LEFT] if state[nodes[node, DIM]] <= splits[node] else nodes[node, RIGHT]
         depth += 1
+    if nodes[node, UNIFORM] and not (state == tree[2][node, 0]).all():
+        nodes[node, UNIFORM] = 0  # no longer all one state: split at once
+        nodes[node, RETRY] = 0
     _append(tree, node, i, state, np.empty(0, dtype=np.int64), 0)
     counts[SAMPLES] = i + 1
     if nodes[node, SIZE] >= nodes[node, RETRY]:
@@ -198,10 +204,13 @@ def search(x, action, k_max, d_max, tree, out_idx, out_dist):
     n_found = 0
     best_sq = np.empty(k_max)
     limit = d_max * d_max * (1.0 + 1e-9)  # the squared bound until k_max are found
+    # pending subtrees, each with the query's offset from its cell along every coordinate
+    # and the squared distance bound that these give (Arya and Mount's incremental bound)
+    d = len(x)
     stack = np.empty(counts[DEPTH] + 2, dtype=np.int64)
     bound = np.empty(counts[DEPTH] + 2)
+    offset = np.zeros((counts[DEPTH] + 2, d))
     stack[0], bound[0], top = roots[action], 0.0, 1
-    d = len(x)
     while top > 0:
         top -= 1
         node = stack[top]
@@ -213,14 +222,21 @@ def search(x, action, k_max, d_max, tree, out_idx, out_dist):
             near, far = nodes[node, LEFT], nodes[node, RIGHT]
             if diff > 0.0:
                 near, far = far, near
-            parent = bound[top]
-            stack[top], bound[top] = far, max(parent, diff * diff)
-            stack[top + 1], bound[top + 1] = near, parent
+            offset[top + 1] = offset[top]  # the near cell: as its parent
+            stack[top + 1], bound[top + 1] = near, bound[top]
+            offset[top, dim] = abs(diff)  # the far cell lies beyond the split
+            total = 0.0
+            for c in range(d):
+                total += offset[top, c] * offset[top, c]
+            stack[top], bound[top] = far, total
             top += 2
             continue
+        # a leaf's samples run in index order, so of a leaf of identical states only the
+        # first k_max can be among the nearest: the rest tie with them and come later
+        budget = k_max if nodes[node, UNIFORM] else nodes[node, SIZE]
         block = node
-        while block >= 0:
-            for f in range(nodes[block, FILL]):
+        while block >= 0 and budget > 0:
+            for f in range(min(nodes[block, FILL], budget)):
                 sq = 0.0
                 for c in range(d):
                     t = leaf_points[block, f, c] - x[c]
@@ -243,6 +259,7 @@ def search(x, action, k_max, d_max, tree, out_idx, out_dist):
                 n_found = min(n_found + 1, k_max)
                 if n_found == k_max:
                     limit = best_sq[k_max - 1] * (1.0 + PRUNE_SLACK)
+            budget -= nodes[block, FILL]
             block = nodes[block, NEXT]
     return n_found
 

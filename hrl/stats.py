@@ -49,3 +49,23 @@ def curve(runs: pd.DataFrame, value: str = "steps", cumulative: bool = False) ->
     mean = wide.mean(axis=1)
     half = 1.96 * wide.std(axis=1, ddof=1) / np.sqrt(wide.shape[1])
     return pd.DataFrame({"mean": mean, "lo": mean - half, "hi": mean + half})
+
+
+def compare_runs(new: pd.DataFrame, old: pd.DataFrame) -> dict:
+    """How one experiment's runs moved between two versions of the code, seed by seed.
+
+    Both tables must hold the same seeds and runs. Returns the mean cumulative steps of each,
+    how many experiments (seeds) and what share of runs have identical steps, and the p-value
+    of the two-sided Welch test of equal mean cumulative steps.
+    """
+    keys = ["seed", "run"]
+    new, old = new.sort_values(keys), old.sort_values(keys)
+    if not new[keys].reset_index(drop=True).equals(old[keys].reset_index(drop=True)):
+        raise ValueError("the two tables must hold the same seeds and runs")
+    cum_new, cum_old = per_experiment(new).steps, per_experiment(old).steps
+    same_steps = new.steps.to_numpy() == old.steps.to_numpy()
+    same_seed = pd.Series(same_steps).groupby(new.seed.to_numpy()).all()
+    return {"steps_new": float(cum_new.mean()), "steps_old": float(cum_old.mean()),
+            "identical_seeds": int(same_seed.sum()), "seeds": len(same_seed),
+            "identical_runs": float(same_steps.mean()),
+            "p": welch(cum_new, cum_old, "two-sided")}

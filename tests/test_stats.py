@@ -1,8 +1,9 @@
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats as sps
 
-from hrl.stats import curve, mean_variance, per_experiment, welch
+from hrl.stats import compare_runs, curve, mean_variance, per_experiment, welch
 
 
 def test_welch_against_hand_formula():
@@ -33,3 +34,20 @@ def test_per_experiment_and_curve():
     # the band is 1.96 standard errors: sd of (100, 300) is 141.42, / sqrt(2) = 100
     assert (c["hi"] - c["mean"]).tolist() == pytest.approx([196.0, 19.6])
     assert curve(runs, cumulative=True)["mean"].tolist() == [200.0, 230.0]
+
+
+def test_compare_runs_counts_identical_seeds_and_tests_the_means():
+    rng = np.random.default_rng(0)
+    old = pd.DataFrame({"seed": np.repeat(np.arange(6), 3), "run": np.tile(np.arange(3), 6),
+                        "steps": rng.integers(10, 1000, 18), "seconds": 1.0})
+    new = old.copy()
+    new.loc[new.seed == 2, "steps"] += 5  # one seed moved in all three runs
+    new.loc[(new.seed == 4) & (new.run == 1), "steps"] -= 1
+    got = compare_runs(new.sample(frac=1, random_state=1), old)
+    assert got["identical_seeds"] == 4 and got["seeds"] == 6
+    assert got["identical_runs"] == (18 - 4) / 18
+    cn, co = new.groupby("seed").steps.sum(), old.groupby("seed").steps.sum()
+    assert got["steps_new"] == cn.mean() and got["steps_old"] == co.mean()
+    assert got["p"] == sps.ttest_ind(cn, co, equal_var=False).pvalue
+    with pytest.raises(ValueError, match="same seeds"):
+        compare_runs(new[new.seed < 5], old)
