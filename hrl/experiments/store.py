@@ -33,7 +33,8 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 #: The 2D caches made by the numpy implementation before the compiled core (commit 8c4725e),
 #: kept so that the chapters can show that the compiled core did not move the results.
 PREVIOUS_CORE_DIR = DATA_DIR / "previous-core"
-PACKAGES = ("numpy", "scipy", "pandas", "dm-env", "joblib", "mujoco", "dm-control")
+PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "joblib", "mujoco",
+            "dm-control")
 RUN_COLUMNS = ("seed", "run", "steps", "seconds", "cpu_seconds", "reached_goal", "samples")
 #: The columns that measure time: they differ between reruns; everything else must not.
 TIME_COLUMNS = ("seconds", "cpu_seconds")
