@@ -28,6 +28,7 @@ from hrl import kernels
 
 METHODS = ("wa", "lwr")
 HULLS = ("intercept", "origin", "none")
+LWR_FITS = ("minnorm", "lstsq", "ridge")
 
 #: Eigenvalues of a Gram or scatter matrix at or below this fraction of the largest are taken as
 #: zero, which makes the inverses of eq. 2.15 and of the LWR normal equations pseudo-inverses for
@@ -65,6 +66,14 @@ class HedgerParams:
     hull: str = "intercept"
     """Hidden-extrapolation test: ``"intercept"`` (the ledger's reading), ``"origin"`` (eq. 2.20 as
     printed, without an intercept column) or ``"none"`` (no test)."""
+    lwr_fit: str = "minnorm"
+    """How LWR solves rank-deficient neighbourhoods: ``"minnorm"`` (the ledger's reading: a free
+    intercept and minimum-norm slopes in query-centred coordinates), ``"lstsq"`` (the joint
+    minimum-norm solution over slopes and intercept in field coordinates, as
+    ``numpy.linalg.lstsq`` gives it on [K 1]) or ``"ridge"`` (a ridge ``lwr_ridge`` on the
+    slopes). Not stated in the thesis; the last two are ablations."""
+    lwr_ridge: float = 1e-3
+    """The ridge λ of ``lwr_fit="ridge"``, added to the weighted scatter matrix (weight · m²)."""
 
     def __post_init__(self):
         if not 0.0 <= self.alpha <= 1.0:
@@ -83,6 +92,10 @@ class HedgerParams:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
         if self.hull not in HULLS:
             raise ValueError(f"hull must be one of {HULLS}, got {self.hull!r}")
+        if self.lwr_fit not in LWR_FITS:
+            raise ValueError(f"lwr_fit must be one of {LWR_FITS}, got {self.lwr_fit!r}")
+        if not self.lwr_ridge >= 0:
+            raise ValueError(f"lwr_ridge must be >= 0, got {self.lwr_ridge}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -154,7 +167,7 @@ def weighted_average(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
 
 
 def local_regression(neighbours: np.ndarray, values: np.ndarray, weights: np.ndarray,
-                     query: np.ndarray) -> np.ndarray:
+                     query: np.ndarray, fit: str = "minnorm", ridge: float = 0.0) -> np.ndarray:
     """Locally weighted linear regression with an intercept, evaluated at each query.
 
     Weighted least squares: minimise Σ w_i (β₀ + βᵀ(K_i − x) − q_i)², i.e. rows scaled by √w_i,
@@ -177,23 +190,42 @@ def local_regression(neighbours: np.ndarray, values: np.ndarray, weights: np.nda
         values: (m, k) their Q-values.
         weights: (m, k) kernel weights.
         query: (m, d) the query states.
+        fit: ``"minnorm"`` (above), ``"lstsq"`` (``numpy.linalg.lstsq`` on the field-coordinate
+            design [K 1] scaled by √w: the minimum norm over slopes and intercept together) or
+            ``"ridge"`` (slopes (S + ridge · I)⁻¹ Σ w_i (c_i − c̄)(q_i − q̄)).
+        ridge: the ridge of ``fit="ridge"``.
 
     Returns:
         (m,) predictions.
     """
+    if fit == "lstsq":
+        return np.array([_lstsq_fit(k, q, w, x)
+                         for k, q, w, x in zip(neighbours, values, weights, query, strict=True)])
     c = neighbours - query[:, None]
     share = weights / weights.sum(axis=1)[:, None]
     c_mean = (share[:, None] @ c)[:, 0]
     q_mean = (share * values).sum(axis=1)
     dc = c - c_mean[:, None]
     wdc = np.swapaxes(dc * weights[..., None], 1, 2)
-    eigval, eigvec = np.linalg.eigh(wdc @ dc)
+    scatter = wdc @ dc
+    if fit == "ridge":
+        scatter = scatter + ridge * np.eye(c.shape[-1])
+    eigval, eigvec = np.linalg.eigh(scatter)
     design = (weights * (1.0 + np.square(c).sum(axis=-1))).sum(axis=1)
     keep = eigval > RANK_RTOL * np.maximum(eigval[..., -1], design)[:, None]
     inv = np.where(keep, 1.0 / np.where(keep, eigval, 1.0), 0.0)
     rhs = np.swapaxes(eigvec, -1, -2) @ (wdc @ (values - q_mean[:, None])[..., None])
     beta = eigvec @ (inv[..., None] * rhs)
     return q_mean - (beta[..., 0] * c_mean).sum(axis=1)
+
+
+def _lstsq_fit(neighbours, values, weights, x) -> float:
+    """``lwr_fit="lstsq"`` for one neighbourhood (padded rows have weight 0 and drop out)."""
+    sw = np.sqrt(weights)
+    design = np.column_stack([neighbours, np.ones(len(neighbours))]) * sw[:, None]
+    rcond = np.finfo(float).eps * max(design.shape)
+    beta = np.linalg.lstsq(design, values * sw, rcond=rcond)[0]
+    return float(np.append(x, 1.0) @ beta)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -244,6 +276,7 @@ class QFunction:
         cfg[kernels.D_MAX], cfg[kernels.H], cfg[kernels.Q_DEFAULT] = p.d_max, p.h, p.q_default
         cfg[kernels.METHOD], cfg[kernels.HULL] = METHODS.index(p.method), HULLS.index(p.hull)
         cfg[kernels.RANK_RTOL], cfg[kernels.HULL_RTOL] = RANK_RTOL, HULL_RTOL
+        cfg[kernels.LWR_FIT], cfg[kernels.LWR_RIDGE] = LWR_FITS.index(p.lwr_fit), p.lwr_ridge
         self._cfg = cfg
         # the samples, numbered in the order they are stored
         self._points = np.zeros((1024, state_dim))
@@ -403,7 +436,8 @@ class QFunction:
             wi = gaussian_weights(d, p.h)
             vals = self._q[found]
             q[i] = (weighted_average(vals, wi) if p.method == "wa"
-                    else local_regression(pts, vals[None], wi[None], x[None])[0])
+                    else local_regression(pts, vals[None], wi[None], x[None], p.lwr_fit,
+                                          p.lwr_ridge)[0])
             known[i] = True
             idx[i, : len(found)], w[i, : len(found)] = found, wi
         return Prediction(q=q, known=known, neighbours=idx, weights=w)

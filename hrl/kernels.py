@@ -50,11 +50,13 @@ N_NODE_FIELDS = 9
 #: Fields of ``counts``.
 SAMPLES, NODES, DEPTH = range(3)
 #: Fields of the parameter vector ``cfg``.
-ALPHA, K_MIN, K_MAX, D_MAX, H, Q_DEFAULT, METHOD, HULL, RANK_RTOL, HULL_RTOL = range(10)
-N_CFG = 10
+(ALPHA, K_MIN, K_MAX, D_MAX, H, Q_DEFAULT, METHOD, HULL, RANK_RTOL, HULL_RTOL, LWR_FIT,
+ LWR_RIDGE) = range(12)
+N_CFG = 12
 #: Codes of ``cfg[METHOD]`` and ``cfg[HULL]`` (the order of hedger.METHODS and hedger.HULLS).
 WA, LWR = 0, 1
 INTERCEPT, ORIGIN, NO_HULL = 0, 1, 2
+MINNORM, LSTSQ, RIDGE = 0, 1, 2  # the order of hedger.LWR_FITS
 #: A subtree is skipped when its squared distance bound exceeds the k-th squared distance by
 #: more than this relative margin: two squared distances closer than that may round to one
 #: distance, and then the lower index must win.
@@ -440,14 +442,36 @@ def weighted_average(values, weights):
 
 
 @njit(cache=True)
-def local_regression(rows, values, weights, x, rank_rtol):
+def _lstsq_fit(rows, values, weights, x):
+    """``fit=LSTSQ``: the minimum-norm least-squares fit on [K 1] scaled by √w, at x."""
+    n, d = rows.shape
+    design = np.ones((n, d + 1))
+    target = np.empty(n)
+    for i in range(n):
+        sw = np.sqrt(weights[i])
+        for a in range(d):
+            design[i, a] = rows[i, a] * sw
+        design[i, d] = sw
+        target[i] = values[i] * sw
+    beta = np.linalg.lstsq(design, target, rcond=np.finfo(np.float64).eps * max(n, d + 1))[0]
+    pred = beta[d]
+    for a in range(d):
+        pred += x[a] * beta[a]
+    return pred
+
+
+@njit(cache=True)
+def local_regression(rows, values, weights, x, rank_rtol, fit=MINNORM, ridge=0.0):
     """LWR at ``x``: weighted least squares with a free intercept and minimum-norm slopes.
 
     With c_i = K_i − x, weighted means c̄ and q̄, S = Σ w_i (c_i − c̄)(c_i − c̄)ᵀ and
     β = S⁺ Σ w_i (c_i − c̄)(q_i − q̄), the prediction is q̄ − βᵀc̄ = q̄ − c̄ᵀS⁺r. S's
     eigenvalues at or below ``rank_rtol · Σ w_i (1 + |c_i|²)`` (the trace of the whole design's
-    Gram matrix) count as zero.
+    Gram matrix) count as zero. ``fit=LSTSQ`` and ``fit=RIDGE`` (S + ridge · I in place of S) are
+    the ablations of :data:`hrl.hedger.LWR_FITS`.
     """
+    if fit == LSTSQ:
+        return _lstsq_fit(rows, values, weights, x)
     n, d = rows.shape
     total, design = 0.0, 0.0
     for i in range(n):
@@ -477,6 +501,8 @@ def local_regression(rows, values, weights, x, rank_rtol):
     for a in range(d):
         for b in range(a):
             scatter[a, b] = scatter[b, a]
+        if fit == RIDGE:
+            scatter[a, a] += ridge
     low, y, z = np.zeros((d, d)), np.zeros(d), np.zeros(d)
     if _well_conditioned_factor(scatter, rank_rtol, design, low, np.zeros(d), y):
         # c̄ᵀS⁻¹r = (L⁻¹c̄)·(L⁻¹r)
@@ -519,7 +545,8 @@ def predict(x, action, cfg, points, values, tree, out_idx, out_w):
     out_w[n:] = 0.0
     if int(cfg[METHOD]) == WA:
         return weighted_average(vals, out_w[:n]), True
-    return local_regression(rows, vals, out_w[:n], x, cfg[RANK_RTOL]), True
+    return local_regression(rows, vals, out_w[:n], x, cfg[RANK_RTOL], int(cfg[LWR_FIT]),
+                            cfg[LWR_RIDGE]), True
 
 
 @njit(cache=True)

@@ -132,14 +132,38 @@ def test_hull_equals_reference(dim, intercept):
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3, 4])
-def test_local_regression_equals_reference(dim):
+@pytest.mark.parametrize("fit", H.LWR_FITS)
+def test_local_regression_equals_reference(dim, fit):
     rng = np.random.default_rng(dim)
+    code = H.LWR_FITS.index(fit)
     for rows, x in neighbourhoods(rng, dim):
         values = rng.uniform(0, 1000, len(rows))
         w = H.gaussian_weights(np.sqrt(((rows - x) ** 2).sum(1)), 10.0) + 1e-3
-        ref = H.local_regression(rows[None], values[None], w[None], x[None])[0]
-        got = K.local_regression(rows, values, w, x, H.RANK_RTOL)
-        assert got == pytest.approx(ref, rel=1e-12, abs=1e-9), (rows, x)
+        ref = H.local_regression(rows[None], values[None], w[None], x[None], fit, 0.01)[0]
+        got = K.local_regression(rows, values, w, x, H.RANK_RTOL, code, 0.01)
+        # lstsq works in field coordinates, where a fit far from the origin loses digits
+        assert got == pytest.approx(ref, rel=1e-12 if fit != "lstsq" else 1e-9, abs=1e-9), (
+            rows, x)
+
+
+def test_lwr_fits_by_hand():
+    # query at 0, neighbours at 1 and 3 with values 1 and 3 (q = c), weights 1: c̄ = q̄ = 2,
+    # S = 2, r = 2, so β = 2 / (2 + λ) and the prediction is 2 − 2β: 0 exactly (the line through
+    # both) without a ridge, 1 with λ = 2; lstsq fits the same line: 0.
+    rows, values, w, x = np.array([[1.0], [3.0]]), np.array([1.0, 3.0]), np.ones(2), np.zeros(1)
+    for fit, ridge, want in (("minnorm", 0.0, 0.0), ("ridge", 2.0, 1.0), ("lstsq", 0.0, 0.0)):
+        got = K.local_regression(rows, values, w, x, H.RANK_RTOL, H.LWR_FITS.index(fit), ridge)
+        assert got == pytest.approx(want, abs=1e-12), fit
+        ref = H.local_regression(rows[None], values[None], w[None], x[None], fit, ridge)[0]
+        assert ref == pytest.approx(want, abs=1e-12), fit
+    # identical states: lstsq's joint minimum norm is not the weighted mean (it spreads the fit
+    # over slope and intercept in field coordinates), the other two are
+    rows = np.full((3, 1), 10.0)
+    values, w = np.array([2.0, 2.0, 2.0]), np.ones(3)
+    lstsq = K.local_regression(rows, values, w, np.array([20.0]), H.RANK_RTOL, H.LWR_FITS.index(
+        "lstsq"), 0.0)
+    # min |β|² with 10 β₁ + β₀ = 2: β = (2/101)(10, 1), so at x = 20 the fit is 2 · 201 / 101
+    assert lstsq == pytest.approx(2.0 * 201.0 / 101.0, rel=1e-12)
 
 
 def test_local_regression_of_identical_states_is_their_weighted_mean():
@@ -171,12 +195,14 @@ def test_symmetric_eig_equals_lapack(p):
 
 
 @pytest.mark.parametrize("dim", [2, 4])
-@pytest.mark.parametrize("method", ["wa", "lwr"])
+@pytest.mark.parametrize("method", ["wa", "lwr", "lwr-lstsq", "lwr-ridge"])
 @pytest.mark.parametrize("hull", ["intercept", "origin", "none"])
 @pytest.mark.parametrize("kind", ["continuous", "offset-lattices"])
 def test_predict_equals_reference(dim, method, hull, kind):
     rng = np.random.default_rng(seed_of(dim, method, hull, kind))
-    fast, ref = pair(4, dim, method=method, hull=hull, d_max=30.0 if dim == 2 else 12.0)
+    method, _, fit = method.partition("-")
+    fast, ref = pair(4, dim, method=method, hull=hull, d_max=30.0 if dim == 2 else 12.0,
+                     lwr_fit=fit or "minnorm")
     states = random_states(rng, 1500, dim, kind)
     for s in states:
         a, v = int(rng.integers(4)), float(rng.uniform(0, 1000))
@@ -190,7 +216,7 @@ def test_predict_equals_reference(dim, method, hull, kind):
     assert got.known.sum() > 20
     np.testing.assert_array_equal(got.neighbours, want.neighbours)
     np.testing.assert_allclose(got.weights, want.weights, rtol=1e-12, atol=0)
-    rtol = np.full(len(queries), 1e-12)
+    rtol = np.full(len(queries), 1e-12 if fit != "lstsq" else 1e-9)
     if (method, hull) == ("lwr", "none"):
         # without the hull test LWR also extrapolates far beyond its neighbours (-2.5e6 from
         # values in [0, 1000)), where rounding is amplified by the distance (to ~1e-8)

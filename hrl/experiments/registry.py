@@ -61,8 +61,8 @@ def _flat(method: str) -> Experiment:
     )
 
 
-def _ablation(name: str, what: str, **changes) -> Experiment:
-    base = _flat("wa")
+def _ablation(name: str, what: str, base: str = "wa", **changes) -> Experiment:
+    base = _flat(base)
     hedger = {k: v for k, v in changes.items() if k in HedgerParams.__dataclass_fields__}
     agent = {k: v for k, v in changes.items() if k in AgentParams.__dataclass_fields__}
     unknown = set(changes) - set(hedger) - set(agent)
@@ -87,6 +87,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                   replay="episode_end"),
         _ablation("replay-online", "training on every step as well as the replay on reward",
                   replay="online"),
+        _ablation("fit-lstsq", "LWR's rank-deficient fits by the joint minimum norm over slopes "
+                  "and intercept in field coordinates (numpy.linalg.lstsq on [K 1])",
+                  base="lwr", lwr_fit="lstsq"),
+        _ablation("fit-ridge", "LWR's fits with a ridge of 1e-3 on the slopes",
+                  base="lwr", lwr_fit="ridge"),
         _ablation("online-optimistic",
                   "online training with unknown values at the goal reward, 1000 (the "
                   "optimistic initial value of §2.2.3; beyond DESIGN.md)",
