@@ -1,8 +1,8 @@
 # Jupyter Book 1 configuration for the hrl replication book.
 # Build from the repository root, warnings as errors:
 #   jupyter-book build --all -W .
-# The build must work offline: no launch buttons, no repository links, no external resources
-# beyond the MathJax script that the HTML references.
+# The build must work offline: no launch buttons, no repository links, no external resources.
+# MathJax is served from the build itself (sphinx-mathjax-offline).
 
 title: "hrl: Practical Hierarchical RL in Continuous Domains, replicated"
 author: The hrl replication
@@ -75,6 +75,9 @@ latex:
     targetname: hrl.tex
 
 sphinx:
+  # MathJax 3 (tex-chtml, with its fonts) copied into _build/html/_static/mathjax.
+  extra_extensions:
+    - sphinx-mathjax-offline
   config:
     bibtex_reference_style: label
     bibtex_default_style: alpha
