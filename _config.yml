@@ -2,7 +2,8 @@
 # Build from the repository root, warnings as errors:
 #   jupyter-book build --all -W .
 # The build must work offline: no launch buttons, no repository links, no external resources.
-# MathJax is served from the build itself (sphinx-mathjax-offline).
+# MathJax is served from the build itself (sphinx-mathjax-offline), and _ext/offline_html.py
+# switches off the unused thebe scripts that Jupyter Book always loads.
 
 title: "hrl: Practical Hierarchical RL in Continuous Domains, replicated"
 author: The hrl replication
@@ -25,6 +26,7 @@ exclude_patterns:
   - "**/.pytest_cache"
   - constraints.txt
   - README.md
+  - _ext
 
 # Every chapter is a MyST text notebook that loads cached results from data/ and plots them.
 # Execute them all on every build; a cell that raises fails the build.
@@ -64,6 +66,8 @@ html:
   use_issues_button: false
   use_edit_page_button: false
   use_multitoc_numbering: true
+  # Declared, so that browsers do not ask for a /favicon.ico that is not there.
+  favicon: _ext/favicon.svg
   home_page_in_navbar: true
   extra_footer: ""
   comments:
@@ -78,6 +82,8 @@ sphinx:
   # MathJax 3 (tex-chtml, with its fonts) copied into _build/html/_static/mathjax.
   extra_extensions:
     - sphinx-mathjax-offline
+  local_extensions:
+    offline_html: _ext
   config:
     bibtex_reference_style: label
     bibtex_default_style: alpha
@@ -92,3 +98,7 @@ sphinx:
     nb_render_markdown_format: myst
     numfig_secnum_depth: 1
     html_show_copyright: false
+    # The theme's colour mode follows the reader's system; left empty, the theme's script
+    # reports "invalid theme mode" in the console.
+    html_context:
+      default_mode: auto
