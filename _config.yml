@@ -4,6 +4,8 @@
 # The build must work offline: no launch buttons, no repository links, no external resources.
 # MathJax is served from the build itself (sphinx-mathjax-offline), and _ext/offline_html.py
 # switches off the unused thebe scripts that Jupyter Book always loads.
+# tests/test_book_html.py opens every built page in headless Chromium and fails on any console
+# error, failed request, broken image or link, or TeX left unrendered.
 
 title: "hrl: Practical Hierarchical RL in Continuous Domains, replicated"
 author: The hrl replication

@@ -1,0 +1,246 @@
+"""The built book in a real browser: every page of _build/html in headless Chromium.
+
+Run after `jupyter-book build --all -W .` (.ci/run does). Skipped when the book has not been
+built or Chromium is missing, so that a plain `pytest -q` passes before the build; with
+HRL_BOOK_HTML_REQUIRED=1 in the environment (as .ci/run sets it) those are failures instead.
+
+Each page is opened in a fresh browser context (empty local storage), served from 127.0.0.1, and
+the test fails on: a console error, an uncaught page error, a failed request or an HTTP error
+status, a request to anything but the local server, a broken image, a link to a missing local
+page or #anchor, a MathJax error, or TeX left in the visible text. A full-page screenshot of each
+page goes to _build/screenshots/.
+"""
+
+from __future__ import annotations
+
+import functools
+import http.server
+import os
+import re
+import shutil
+import threading
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urldefrag, urlsplit
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HTML = ROOT / "_build" / "html"
+SCREENSHOTS = ROOT / "_build" / "screenshots"
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+# Folders of the build that hold assets and page sources, not pages.
+NOT_PAGES = {"_static", "_sources", "_images", "_downloads", ".doctrees", "jupyter_execute"}
+# TeX that MathJax should have typeset: the opening delimiters and environments.
+RAW_TEX = re.compile(r"\\\(|\\\[|\$\$|\\begin\{")
+# At most this many raw-TeX excerpts are listed per page.
+MAX_EXCERPTS = 5
+
+REQUIRED = os.environ.get("HRL_BOOK_HTML_REQUIRED") == "1"
+
+
+def _cannot_run(reason: str) -> None:
+    if REQUIRED:
+        raise RuntimeError(f"HRL_BOOK_HTML_REQUIRED=1 but {reason}")
+    pytest.skip(reason, allow_module_level=True)
+
+
+if not HTML.is_dir():
+    _cannot_run(
+        "the book is not built (_build/html is missing): run `jupyter-book build --all -W .`"
+    )
+if not CHROMIUM.exists() and shutil.which("chromium") is None:
+    _cannot_run("chromium is missing: `apt-get install -y chromium` (Debian's package)")
+try:
+    from playwright import sync_api
+except ImportError:
+    _cannot_run("playwright is missing: install the `test` extra")
+
+
+def _pages() -> list[str]:
+    pages = []
+    for path in sorted(HTML.rglob("*.html")):
+        rel = path.relative_to(HTML)
+        if not NOT_PAGES.intersection(rel.parts[:-1]):
+            pages.append(rel.as_posix())
+    return pages
+
+
+PAGES = _pages()
+
+
+class _Anchors(HTMLParser):
+    """The ids and names that a page's #fragments can point at."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.anchors: set[str] = set()
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        for key, value in attrs:
+            if value and (key == "id" or (key == "name" and tag == "a")):
+                self.anchors.add(value)
+
+
+@functools.cache
+def _anchors(rel: str) -> frozenset[str]:
+    parser = _Anchors()
+    parser.feed((HTML / rel).read_text(encoding="utf-8"))
+    return frozenset(parser.anchors)
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, format, *args):
+        pass
+
+
+class _Server(http.server.ThreadingHTTPServer):
+    daemon_threads = True
+
+    def handle_error(self, request, client_address):
+        pass  # a browser that drops a connection is not our concern
+
+
+@pytest.fixture(scope="module")
+def base_url():
+    handler = functools.partial(_QuietHandler, directory=str(HTML))
+    server = _Server(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{server.server_address[1]}/"
+    server.shutdown()
+    server.server_close()
+    thread.join(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    executable = CHROMIUM if CHROMIUM.exists() else Path(shutil.which("chromium"))
+    with sync_api.sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=str(executable), args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+# Runs in the page once it has loaded: waits for images and MathJax, then reports.
+_INSPECT = """
+async () => {
+  const images = Array.from(document.images);
+  for (const img of images) { img.loading = "eager"; }
+  await Promise.all(images.map((img) => img.complete ? null :
+    new Promise((done) => { img.addEventListener("load", done); img.addEventListener("error", done);
+                            setTimeout(done, 10000); })));
+  if (window.MathJax && MathJax.startup && MathJax.startup.promise) {
+    await MathJax.startup.promise;
+  }
+  const brokenImages = images.filter((img) => !img.complete || img.naturalWidth === 0)
+    .map((img) => img.currentSrc || img.src || img.outerHTML.slice(0, 200));
+  const links = Array.from(document.querySelectorAll("a[href]")).map((a) => a.href);
+  const texts = [];
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+    const parent = node.parentElement;
+    if (!parent || parent.closest("pre, code, script, style, noscript, mjx-container, textarea")) {
+      continue;
+    }
+    if (parent.checkVisibility && !parent.checkVisibility()) { continue; }
+    texts.push(node.textContent);
+  }
+  const mathErrors = Array.from(document.querySelectorAll("mjx-merror, .mjx-merror"))
+    .map((el) => el.textContent);
+  return {brokenImages, links, text: texts.join(" "), mathErrors,
+          typeset: document.querySelectorAll("mjx-container").length};
+}
+"""
+
+
+def _local_target(url: str, base_url: str) -> tuple[str, str] | None:
+    """The built file and fragment that a local link points at, or None for other links."""
+    if not url.startswith(base_url):
+        return None
+    address, fragment = urldefrag(url)
+    path = unquote(urlsplit(address).path).lstrip("/")
+    if path == "" or path.endswith("/"):
+        path += "index.html"
+    return path, unquote(fragment)
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_page(page, base_url, browser):
+    problems: list[str] = []
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    tab = context.new_page()
+
+    def on_console(message):
+        if message.type == "error":
+            problems.append(f"console error: {message.text} ({message.location.get('url')})")
+
+    def on_request(request):
+        url = request.url
+        if not url.startswith((base_url, "data:", "blob:", "about:")):
+            problems.append(f"request outside the build: {url}")
+
+    def on_response(response):
+        if response.status >= 400:
+            problems.append(f"HTTP {response.status}: {response.url}")
+
+    tab.on("console", on_console)
+    tab.on("pageerror", lambda error: problems.append(f"page error: {error}"))
+    tab.on("request", on_request)
+    tab.on("requestfailed", lambda r: problems.append(f"failed request: {r.url} ({r.failure})"))
+    tab.on("response", on_response)
+    try:
+        tab.goto(base_url + page, wait_until="load", timeout=60_000)
+        tab.wait_for_load_state("networkidle", timeout=60_000)
+        report = tab.evaluate(_INSPECT)
+        tab.wait_for_load_state("networkidle", timeout=60_000)  # fonts MathJax asked for
+        shot = SCREENSHOTS / (page.removesuffix(".html").replace("/", "__") + ".png")
+        shot.parent.mkdir(parents=True, exist_ok=True)
+        tab.screenshot(path=str(shot), full_page=True)
+    finally:
+        context.close()
+
+    problems += [f"broken image: {src}" for src in report["brokenImages"]]
+    problems += [f"MathJax error: {text}" for text in report["mathErrors"]]
+    if 'class="math' in (HTML / page).read_text(encoding="utf-8") and not report["typeset"]:
+        problems.append("the page has math but MathJax typeset none of it")
+    text = " ".join(report["text"].split())
+    raw = list(RAW_TEX.finditer(text))
+    for match in raw[:MAX_EXCERPTS]:
+        excerpt = text[max(match.start() - 30, 0) : match.end() + 50]
+        problems.append(f"raw TeX in the text: ...{excerpt}...")
+    if len(raw) > MAX_EXCERPTS:
+        problems.append(f"... and {len(raw) - MAX_EXCERPTS} more pieces of raw TeX")
+    for url in sorted(set(report["links"])):
+        target = _local_target(url, base_url)
+        if target is None:
+            continue
+        path, fragment = target
+        if not (HTML / path).is_file():
+            problems.append(f"link to a missing page: {url}")
+        elif fragment and path.endswith(".html") and fragment not in _anchors(path):
+            problems.append(f"link to a missing anchor: {url}")
+    assert not problems, f"{page}:\n  " + "\n  ".join(problems)
+
+
+def test_the_book_has_pages():
+    assert "book/intro.html" in PAGES, PAGES
+
+
+def test_math_is_served_from_the_build():
+    ledger = (HTML / "book" / "deviations.html").read_text(encoding="utf-8")
+    scripts = re.findall(r'<script[^>]*\bsrc="([^"]*mathjax[^"]*)"', ledger, flags=re.I)
+    assert scripts, "the ledger loads no MathJax"
+    for src in scripts:
+        assert "://" not in src, f"MathJax from outside the build: {src}"
+        assert (HTML / "book" / src.split("?")[0]).resolve().is_file(), src
