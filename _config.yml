@@ -29,6 +29,8 @@ exclude_patterns:
   - constraints.txt
   - README.md
   - _ext
+  # Notebooks that jupytext writes beside a chapter when it is rerun on its own (README).
+  - "book/*.ipynb"
 
 # Every chapter is a MyST text notebook that loads cached results from data/ and plots them.
 # Execute them all on every build; a cell that raises fails the build.
