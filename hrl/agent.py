@@ -27,7 +27,7 @@ class AgentParams:
     epsilon: float = 0.1
     """Exploration rate ε (Table 2.1)."""
     replay: str = "reward"
-    """When the experience stack is replayed: ``"reward"`` (on a non-zero reward, DESIGN.md),
+    """When the experience stack is replayed: ``"reward"`` (on a non-zero reward, the ledger's),
     ``"episode_end"`` (also at the end of every run) or ``"online"`` (train on every step as it
     happens, and replay the stack on a reward)."""
 
@@ -125,9 +125,9 @@ class RunResult(NamedTuple):
 def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
     """Runs one run of ``env`` with ``agent`` learning as its parameters say.
 
-    ``seconds`` is the wall-clock time of the whole run, environment and learning together
-    (DESIGN.md); ``cpu_seconds`` is the process's CPU time over the same span, which a loaded
-    machine does not inflate.
+    ``seconds`` is the wall-clock time of the whole run, environment and learning together (the
+    ledger's 'Run time'); ``cpu_seconds`` is the process's CPU time over the same span, which a
+    loaded machine does not inflate.
     """
     start, cpu_start = time.perf_counter(), time.process_time()
     gamma = agent.q.params.gamma

@@ -13,7 +13,7 @@ behaviour have exact answers:
 * :func:`random_walk_stats`: the length of a uniform random walk from a uniform start to the
   goal, capped at the run limit and uncapped. Nothing is learned before the first reward
   (§2.5 says the agent does not learn during a run), so this is the expected length of run 0,
-  which §2.5 reports as under 200 steps (DESIGN.md, 'Known discrepancies').
+  which §2.5 reports as under 200 steps (the ledger's known discrepancy 1, 'Run 0').
 * :func:`epsilon_greedy_floor`: the expected steps to goal of the best policy when each action
   is replaced by a uniformly random one with probability epsilon (Table 2.1 uses 0.1): no
   epsilon-greedy learner can do better on average, so the learning curves can at best approach

@@ -45,7 +45,7 @@ def checkpoints(n_total):
 
 
 def pinv_hull(nb, x, intercept):
-    """DESIGN's hull test, directly: x̃ᵀ(K̃ᵀK̃)⁺x̃ <= max diag(K̃(K̃ᵀK̃)⁺K̃ᵀ)."""
+    """The ledger's hull test (eq. dev-hull), directly: x̃ᵀ(K̃ᵀK̃)⁺x̃ <= max diag(K̃(K̃ᵀK̃)⁺K̃ᵀ)."""
     nb, x = np.asarray(nb, float), np.asarray(x, float)
     if intercept:
         nb = np.c_[nb, np.ones(len(nb))]

@@ -25,7 +25,7 @@ Box = tuple[float, float, float, float]  # (x_min, x_max, y_min, y_max), closed
 
 @dataclasses.dataclass(frozen=True)
 class TwoRoomConfig:
-    """Geometry and reward of the 2D world (DESIGN.md, '2D world')."""
+    """Geometry and reward of the 2D world (the ledger's 'The 2D world')."""
 
     width: float = 105.0
     """Field extent along x in metres (Fig. 2.1)."""

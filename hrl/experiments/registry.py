@@ -1,8 +1,8 @@
 """Named experiments: one frozen configuration per thesis experiment, and its labelled ablations.
 
 Every experiment is a plain value: the world, HEDGER's parameters, the learning loop's and how
-many runs and seeds. Experiment i of a condition uses seed i (DESIGN.md), from which the world's
-and the agent's generators are spawned.
+many runs and seeds. Experiment i of a condition uses seed i (the ledger's 'Experiments and
+seeds'), from which the world's and the agent's generators are spawned.
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                   base="lwr", lwr_fit="ridge"),
         _ablation("online-optimistic",
                   "online training with unknown values at the goal reward, 1000 (the "
-                  "optimistic initial value of §2.2.3; beyond DESIGN.md)",
+                  "optimistic initial value of §2.2.3; beyond the ledger's readings)",
                   replay="online", q_default=1000.0),
     )
 }

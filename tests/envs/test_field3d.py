@@ -38,7 +38,7 @@ def test_model_has_table_1_1_joints_with_their_ranges(model_and_data):
 
 
 def test_model_ranges_match_thesis_table():
-    # The spec's ranges and the thesis's printed Table 1.1 coincide (see walker.JOINT_TABLE).
+    # The server's ranges and the thesis's printed Table 1.1 coincide (see walker.JOINT_TABLE).
     assert walker.JOINT_RANGES_DEG == walker.THESIS_TABLE_RANGES_DEG
 
 

@@ -25,7 +25,7 @@ GOAL_STRIPS = 24
 
 @dataclasses.dataclass(frozen=True)
 class FieldConfig:
-    """Geometry of the field (§2.3.2, DESIGN.md '3D field task')."""
+    """Geometry of the field (§2.3.2; the ledger's 'Field and start')."""
 
     size: float = 5.0
     """Side of the square field (m)."""

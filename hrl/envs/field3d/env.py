@@ -38,7 +38,7 @@ class HumanoidFieldConfig:
     fall_tilt_deg: float = sim.FALL_TILT_DEG
     """Torso tilt from vertical (deg) that counts as a fall."""
     standup_motions: str = "adapted"
-    """Stand-up motions: 'adapted' (ours, see standup.py) or 'spec' (the spec's keyframes)."""
+    """Stand-up motions: 'adapted' (ours, see standup.py) or 'spec' (the published keyframes)."""
 
     def __post_init__(self):
         gait.gait_parameters(self.variant)

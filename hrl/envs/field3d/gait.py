@@ -3,7 +3,7 @@
 Each joint's desired angle is a sum of sinusoids (eq. 1.1),
 ``α_d(t) = Σ_j A_j sin(2π t / T_j + φ_j) + C_j``. An in-place stepping pattern (Table 1.2) is
 overlaid with a directional pattern (Table 1.3); the right leg uses the same parameters with a
-phase offset of π. The leg joints are numbered 1–6 within a leg as in ``specs/nao-body.md``:
+phase offset of π. The leg joints are numbered 1–6 within a leg as in Table 1.1 (LEG1–LEG6):
 1 hip yaw-pitch, 2 hip pitch, 3 hip roll, 4 knee, 5 ankle pitch, 6 ankle roll. Joints the tables
 do not mention hold a fixed pose (:data:`REST_POSE_DEG`; arms hanging down at −90°, as in the
 thesis's Fig. 1.2 percept).

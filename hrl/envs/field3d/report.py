@@ -491,7 +491,8 @@ def standup_search(args: argparse.Namespace) -> None:
                 best, best_score = p, score
                 print(f"{name} {k}: face down {frac:.2f}, -fz {cont:.3f}", flush=True)
     atomic_write_text(DATA_DIR / "standup_search_chosen.json", json.dumps(best, indent=2) + "\n")
-    # The front motion: the spec's keyframes with the tuck's ankle pitch and hip yaw-pitch varied.
+    # The front motion: the published keyframes with the tuck's ankle pitch and hip yaw-pitch
+    # varied.
     path = DATA_DIR / "standup_front_grid.csv"
     grid_rows = []
     stance = gait_lib.stance_deg(w.gait_params)
@@ -537,7 +538,7 @@ WALL_TRIALS = 12
 WALL_OPTIONS = 4
 #: Stand-up trials per lying side (dropped on the back, on the front).
 STANDUP_TRIALS = 25
-#: Stand-up trials per lying side with the spec's keyframes, for comparison.
+#: Stand-up trials per lying side with the published keyframes (motion set 'spec'), for comparison.
 SPEC_STANDUP_TRIALS = 10
 #: Forward options timed by the speed test.
 SPEED_OPTIONS = 200
@@ -780,8 +781,8 @@ def gait_report(args: argparse.Namespace) -> None:
 
 
 # ----------------------------------------------------------------------------------- time step
-#: Physics steps compared by ``timestep-check`` (s): the spec's 5 ms, the field task's 1/150 s,
-#: 8 ms and 10 ms.
+#: Physics steps compared by ``timestep-check`` (s): the literal body's 5 ms, the field task's
+#: 1/150 s, 8 ms and 10 ms.
 CHECK_TIMESTEPS = (0.005, 1 / 150, 0.008, 0.01)
 #: Seeds of the random chains of the time-step check (the stage-4 form, 6 × 50 options).
 CHECK_SEED = 500

@@ -1,16 +1,16 @@
 """Physically simulated stand-up motions from the back and from the front.
 
-The starting point is the keyframes of ``specs/nao-body.md`` (the team's own motions from its
-later public library): joint angles in degrees at times in seconds, linearly interpolated, the same
-on both sides, every other joint at its rest angle (0, shoulder pitch −90°). In our model they
-fail (the gait report measures them, ``spec_standup_*``): from the front the legs tuck with the
-ankles at 0°, so the robot kneels on its toes and tips back onto its face when the arms let go;
-from the back the arm swing sits the torso up for a moment but nothing brings the centre of mass
-over the feet.
+The starting point is the published keyframes of the 2008 simulated Nao's stand-ups (a RoboCup
+team's own motions, from its later public library; the motion set is named ``'spec'``): joint angles
+in degrees at times in seconds, linearly interpolated, the same on both sides, every other joint at
+its rest angle (0, shoulder pitch −90°). In our model they fail (the gait report measures them,
+``spec_standup_*``): from the front the legs tuck with the ankles at 0°, so the robot kneels on its
+toes and tips back onto its face when the arms let go; from the back the arm swing sits the torso up
+for a moment but nothing brings the centre of mass over the feet.
 
 What the field task runs instead (``'adapted'``, the default; ``'spec'`` stays selectable):
 
-- **from the front**: the spec's front keyframes with one change, found by watching renders and
+- **from the front**: the published front keyframes with one change, found by watching renders and
   checked by a small grid (``data/field3d/standup_front_grid.csv``): the ankles pitch to +45°
   while the legs tuck, so the soles land flat in the wide squat and the robot rises over its
   feet;
@@ -46,7 +46,7 @@ Motion = dict[str, Keyframes]
 #: The rest pose of joints a motion does not list (deg): arms hanging, everything else at 0.
 REST_DEG: dict[str, float] = {"LARM1": -90.0, "RARM1": -90.0}
 
-#: The spec's keyframes from the back (lying face up).
+#: The published keyframes from the back (lying face up; 4 s).
 SPEC_FROM_BACK: Motion = {
     "ARM1": ((0.0, -90.0), (0.4, -90.0), (0.8, 90.0), (0.95, 90.0), (1.0, -90.0)),
     "LEG1": ((0.0, 0.0), (0.4, 0.0), (0.8, -89.0), (2.5, -89.0), (3.5, 0.0)),
@@ -54,7 +54,7 @@ SPEC_FROM_BACK: Motion = {
     "LEG4": ((0.0, 0.0), (0.9, 0.0), (1.0, -129.0), (2.5, -129.0), (3.5, -50.0)),
     "LEG5": ((0.0, 0.0), (2.5, 0.0), (3.5, 25.0)),
 }
-#: The spec's keyframes from the front (lying face down).
+#: The published keyframes from the front (lying face down; 3.5 s).
 SPEC_FROM_FRONT: Motion = {
     "ARM1": ((0.0, -90.0), (0.4, -90.0), (0.6, 0.0), (1.5, 0.0), (2.0, -90.0)),
     "LEG1": ((0.0, 0.0), (0.6, 0.0), (0.7, -89.0), (2.5, -89.0), (3.5, 0.0)),
@@ -62,9 +62,10 @@ SPEC_FROM_FRONT: Motion = {
     "LEG4": ((0.0, 0.0), (0.6, 0.0), (0.7, -129.0), (2.5, -129.0), (3.5, -50.0)),
     "LEG5": ((0.0, 0.0), (2.5, 0.0), (3.5, 25.0)),
 }
-#: The ankle pitch (deg) during the front motion's tuck (the spec: 0).
+#: The ankle pitch (deg) during the front motion's tuck (the published: 0).
 FRONT_TUCK_ANKLE = 45.0
-#: Ours from the front: the spec's, the ankles at +45° during the tuck, ending in the stance.
+#: Ours from the front: the published one, the ankles at +45° during the tuck, ending in the
+#: stance.
 FROM_FRONT: Motion = {
     **SPEC_FROM_FRONT,
     "LEG2": SPEC_FROM_FRONT["LEG2"] + ((4.0, 60.0),),
@@ -124,7 +125,7 @@ ROLL_PARAMETERS: dict[str, float] = {
 
 #: Seconds the robot lies relaxed (rest pose) before a motion, so that a fall comes to rest.
 LYING_SETTLE = 1.0
-#: Length of the front motion (s): its last keyframe at 4.0 s (the spec's at 3.5 s).
+#: Length of the front motion (s): its last keyframe at 4.0 s (the published one's at 3.5 s).
 MOTION_DURATION = 4.0
 #: Time (s) to blend from the motion's last pose into the gait's stance.
 BLEND_DURATION = 0.5
@@ -213,7 +214,7 @@ def keyframe_angles_deg(t: np.ndarray, motion: Motion | str) -> np.ndarray:
 
     Args:
         t: times (s) from the motion's start.
-        motion: a :data:`Motion`, or 'back' / 'front' for the spec's keyframes.
+        motion: a :data:`Motion`, or 'back' / 'front' for the published keyframes.
     """
     if isinstance(motion, str):
         motion = MOTION_SETS["spec"][check_side(motion)]
@@ -307,13 +308,14 @@ def get_up(model: mujoco.MjModel, data: mujoco.MjData, stance_deg: np.ndarray,
     the adapted set it turns over until it lies face down, at most :data:`MAX_TURNS` times: from
     the back by the roll, from a side by the roll's second half (either mirrored so that it
     turns over the side it leans to); then the front motion, the blend into the stance and the
-    hold. With the spec's set it runs the spec's motion for the side it lies on (face up or not).
+    hold. With the ``'spec'`` set it runs the published motion for the side it lies on (face up
+    or not).
 
     Args:
         model: a model containing the walker under ``prefix`` with a free joint.
         data: its state; advanced in place.
         stance_deg: the gait's stance (22 angles, deg) to end in.
-        motion_set: 'adapted' (ours) or 'spec' (the spec's keyframes).
+        motion_set: 'adapted' (ours) or 'spec' (the published keyframes).
         prefix: the walker's name prefix.
         on_step: if given, called with (model, data) at the start and every ``every`` seconds
             (e.g. to render a filmstrip); it must not change the state.

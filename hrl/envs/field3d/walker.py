@@ -1,15 +1,18 @@
 """The Nao-like humanoid of the thesis's 3D experiments (§1.3.2, Table 1.1), built in code.
 
-Every number comes from ``specs/nao-body.md`` (the SimSpark 2008 Nao); no file of the original
-model is used. The frame is the original's: x right, y forward, z up, so the robot faces +y.
+Every number is one of the 2008 simulated Nao's published figures (the SimSpark model of
+rcssserver3d 0.6, RoboCup 2008: body sizes, masses, offsets, joint axes and ranges, motor limits);
+no file of the original model is used or copied. The frame is the original's: x right, y forward,
+z up, so the robot faces +y.
 
-Sign convention (the spec leaves it to the builder): every hinge turns by the right-hand rule
-about the listed axis in that frame. Then a positive hip pitch swings the leg forward, a negative
-knee bends the shank backward and a positive ankle pitch lifts the toes, so the thesis's stance
-(hip 60°, knee −50°, ankle 18°, Table 1.2) stands on flat feet with the torso leaning 28° forward
-(60 − 50 + 18 = 28); an upright torso would need hip ≈ 32°. Hip pitch is a calibration parameter.
+Sign convention (the published figures leave it to the builder): every hinge turns by the right-hand
+rule about the listed axis in that frame. Then a positive hip pitch swings the leg forward, a
+negative knee bends the shank backward and a positive ankle pitch lifts the toes, so the thesis's
+stance (hip 60°, knee −50°, ankle 18°, Table 1.2) stands on flat feet with the torso leaning 28°
+forward (60 − 50 + 18 = 28); an upright torso would need hip ≈ 32°. Hip pitch is a calibration
+parameter.
 
-Ranges: the server's, from the spec (see :data:`JOINT_TABLE` on the roll ranges).
+Ranges: the server's model's (see :data:`JOINT_TABLE` on the roll ranges).
 
 Motors: a MuJoCo ``position`` actuator with ``kp = K·γ`` and ``kv = K`` produces the torque
 ``τ = K(γ(α_d − α) − α̇)``, the velocity servo of eq. 1.2 (γ = 0.1 per degree = 5.73 s⁻¹), capped
@@ -32,9 +35,10 @@ SERVO_GAMMA = 0.1 * 180.0 / np.pi
 TORQUE_LIMIT = 10.0
 #: The server's clamp on the commanded joint velocity (rad/s); see the module doc.
 VELOCITY_LIMIT = 6.14
-#: Total mass of the spec's model (kg).
+#: Total mass of the 2008 simulated Nao (kg), the sum of its published body masses.
 TOTAL_MASS = 4.607
-#: Height of the torso centre above the floor with straight legs (m), from the spec.
+#: Height of the torso centre above the floor with straight legs (m): the published leg lengths,
+#: hip to knee 0.12, knee to ankle 0.10 and ankle to sole 0.05, below the torso's hip offset.
 STANDING_HEIGHT = 0.385
 
 #: Bit masks making the robot collide with the world but never with itself.
@@ -42,9 +46,9 @@ ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 0
 WORLD_CONTYPE, WORLD_CONAFFINITY = 0, 1
 
 #: Table 1.1's joints in its order: (name, description, range in degrees). The ranges are the
-#: server's, from the spec. The spec notes that the thesis prints the legs' roll ranges the other
-#: way round; the numbers printed in the thesis's Table 1.1 in fact coincide with the spec's
-#: (see :data:`THESIS_TABLE_RANGES_DEG` and the test that compares them), and they are the
+#: server's model's (the 2008 simulated Nao's published figures). The thesis's Table 1.1 has been
+#: said to print the legs' roll ranges the other way round; its numbers in fact coincide with the
+#: server's (see :data:`THESIS_TABLE_RANGES_DEG` and the test that compares them), and they are the
 #: anatomically sensible ones for an unmirrored roll axis (0, 1, 0): 45° abduction, 25°
 #: adduction at the hip for both legs.
 JOINT_TABLE: tuple[tuple[str, str, tuple[float, float]], ...] = (
@@ -73,7 +77,7 @@ JOINT_TABLE: tuple[tuple[str, str, tuple[float, float]], ...] = (
 )
 #: The joint names in Table 1.1's order; also the actuator order.
 JOINT_NAMES: tuple[str, ...] = tuple(row[0] for row in JOINT_TABLE)
-#: Joint ranges in degrees as used by the model (the server's, from the spec).
+#: Joint ranges in degrees as used by the model (the server's model's).
 JOINT_RANGES_DEG: dict[str, tuple[float, float]] = {row[0]: row[2] for row in JOINT_TABLE}
 #: The ranges exactly as the thesis's Table 1.1 prints them, for comparison.
 THESIS_TABLE_RANGES_DEG: dict[str, tuple[float, float]] = {
@@ -89,14 +93,14 @@ THESIS_TABLE_RANGES_DEG: dict[str, tuple[float, float]] = {
 
 @dataclasses.dataclass(frozen=True)
 class WalkerConfig:
-    """The body's free parameters: the spec's values are the defaults ('literal')."""
+    """The body's free parameters: the 2008 Nao's published values are the defaults ('literal')."""
 
     servo_gain: float = 5.0
-    """K of the velocity servo (N·m·s/rad): kv = K, kp = K·γ. The spec: 3–10 holds the stance."""
+    """K of the velocity servo (N·m·s/rad): kv = K, kp = K·γ; 3–10 holds the stance, 2 not."""
     foot_scale: float = 1.0
-    """Scale of the foot's sole (width and length) relative to the spec's 0.08 × 0.16 m."""
+    """Scale of the foot's sole (width and length) relative to the published 0.08 × 0.16 m."""
     armature: float = 0.01
-    """Reflected rotor inertia of every joint (kg·m²), needed for stable contacts (spec)."""
+    """Reflected rotor inertia of every joint (kg·m²); without it the feet chatter at 5 ms."""
     friction: float = 1.5
     """Sliding friction of the robot's geoms (the server's is effectively infinite)."""
     timestep: float = 0.005
@@ -116,7 +120,7 @@ class WalkerConfig:
 #: at 1/150 s within their spread (and not at 8 or 10 ms), and it simulates a third faster.
 CALIBRATED_TIMESTEP = 1 / 150
 
-#: Named body variants: the spec's body and the one the calibration chose (see gait.py).
+#: Named body variants: the published body and the one the calibration chose (see gait.py).
 WALKER_PRESETS: dict[str, WalkerConfig] = {
     "literal": WalkerConfig(),
     "calibrated": WalkerConfig(foot_scale=1.3, servo_gain=10.0, timestep=CALIBRATED_TIMESTEP),
@@ -131,7 +135,7 @@ def walker_config(name: str) -> WalkerConfig:
 
 
 def _sign(side: str) -> float:
-    """+1 for the right side, −1 for the left (the spec's ±)."""
+    """+1 for the right side, −1 for the left (the ± of the published offsets and axes)."""
     return 1.0 if side == "R" else -1.0
 
 
@@ -197,7 +201,7 @@ def build_walker(config: WalkerConfig | None = None) -> mjcf.RootElement:
     """The robot as an MJCF model (no free joint; attach it to an arena, or use :func:`standalone`).
 
     Args:
-        config: the body's free parameters; the spec's values by default.
+        config: the body's free parameters; the 2008 Nao's published values by default.
 
     Returns:
         The model named ``nao`` with 22 hinges and 22 position actuators in Table 1.1's order.
