@@ -10,8 +10,10 @@ two agree. :class:`hrl.hedger.QFunction` owns the arrays and calls these kernels
 insert, as the thesis's kd-tree does: an insert walks down to a leaf and joins its bucket; a
 bucket of more than :data:`LEAF_SIZE` samples splits at the median of its widest coordinate. A
 bucket of identical states (repeated lattice states) cannot split; it grows as a chain of
-blocks and tries again when its size has doubled. A leaf keeps copies of its samples' states
-in its blocks, so that a search reads them contiguously. The arrays (``tree``, a tuple):
+blocks, splits as soon as a different state joins it, and is otherwise read only as far as its
+first k_max samples (the rest tie with them and come later). A leaf keeps copies of its
+samples' states in its blocks, so that a search reads them contiguously. The arrays (``tree``,
+a tuple):
 
 * ``nodes`` (node_cap, 9) int64: per node the split coordinate (-1 for a leaf), the two
   children, the leaf's size, the size at which it tries a split again, the block's fill, the
@@ -34,7 +36,8 @@ symmetric matrix G is well conditioned, tr(G) · tr(G⁻¹) < ``0.5 / RANK_RTOL`
 condition number, so that every eigenvalue is above twice ``RANK_RTOL`` times the largest and the
 pseudo-inverse is the inverse), it is solved by Cholesky; otherwise (rank-deficient
 neighbourhoods: collinear lattice states) by cyclic Jacobi rotations, with eigenvalues at or
-below ``RANK_RTOL`` times the largest taken as zero, as :mod:`hrl.hedger` does.
+below ``RANK_RTOL`` times the largest (for LWR: times the trace of the whole design's Gram
+matrix, if that is larger) taken as zero, as :mod:`hrl.hedger` does.
 """
 
 from __future__ import annotations
