@@ -6,13 +6,17 @@ error), together with a thebe stylesheet and per-page thebe configuration that n
 This extension
 
 * switches ``sphinx_thebe`` off entirely when the thebe launch button is off;
-* drops repeated ``<script>`` and stylesheet entries from every page.
+* drops repeated ``<script>`` and stylesheet entries from every page;
+* writes a ``favicon.ico`` at the top of the build: the root ``index.html`` that Jupyter Book
+  writes is a bare redirect without the pages' favicon link, and a browser that opens it asks
+  for ``/favicon.ico`` (a 404 and a console error, or not, depending on the redirect's timing).
 
 MathJax itself is served from the build by the ``sphinx-mathjax-offline`` extension.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from sphinx.application import Sphinx
@@ -78,9 +82,19 @@ def _on_html_page_context(
             context[key] = _unique(context[key])
 
 
+def _on_build_finished(app: Sphinx, exception: Exception | None) -> None:
+    """Write a 16 × 16 favicon.ico (a square in the theme's primary blue) beside index.html."""
+    if exception is not None or app.builder.format != "html":
+        return
+    from PIL import Image  # matplotlib's dependency, installed with the book
+
+    Image.new("RGBA", (16, 16), (69, 157, 185, 255)).save(Path(app.outdir) / "favicon.ico")
+
+
 def setup(app: Sphinx) -> dict[str, Any]:
     """Register the extension."""
     # Late, so that every other extension has registered its handlers and assets.
     app.connect("config-inited", _on_config_inited, priority=900)
     app.connect("html-page-context", _on_html_page_context, priority=900)
+    app.connect("build-finished", _on_build_finished)
     return {"version": __version__, "parallel_read_safe": True, "parallel_write_safe": True}
