@@ -27,19 +27,42 @@ def mean_variance(values) -> tuple[float, float]:
     return float(values.mean()), float(values.var(ddof=1))
 
 
+def welch_statistic(x, y) -> tuple[float, float]:
+    """Welch's t and its degrees of freedom r, eqs. C.3 and C.4 of the thesis's Appendix C.
+
+    t = (x̄ − ȳ) / sqrt(s_x²/n + s_y²/m) and r = (s_x²/n + s_y²/m)² /
+    ((s_x²/n)²/(n − 1) + (s_y²/m)²/(m − 1)), with sample variances s² (ddof 1).
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    n, m = len(x), len(y)
+    if n < 2 or m < 2:
+        raise ValueError(f"Welch's test needs at least 2 values per sample, got {n} and {m}")
+    vx, vy = x.var(ddof=1) / n, y.var(ddof=1) / m
+    t = (x.mean() - y.mean()) / np.sqrt(vx + vy)
+    r = (vx + vy) ** 2 / (vx**2 / (n - 1) + vy**2 / (m - 1))
+    return float(t), float(r)
+
+
 def welch(a, b, alternative: str = "two-sided") -> float:
-    """The p-value of Welch's t-test of mean(a) against mean(b).
+    """The p-value of Welch's t-test of mean(a) against mean(b) (eqs. C.3–C.4).
 
     ``alternative`` is H1: ``"two-sided"`` μ_a ≠ μ_b, ``"less"`` μ_a < μ_b, ``"greater"``
     μ_a > μ_b.
     """
     if alternative not in ALTERNATIVES:
         raise ValueError(f"alternative must be one of {ALTERNATIVES}, got {alternative!r}")
-    return float(stats.ttest_ind(a, b, equal_var=False, alternative=alternative).pvalue)
+    t, r = welch_statistic(a, b)
+    if alternative == "less":
+        return float(stats.t.cdf(t, r))
+    if alternative == "greater":
+        return float(stats.t.sf(t, r))
+    return float(2.0 * stats.t.sf(abs(t), r))
 
 
 def curve(runs: pd.DataFrame, value: str = "steps", cumulative: bool = False) -> pd.DataFrame:
-    """Mean over experiments of ``value`` per run, with a 95% band (±1.96 standard errors).
+    """Mean over experiments of ``value`` per run, with a 95% band of the mean.
+
+    The band is ± t(0.975, n − 1) standard errors, for n experiments.
 
     Returns a frame indexed by run with columns ``mean``, ``lo``, ``hi``.
     """
@@ -47,7 +70,8 @@ def curve(runs: pd.DataFrame, value: str = "steps", cumulative: bool = False) ->
     if cumulative:
         wide = wide.cumsum()
     mean = wide.mean(axis=1)
-    half = 1.96 * wide.std(axis=1, ddof=1) / np.sqrt(wide.shape[1])
+    n = wide.shape[1]
+    half = stats.t.ppf(0.975, n - 1) * wide.std(axis=1, ddof=1) / np.sqrt(n)
     return pd.DataFrame({"mean": mean, "lo": mean - half, "hi": mean + half})
 
 

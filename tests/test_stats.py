@@ -3,7 +3,14 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from hrl.stats import compare_runs, curve, mean_variance, per_experiment, welch
+from hrl.stats import (
+    compare_runs,
+    curve,
+    mean_variance,
+    per_experiment,
+    welch,
+    welch_statistic,
+)
 
 
 def test_welch_against_hand_formula():
@@ -22,6 +29,23 @@ def test_welch_against_hand_formula():
         welch(a, b, "bigger")
 
 
+def test_welch_statistic_equals_scipy_and_eqs_c3_c4():
+    rng = np.random.default_rng(5)
+    for n, m in ((30, 30), (5, 12), (2, 3)):
+        x, y = rng.normal(0, 1, n), rng.normal(0.5, 3, m)
+        t, r = welch_statistic(x, y)
+        ref = sps.ttest_ind(x, y, equal_var=False)
+        assert t == pytest.approx(ref.statistic, rel=1e-12)
+        assert r == pytest.approx(ref.df, rel=1e-12)
+    # by hand: x = (1, 2, 3), y = (2, 4, 6, 8): s_x²/n = 1/3, s_y²/m = (20/3)/4 = 5/3, so
+    # t = (2 − 5)/sqrt(2) = −2.1213 and r = 4 / ((1/9)/2 + (25/9)/3) = 4 / (1/18 + 25/27) = 4.0755
+    t, r = welch_statistic([1.0, 2.0, 3.0], [2.0, 4.0, 6.0, 8.0])
+    assert t == pytest.approx(-3 / np.sqrt(2), rel=1e-12)
+    assert r == pytest.approx(4 / (1 / 18 + 25 / 27), rel=1e-12)
+    with pytest.raises(ValueError, match="at least 2 values"):
+        welch_statistic([1.0], [1.0, 2.0])
+
+
 def test_per_experiment_and_curve():
     runs = pd.DataFrame({"seed": [0, 0, 1, 1], "run": [0, 1, 0, 1],
                          "steps": [100, 20, 300, 40], "seconds": [1.0, 0.2, 2.0, 0.5]})
@@ -31,8 +55,9 @@ def test_per_experiment_and_curve():
     assert mean_variance(per.steps) == (230.0, pytest.approx(24200.0))  # (110² · 2) / 1
     c = curve(runs)
     assert c["mean"].tolist() == [200.0, 30.0]
-    # the band is 1.96 standard errors: sd of (100, 300) is 141.42, / sqrt(2) = 100
-    assert (c["hi"] - c["mean"]).tolist() == pytest.approx([196.0, 19.6])
+    # the band is t(0.975, 1) = 12.706 standard errors for 2 experiments: sd of (100, 300) is
+    # 141.42, / sqrt(2) = 100
+    assert (c["hi"] - c["mean"]).tolist() == pytest.approx([1270.62, 127.062], rel=1e-5)
     assert curve(runs, cumulative=True)["mean"].tolist() == [200.0, 230.0]
 
 
