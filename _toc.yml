@@ -8,6 +8,7 @@ parts:
   - caption: Reading this replication
     chapters:
       - file: book/deviations
+      - file: book/reproduction
   - caption: The replication
     numbered: true
     chapters:
