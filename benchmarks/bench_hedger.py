@@ -39,7 +39,6 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -49,6 +48,7 @@ import scipy
 
 import hrl.hedger as H
 from hrl.agent import greedy_action
+from hrl.experiments import store
 
 N_ACTIONS = 4
 #: Per state dimension: the box the states are drawn from, the length of a move, and HEDGER's
@@ -133,18 +133,6 @@ def summary(impl, dim, method, n, op, us: np.ndarray) -> dict:
 
 # ----------------------------------------------------------------------------------------------
 # Output.
-
-
-def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
 
 
 def git_commit() -> str:
@@ -273,7 +261,8 @@ def main(argv=None) -> None:
     for r in rows:
         lines.append(",".join(f"{r[c]:.3f}" if isinstance(r[c], float) else str(r[c])
                               for c in COLUMNS))
-    write_atomic(out, "\n".join(lines) + "\n")
+    text = "\n".join(lines) + "\n"
+    store.atomic_write(out, lambda p: p.write_text(text))
     manifest = dict(
         script="benchmarks/bench_hedger.py", argv=sys.argv[1:] if argv is None else argv,
         date=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
@@ -288,7 +277,8 @@ def main(argv=None) -> None:
                      "step": "predict_all over the 4 actions + greedy_action + one "
                              "QFunction.train (Algorithm 2)"},
         units="microseconds per call; median, 25th/75th percentiles, mean")
-    write_atomic(out.with_suffix(".json"), json.dumps(manifest, indent=2) + "\n")
+    store.atomic_write(out.with_suffix(".json"),
+                       lambda p: p.write_text(json.dumps(manifest, indent=2) + "\n"))
     print(f"\nwrote {out} and {out.with_suffix('.json')}")
 
 
