@@ -30,7 +30,7 @@ import pandas as pd
 #: Where the cached results live: ``data/`` at the top of the repository, or ``$HRL_DATA_DIR``.
 DATA_DIR = Path(os.environ.get("HRL_DATA_DIR", Path(__file__).resolve().parents[2] / "data"))
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
-#: The 2D caches made by the numpy implementation before the compiled core (commit 8c4725e),
+#: The 2D caches made by the numpy implementation before the compiled core (commit 7d0067d),
 #: kept so that the chapters can show that the compiled core did not move the results.
 PREVIOUS_CORE_DIR = DATA_DIR / "previous-core"
 PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "joblib", "mujoco",
