@@ -93,11 +93,11 @@ sphinx:
     bibtex_default_style: alpha
     # Equations: numbered per chapter ("(2.1)") in numbered chapters; refer with {eq}`label`.
     math_numfig: true
-    # Our figures are numbered by our chapters; each caption names the thesis figure it
-    # regenerates ("Thesis Fig. 2.3").
-    numfig_format:
-      figure: "Figure %s"
-      table: "Table %s"
+    # Figures and tables carry the thesis's numbers, written in their captions ("Figure 2.3." is
+    # thesis Fig. 2.3), not Sphinx's count of them; ours that the thesis lacks are lettered
+    # ("Figure 2.A"). Labels: fig-2-3 / tab-2-3 for the thesis's, fig-2-a / tab-2-a for ours.
+    # Refer to them with {ref}`Figure 2.3 <fig-2-3>`; {numref} is not used.
+    numfig: false
     # Markdown that a cell displays (our tables) is rendered with MyST, which knows tables.
     nb_render_markdown_format: myst
     numfig_secnum_depth: 1
