@@ -1,9 +1,15 @@
-"""The learning loop: ε-greedy choice, the reverse experience cache and runs (thesis §2.2.3–2.2.4).
+"""The agent: ε-greedy HEDGER learners over options, and the one loop that runs them (§2.2, §3.2).
 
-The agent acts ε-greedily on a HEDGER Q-function. Its experiences go on a stack; when a non-zero
-reward arrives the stack is replayed newest first through Algorithm 2 and emptied (Smart's reverse
-experience cache). With the default ``replay="reward"`` that is the only learning: nothing is
-learned during a run, and a run that ends without reward leaves nothing (§2.5).
+A ``Learner`` acts ε-greedily on a HEDGER Q-function among the choices available in a state. Its
+experiences go on a stack; when a non-zero reward arrives the stack is replayed newest first
+through Algorithm 2 and emptied (Smart's reverse experience cache). With the default
+``replay="reward"`` that is the only learning: nothing is learned during a run, and a run that
+ends without reward leaves nothing (§2.5).
+
+An ``Agent`` is a top-level learner over options (:mod:`hrl.options`). ``run_episode`` lets it
+choose an option among those whose initiation set holds, runs the option's policy step by step
+until it terminates, and trains the top level with the SMDP update of eq. 3.9. With primitive
+options only, this is exactly the flat learner of chapter 2: one step per decision, discount γ.
 """
 
 from __future__ import annotations
@@ -50,21 +56,39 @@ def greedy_action(q_values: np.ndarray, rng: np.random.Generator) -> int:
     return best[0] if len(best) == 1 else best[int(rng.integers(len(best)))]
 
 
+def smdp_return(rewards, gamma: float) -> tuple[float, float]:
+    """The discounted reward of an option that ran ``k = len(rewards)`` steps, and γ^k.
+
+    R = Σ_{i=1..k} γ^{i−1} r_{t+i} (eq. 3.9 as the ledger reads it); γ^k discounts the value of
+    the state the option ended in. For k = 1 this is (r, γ): the one-step update of chapter 2.
+    """
+    total, discount = 0.0, 1.0
+    for r in rewards:
+        total += discount * float(r)
+        discount *= gamma
+    return total, discount
+
+
 class Experience(NamedTuple):
-    """One step of experience (s, a, r, s′) with the discount on the next value."""
+    """One experience (s, o, R, s′): a step, or a whole option's execution (SMDP)."""
 
     state: np.ndarray
     action: int
+    """The action, or at the top level the option, chosen in ``state``."""
     reward: float
+    """The (discounted) reward received until ``next_state``."""
     next_state: np.ndarray
     discount: float
+    """γ^k on the next value; 0 where ``next_state`` is terminal."""
+    next_available: np.ndarray | None = None
+    """The choices available in ``next_state`` (None: all), over which eq. 3.9 maximises."""
 
 
-class Agent:
+class Learner:
     """An ε-greedy HEDGER learner with a reverse experience cache.
 
     Args:
-        n_actions: number of actions.
+        n_actions: number of choices (actions, or options at the top level).
         state_dim: dimension of the observations.
         hedger: HEDGER's parameters.
         params: the learning loop's parameters.
@@ -75,17 +99,30 @@ class Agent:
                  params: AgentParams, rng: np.random.Generator):
         self.q = QFunction(n_actions, state_dim, hedger)
         self.params = params
-        self._rng = rng
+        self.rng = rng
+        self.learning = True
+        """Whether experiences are learned from; a frozen learner only acts."""
+        self.greedy = False
+        """Whether to act purely greedily (no exploration)."""
         self._stack: list[Experience] = []
 
-    def act(self, state: np.ndarray) -> int:
-        """Chooses an action ε-greedily (the predictions are skipped when exploring)."""
-        if self._rng.random() < self.params.epsilon:
-            return int(self._rng.integers(self.q.n_actions))
-        return greedy_action(self.q.predict_all(state), self._rng)
+    def act(self, state: np.ndarray, available: np.ndarray | None = None) -> int:
+        """Chooses ε-greedily among the ``available`` choices (all if None).
+
+        The predictions are skipped when exploring; exploring picks uniformly among the
+        available choices.
+        """
+        if not self.greedy and self.rng.random() < self.params.epsilon:
+            if available is None:
+                return int(self.rng.integers(self.q.n_actions))
+            choices = np.flatnonzero(available)
+            return int(choices[self.rng.integers(len(choices))])
+        return greedy_action(self.q.predict_all(state, available), self.rng)
 
     def observe(self, experience: Experience) -> None:
         """Pushes an experience; trains on it at once if online; replays the stack on reward."""
+        if not self.learning:
+            return
         if self.params.replay == "online":
             self._train(experience)
         self._stack.append(experience)
@@ -104,50 +141,150 @@ class Agent:
             return
         batch = self._stack[::-1]
         self._stack.clear()
+        available = None
+        if any(e.next_available is not None for e in batch):
+            every = np.ones(self.q.n_actions, dtype=bool)
+            available = np.array([every if e.next_available is None else e.next_available
+                                  for e in batch])
         self.q.train_batch(np.array([e.state for e in batch]), [e.action for e in batch],
                            [e.reward for e in batch], np.array([e.next_state for e in batch]),
-                           [e.discount for e in batch])
+                           [e.discount for e in batch], available)
 
     def _train(self, e: Experience) -> None:
-        self.q.train(e.state, e.action, e.reward, e.next_state, e.discount)
+        self.q.train(e.state, e.action, e.reward, e.next_state, e.discount, e.next_available)
+
+
+class Agent:
+    """The options agent: a top-level ``Learner`` over ``options``.
+
+    Args:
+        options: the options, primitive ones first (:mod:`hrl.options`); the top level's choice
+            ``i`` is ``options[i]``.
+        state_dim: dimension of the observations.
+        hedger: HEDGER's parameters of the top level.
+        params: the learning loop's parameters of the top level.
+        rng: the generator for exploration, tie-breaking and the options' terminations.
+    """
+
+    def __init__(self, options, state_dim: int, hedger: HedgerParams, params: AgentParams,
+                 rng: np.random.Generator):
+        if not options:
+            raise ValueError("an agent needs at least one option")
+        self.options = list(options)
+        self.top = Learner(len(self.options), state_dim, hedger, params, rng)
+        self.rng = rng
+        self._always = all(o.everywhere for o in self.options)
+
+    @property
+    def q(self) -> QFunction:
+        """The top level's Q-function over options."""
+        return self.top.q
+
+    @property
+    def gamma(self) -> float:
+        """The discount factor γ."""
+        return self.top.q.params.gamma
+
+    def available(self, state: np.ndarray) -> np.ndarray | None:
+        """The options whose initiation set holds ``state`` (None: all, as with primitives)."""
+        if self._always:
+            return None
+        mask = np.array([o.available(state) for o in self.options])
+        if not mask.any():
+            raise ValueError(f"no option is available in state {state}: every agent needs "
+                             "options whose initiation sets cover the state space")
+        return mask
+
+    def end_run(self) -> None:
+        """Ends a run for the top level and every learning option."""
+        self.top.end_run()
+        for option in self.options:
+            option.end_run()
+
+
+class Execution(NamedTuple):
+    """One execution of an option: what it saw and how it ended."""
+
+    timestep: dm_env.TimeStep
+    """The environment's last time step."""
+    rewards: list[float]
+    """The environment's reward of each of its k primitive steps."""
+    states: list[np.ndarray]
+    """The k states it visited after the one it started in."""
+
+
+def execute(env: dm_env.Environment, option, state: np.ndarray, rng: np.random.Generator,
+            gamma: float) -> Execution:
+    """Runs ``option`` from ``state`` until it terminates (β) or the run ends.
+
+    After each primitive step the option terminates with probability β(s′) (``rng`` is drawn
+    from only where 0 < β < 1); a learning option learns from each step of its own sub-task.
+    """
+    rewards, states = [], []
+    while True:
+        action = option.act(state)
+        ts = env.step(action)
+        next_state = ts.observation
+        rewards.append(float(ts.reward))
+        states.append(next_state)
+        terminated = not ts.last() and option.terminates(next_state, rng)
+        option.observe(state, action, next_state, terminated, gamma)
+        state = next_state
+        if terminated or ts.last():
+            option.end_execution()
+            return Execution(ts, rewards, states)
 
 
 class RunResult(NamedTuple):
     """What one run yields."""
 
     steps: int
+    """Primitive steps to goal (or to the cut)."""
     reached_goal: bool
     seconds: float
     cpu_seconds: float
-    trajectory: np.ndarray  # (steps + 1, state_dim) states visited
+    trajectory: np.ndarray
+    """(steps + 1, state_dim): every state visited, at the primitive level."""
+    decisions: int
+    """Top-level decisions (options chosen)."""
+    option_calls: int
+    """How often a non-primitive option was chosen."""
+    option_steps: int
+    """Primitive steps taken inside non-primitive options."""
 
 
 def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
-    """Runs one run of ``env`` with ``agent`` learning as its parameters say.
+    """Runs one run of ``env`` with ``agent``: options chosen, executed and learned from.
 
     ``seconds`` is the wall-clock time of the whole run, environment and learning together (the
     ledger's 'Run time'); ``cpu_seconds`` is the process's CPU time over the same span, which a
     loaded machine does not inflate.
     """
     start, cpu_start = time.perf_counter(), time.process_time()
-    gamma = agent.q.params.gamma
-    ts = env.reset()
-    state = ts.observation
+    gamma = agent.gamma
+    state = env.reset().observation
+    available = agent.available(state)
     trajectory = [state]
-    steps = 0
-    reached = False
+    decisions = option_calls = option_steps = 0
     while True:
-        action = agent.act(state)
-        ts = env.step(action)
-        steps += 1
-        terminal = ts.last() and ts.discount == 0.0
-        agent.observe(Experience(state, action, float(ts.reward), ts.observation,
-                                 0.0 if terminal else gamma))
-        state = ts.observation
-        trajectory.append(state)
-        if ts.last():
-            reached = terminal
+        choice = agent.top.act(state, available)
+        option = agent.options[choice]
+        run = execute(env, option, state, agent.rng, gamma)
+        reward, discount = smdp_return(run.rewards, gamma)
+        terminal = run.timestep.last() and run.timestep.discount == 0.0
+        next_state = run.states[-1]
+        next_available = agent.available(next_state)
+        agent.top.observe(Experience(state, choice, reward, next_state,
+                                     0.0 if terminal else discount, next_available))
+        decisions += 1
+        if not option.primitive:
+            option_calls += 1
+            option_steps += len(run.states)
+        trajectory.extend(run.states)
+        state, available = next_state, next_available
+        if run.timestep.last():
             break
     agent.end_run()
-    return RunResult(steps, reached, time.perf_counter() - start,
-                     time.process_time() - cpu_start, np.array(trajectory))
+    return RunResult(len(trajectory) - 1, terminal, time.perf_counter() - start,
+                     time.process_time() - cpu_start, np.array(trajectory), decisions,
+                     option_calls, option_steps)

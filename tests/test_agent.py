@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from hrl.agent import Agent, AgentParams, Experience, greedy_action, run_episode
+from hrl.agent import Agent, AgentParams, Experience, Learner, greedy_action, run_episode
+from hrl.options import primitives
 from hrl.envs.two_room import RIGHT, TwoRoom, TwoRoomConfig
 from hrl.hedger import HedgerParams
 
@@ -20,8 +21,8 @@ def test_greedy_ties_broken_uniformly():
 def test_exploration_rate(epsilon):
     # With a Q-function that prefers RIGHT everywhere, a non-RIGHT action only comes from
     # exploring: P = epsilon * 3/4.
-    agent = Agent(4, 2, HedgerParams(k_min=1, hull="none"), AgentParams(epsilon=epsilon),
-                  np.random.default_rng(1))
+    agent = Learner(4, 2, HedgerParams(k_min=1, hull="none"), AgentParams(epsilon=epsilon),
+                    np.random.default_rng(1))
     for a in range(4):
         agent.q.add([10.0, 10.0], a, 10.0 if a == RIGHT else 1.0)
     n = 4000
@@ -38,16 +39,16 @@ class RecordingQ:
         self.params = HedgerParams()
         self.n_actions = 4
 
-    def train(self, state, action, reward, next_state, discount):
+    def train(self, state, action, reward, next_state, discount, available=None):
         self.trained.append(int(state[0]))
 
-    def train_batch(self, states, actions, rewards, next_states, discounts):
+    def train_batch(self, states, actions, rewards, next_states, discounts, available=None):
         for e in zip(states, actions, rewards, next_states, discounts, strict=True):
             self.train(*e)
 
 
 def make_agent(replay):
-    agent = Agent(4, 2, HedgerParams(), AgentParams(replay=replay), np.random.default_rng(0))
+    agent = Learner(4, 2, HedgerParams(), AgentParams(replay=replay), np.random.default_rng(0))
     agent.q = RecordingQ()
     return agent
 
@@ -75,15 +76,19 @@ def test_reverse_experience_cache(replay, after_failure, after_success):
     assert agent.q.trained == after_success
 
 
+def flat_agent(params, rng, hedger=HedgerParams()):
+    return Agent(primitives("udlr"), 2, hedger, params, rng)
+
+
 def test_run_learns_only_from_reward_and_records_trajectory():
     env = TwoRoom(seed=0, config=TwoRoomConfig(max_steps=30))
-    agent = Agent(4, 2, HedgerParams(), AgentParams(), np.random.default_rng(0))
+    agent = flat_agent(AgentParams(), np.random.default_rng(0))
     result = run_episode(env, agent)
     assert result.steps == 30 and not result.reached_goal and len(agent.q) == 0
     assert result.trajectory.shape == (31, 2)
     # a run that starts next to the goal: RIGHT reaches it; every step of it is replayed once
     env = TwoRoom(seed=0, config=TwoRoomConfig(start_area=(85.0, 85.0, 5.0, 5.0)))
-    agent = Agent(4, 2, HedgerParams(), AgentParams(epsilon=1.0), np.random.default_rng(3))
+    agent = flat_agent(AgentParams(epsilon=1.0), np.random.default_rng(3))
     result = run_episode(env, agent)
     assert result.reached_goal and len(agent.q) == result.steps
     # replayed newest first: the first sample stored is the step into the goal
@@ -97,33 +102,27 @@ def test_bad_agent_params():
         AgentParams(replay="sometimes")
 
 
-class RecordingAgent:
-    """Records the experiences that run_episode hands over."""
-
-    def __init__(self, action):
-        self.q = type("Q", (), {"params": HedgerParams(gamma=0.9)})()
-        self.action, self.seen = action, []
-
-    def act(self, state):
-        return self.action
-
-    def observe(self, experience):
-        self.seen.append(experience)
-
-    def end_run(self):
-        pass
+def recording_agent(action, gamma=0.9):
+    """A flat agent that always takes ``action`` and records what its top level observes."""
+    agent = flat_agent(AgentParams(epsilon=0.0), np.random.default_rng(0),
+                       HedgerParams(gamma=gamma))
+    agent.seen = []
+    agent.top.act = lambda state, available=None: action
+    agent.top.observe = agent.seen.append
+    return agent
 
 
 def test_run_episode_discounts():
     # into the goal: the last experience is terminal (discount 0), the others carry gamma
     env = TwoRoom(seed=0, config=TwoRoomConfig(start_area=(80.0, 80.0, 5.0, 5.0)))
-    agent = RecordingAgent(RIGHT)
+    agent = recording_agent(RIGHT)
     result = run_episode(env, agent)
-    assert result.reached_goal and result.steps == 3
+    assert result.reached_goal and result.steps == 3 and result.decisions == 3
+    assert result.option_calls == 0 and result.option_steps == 0
     assert [e.discount for e in agent.seen] == [0.9, 0.9, 0.0]
     assert [e.reward for e in agent.seen] == [0.0, 0.0, 1000.0]
     # a cut run is not terminal: every experience keeps gamma
     env = TwoRoom(seed=0, config=TwoRoomConfig(max_steps=4))
-    agent = RecordingAgent(RIGHT)
+    agent = recording_agent(RIGHT)
     result = run_episode(env, agent)
     assert not result.reached_goal and [e.discount for e in agent.seen] == [0.9] * 4

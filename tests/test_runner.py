@@ -42,6 +42,27 @@ def test_rerun_reproduces_cached_rows(name):
                                   store.load_seed(name, 0)["trajectory_1"])
 
 
+def test_flat_agent_is_the_options_agent_with_primitives_only():
+    # Chapter 2's flat learner is the options engine with no option beyond the primitive moves:
+    # whole experiments of 2d-flat-wa give exactly the cached rows, maps and trajectories.
+    cached = store.load_runs("2d-flat-wa")
+    for seed in (0, 1, 2):
+        rows, arrays = run_seed(get("2d-flat-wa"), seed)
+        assert rows_equal(rows, cached[cached.seed == seed])
+        assert (rows.decisions == rows.steps).all() and (rows.option_calls == 0).all()
+        old = store.load_seed("2d-flat-wa", seed)
+        assert old.keys() == arrays.keys()
+        for key in old:
+            np.testing.assert_array_equal(arrays[key], old[key])
+
+
+def test_source_hash_covers_every_library_file():
+    files = store.library_files()
+    assert {"agent.py", "options.py", "tables.py", "experiments/runner.py",
+            "envs/field3d/env.py"} <= set(files)
+    assert store.source_hash() == store.source_hash(files) != store.source_hash(files[1:])
+
+
 def test_serial_and_parallel_agree_and_resume(tmp_path):
     run(SHORT, [0, 1], jobs=1, out=tmp_path / "serial", progress=False)
     run(SHORT, [0, 1], jobs=2, out=tmp_path / "parallel", progress=False)
@@ -89,9 +110,13 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path):
 def test_greedy_map_marks_ties():
     q = QFunction(2, 2, HedgerParams(k_min=1, hull="none", d_max=3.0))
     q.add([1.0, 1.0], 1, 5.0)  # only action 1 is known, near (1, 1)
-    m = greedy_map(q, np.array([0.5, 1.5, 9.5]), np.array([0.5, 9.5]))
+    states = np.array([[0.5, 0.5], [1.5, 0.5], [9.5, 0.5], [0.5, 9.5]])
+    m = greedy_map(q, states)
     # within 3 m of (1, 1): action 1 beats the default 0; elsewhere both are 0 and tie
-    np.testing.assert_array_equal(m, [[1, 1, -1], [-1, -1, -1]])
+    np.testing.assert_array_equal(m, [1, 1, -1, -1])
+    # with action 1 unavailable the only choice left is 0; with none available, undefined
+    available = np.array([[True, False], [True, True], [False, False], [True, True]])
+    np.testing.assert_array_equal(greedy_map(q, states, available), [0, 1, -2, -1])
 
 
 def test_cli(capsys, tmp_path):

@@ -57,6 +57,23 @@ class TwoRoomConfig:
         if self.goal_radius <= 0:
             raise ValueError(f"goal_radius must be > 0, got {self.goal_radius}")
 
+    @property
+    def doorway(self) -> tuple[float, float]:
+        """The doorway's entrance from the left room: the obstacles' left edge, mid-gap."""
+        (lx0, _, _, gap_low), (_, _, gap_high, _) = sorted(self.obstacles, key=lambda b: b[2])
+        return (lx0, (gap_low + gap_high) / 2)
+
+    def make(self, rng: np.random.Generator) -> TwoRoom:
+        """The world, drawing its starts from ``rng``."""
+        return TwoRoom(rng, self)
+
+    def map_states(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cell centres of a grid over the field: xs, ys and the (len(ys)·len(xs), 2) states."""
+        xs = np.arange(0.0, self.width, resolution) + resolution / 2
+        ys = np.arange(0.0, self.height, resolution) + resolution / 2
+        gx, gy = np.meshgrid(xs, ys)
+        return xs, ys, np.column_stack([gx.ravel(), gy.ravel()])
+
 
 def segment_blocked(p: np.ndarray, q: np.ndarray, config: TwoRoomConfig) -> bool:
     """Whether the axis-aligned move from ``p`` to ``q`` leaves the field or touches an obstacle.
@@ -98,7 +115,9 @@ class TwoRoom(dm_env.Environment):
         config: the world's geometry and reward; Fig. 2.1's world by default.
     """
 
-    def __init__(self, seed: int | np.random.SeedSequence | None = None,
+    action_names = ACTION_NAMES
+
+    def __init__(self, seed: int | np.random.SeedSequence | np.random.Generator | None = None,
                  config: TwoRoomConfig | None = None):
         self._config = config or TwoRoomConfig()
         self._rng = np.random.default_rng(seed)

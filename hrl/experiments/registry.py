@@ -1,7 +1,8 @@
 """Named experiments: one frozen configuration per thesis experiment, and its labelled ablations.
 
-Every experiment is a plain value: the world, HEDGER's parameters, the learning loop's and how
-many runs and seeds. Experiment i of a condition uses seed i (the ledger's 'Experiments and
+Every experiment is a plain value: the world (any environment configuration that can ``make``
+its environment: the 2D world, the humanoid field), HEDGER's parameters, the learning loop's,
+the options beyond the primitive ones, and how many runs and seeds. Experiment i of a condition uses seed i (the ledger's 'Experiments and
 seeds'), from which the world's and the agent's generators are spawned.
 """
 
@@ -10,9 +11,23 @@ from __future__ import annotations
 import dataclasses
 import json
 
+from typing import Protocol
+
+import dm_env
+import numpy as np
+
 from hrl.agent import AgentParams
+from hrl.envs.field3d.env import HumanoidFieldConfig
 from hrl.envs.two_room import TwoRoomConfig
 from hrl.hedger import HedgerParams
+from hrl.options import SubgoalOption
+
+
+class EnvConfig(Protocol):
+    """What an experiment's world must offer: a frozen dataclass that builds its environment."""
+
+    def make(self, rng: np.random.Generator) -> dm_env.Environment:
+        """The environment, drawing its starts from ``rng``."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,12 +38,14 @@ class Experiment:
     """Its name, which is also its folder under ``data/``."""
     description: str
     """One line on what it is and which thesis figure or table it regenerates."""
-    env: TwoRoomConfig = TwoRoomConfig()
-    """The world."""
+    env: EnvConfig = TwoRoomConfig()
+    """The world: a frozen configuration with ``make(rng)``."""
     hedger: HedgerParams = HedgerParams()
     """HEDGER's parameters (Table 2.1 by default)."""
     agent: AgentParams = AgentParams()
-    """The learning loop's parameters."""
+    """The learning loop's parameters (of the top level and of every learning option)."""
+    options: tuple[SubgoalOption, ...] = ()
+    """Options offered beside the primitive ones (none: the flat agent of chapter 2)."""
     runs: int = 100
     """Runs per experiment (§2.3.1)."""
     seeds: int = 30
@@ -41,13 +58,18 @@ class Experiment:
             raise ValueError(f"runs must be >= 1, got {self.runs}")
         if self.seeds < 1:
             raise ValueError(f"seeds must be >= 1, got {self.seeds}")
+        if not callable(getattr(self.env, "make", None)):
+            raise TypeError(f"env must be an environment configuration with make(rng), got "
+                            f"{type(self.env).__name__}")
 
     def config(self) -> dict:
         """Everything that determines the results, as plain JSON data (for the manifest)."""
         return json.loads(json.dumps({
+            "env_type": type(self.env).__name__,
             "env": dataclasses.asdict(self.env),
             "hedger": dataclasses.asdict(self.hedger),
             "agent": dataclasses.asdict(self.agent),
+            "options": [dataclasses.asdict(o) for o in self.options],
             "runs": self.runs,
         }))
 
@@ -75,6 +97,44 @@ def _ablation(name: str, what: str, base: str = "wa", **changes) -> Experiment:
     )
 
 
+#: HEDGER's parameters in the humanoid field (Table 2.2): as in 2D but for the neighbourhood,
+#: d_max = 5 and h = 2.5, in metres of the corner coordinates.
+FIELD3D_HEDGER = HedgerParams(d_max=5.0, h=2.5)
+#: The flat learner in the humanoid field (§2.3.2, Table 2.2): the configuration of the 3D
+#: experiments, whose runs are not cached yet.
+FIELD3D_FLAT = Experiment(
+    name="3d-flat-wa",
+    description="Flat HEDGER with WA predictions walking the humanoid through the doorway "
+                "(§2.3.2; Fig. 2.7).",
+    env=HumanoidFieldConfig(), hedger=FIELD3D_HEDGER,
+)
+
+#: to-door's initiation set (Table 3.1): the left room, s_x < 50.
+TO_DOOR_INITIATION = ((None, 50.0), (None, None))
+#: Pre-training runs of the pre-initialised to-door on its sub-task (the ledger's reading).
+TO_DOOR_PRETRAIN_RUNS = 200
+
+
+def to_door(pretrain_runs: int = 0, greedy: bool = False) -> SubgoalOption:
+    """The 2D to-door option of Table 3.1, centred on the doorway's entrance (50, 25).
+
+    Table 3.1 prints the centre (50, 50), a point on the field's top edge; §3.3.1 says the option
+    takes the agent to the doorway (the ledger's 'to-door in 2D').
+    """
+    return SubgoalOption(name="to-door", centre=TwoRoomConfig().doorway,
+                         initiation=TO_DOOR_INITIATION, h=HedgerParams().h, r_term=1000.0,
+                         pretrain_runs=pretrain_runs, greedy=greedy)
+
+
+def _options(name: str, option: SubgoalOption, what: str) -> Experiment:
+    return Experiment(
+        name=f"2d-option-{name}",
+        description=f"WA with {what} to-door option beside the primitive moves (§3.3.1; "
+                    "Figs. 3.1-3.6, Table 3.3).",
+        options=(option,),
+    )
+
+
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
     for e in (
@@ -96,6 +156,13 @@ EXPERIMENTS: dict[str, Experiment] = {
                   "online training with unknown values at the goal reward, 1000 (the "
                   "optimistic initial value of §2.2.3; beyond the ledger's readings)",
                   replay="online", q_default=1000.0),
+        _options("init", to_door(TO_DOOR_PRETRAIN_RUNS), "the pre-initialised"),
+        _options("uninit", to_door(), "the uninitialised"),
+        dataclasses.replace(
+            _options("init-greedy", to_door(TO_DOOR_PRETRAIN_RUNS, greedy=True), "the "
+                     "pre-initialised"),
+            description="Ablation of 2d-option-init: the frozen to-door acts purely greedily.",
+            ablation_of="2d-option-init"),
     )
 }
 

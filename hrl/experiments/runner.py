@@ -14,52 +14,96 @@ import sys
 import time
 from pathlib import Path
 
+import dm_env
 import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
 from hrl.agent import Agent, run_episode
-from hrl.envs.two_room import TwoRoom, TwoRoomConfig
 from hrl.experiments import store
 from hrl.experiments.registry import Experiment
 from hrl.hedger import QFunction, warm_up
+from hrl.options import Subgoal, pretrain, primitives
 
-#: Resolution of the stored policy maps (Figs. 2.6 and 2.8), in metres.
+#: Resolution of the stored policy maps (Figs. 2.6, 2.8 and 3.1-3.6), in metres.
 MAP_RESOLUTION = 1.0
-#: Runs after which the policy map is stored: run 0 (Fig. 2.8) and the last run (Fig. 2.6).
+#: Runs after which the policy maps are stored: run 0 (Fig. 2.8) and the last run (Fig. 2.6).
 MAP_AFTER_RUNS = (0, -1)
 #: Runs whose trajectories are stored (Fig. 2.8 overlays run 1 on the policy after run 0).
 TRAJECTORY_RUNS = (0, 1)
-#: The library files whose code determines a seed's numbers; their hash goes in the manifest.
-SOURCES = ("hedger.py", "kernels.py", "agent.py", "envs/two_room.py", "experiments/registry.py",
-           "experiments/runner.py")
+#: Map values where no choice is preferred (all values tie) and where none is available.
+TIE, UNDEFINED = -1, -2
 
 
-def map_grid(config: TwoRoomConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Cell centres (x, y) of the policy maps over the field."""
-    xs = np.arange(0.0, config.width, MAP_RESOLUTION) + MAP_RESOLUTION / 2
-    ys = np.arange(0.0, config.height, MAP_RESOLUTION) + MAP_RESOLUTION / 2
-    return xs, ys
-
-
-def greedy_map(q: QFunction, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
-    """The greedy action at each grid point, (len(ys), len(xs)); -1 where all values tie."""
-    gx, gy = np.meshgrid(xs, ys)
-    states = np.repeat(np.column_stack([gx.ravel(), gy.ravel()]), q.n_actions, axis=0)
-    actions = np.tile(np.arange(q.n_actions), gx.size)
-    values = q.predict(states, actions).q.reshape(gx.size, q.n_actions)
+def greedy_map(q: QFunction, states: np.ndarray, available: np.ndarray | None = None
+               ) -> np.ndarray:
+    """The greedy choice at each of ``states``: ``TIE`` where the values of all the (two or
+    more) available choices tie, ``UNDEFINED`` where nothing is available (``available``:
+    (n, n_actions) booleans, all by default)."""
+    n = len(states)
+    values = q.predict(np.repeat(states, q.n_actions, axis=0),
+                       np.tile(np.arange(q.n_actions), n)).q.reshape(n, q.n_actions)
+    if available is not None:
+        values = np.where(available, values, -np.inf)
     best = values.argmax(axis=1)
-    best[np.all(values == values[:, :1], axis=1)] = -1
-    return best.reshape(gx.shape).astype(np.int8)
+    top = values[np.arange(n), best][:, None]
+    choices = np.full(n, q.n_actions) if available is None else available.sum(axis=1)
+    best[(np.sum(values == top, axis=1) == choices) & (choices > 1)] = TIE
+    if available is not None:
+        best[~available.any(axis=1)] = UNDEFINED
+    return best.astype(np.int8)
 
 
-def seed_generators(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
-    """The world's and the agent's generators for experiment ``seed``."""
+def seed_generators(seed: int) -> tuple[np.random.Generator, ...]:
+    """The generators of experiment ``seed``: the world's and the agent's, then the world's and
+    the learner's of the options' pre-training (a stream of their own)."""
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
-    env_seq, agent_seq = np.random.SeedSequence(seed).spawn(2)
-    return np.random.default_rng(env_seq), np.random.default_rng(agent_seq)
+    return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
+
+
+def build(experiment: Experiment, seed: int) -> tuple[dm_env.Environment, Agent, dict]:
+    """The environment and the agent of experiment ``seed``, options pre-trained.
+
+    Returns them with the arrays the pre-training leaves (each pre-trained option's steps per
+    pre-training run, for the record).
+    """
+    env_rng, agent_rng, pre_env_rng, pre_agent_rng = seed_generators(seed)
+    env = experiment.env.make(env_rng)
+    n_actions = env.action_spec().num_values
+    dim = env.observation_spec().shape[0]
+    options = primitives(env.action_names)
+    arrays = {}
+    for spec in experiment.options:
+        option = Subgoal(spec, n_actions, experiment.hedger, experiment.agent, agent_rng)
+        if len(spec.centre) != dim:
+            raise ValueError(f"option {spec.name!r} has a {len(spec.centre)}-dimensional centre "
+                             f"in a {dim}-dimensional state space")
+        if spec.pretrain_runs:
+            arrays[f"{spec.name}_pretrain_steps"] = pretrain(
+                option, experiment.env.make(pre_env_rng), spec.pretrain_runs, pre_agent_rng,
+                experiment.hedger.gamma)
+        options.append(option)
+    return env, Agent(options, dim, experiment.hedger, experiment.agent, agent_rng), arrays
+
+
+def option_map(option: Subgoal, states: np.ndarray) -> np.ndarray:
+    """A sub-goal option's greedy action on ``states``; ``UNDEFINED`` outside its I."""
+    inside = np.array([option.available(s) for s in states])
+    return greedy_map(option.learner.q, states,
+                      np.repeat(inside[:, None], option.learner.q.n_actions, axis=1))
+
+
+def policy_maps(agent: Agent, states: np.ndarray, label: str) -> dict[str, np.ndarray]:
+    """The top level's greedy option and each sub-goal option's greedy action on ``states``."""
+    available = None if all(o.everywhere for o in agent.options) else np.array(
+        [[o.available(s) for o in agent.options] for s in states])
+    maps = {f"policy_{label}": greedy_map(agent.q, states, available)}
+    for option in agent.options:
+        if not option.primitive:
+            maps[f"{option.name}_policy_{label}"] = option_map(option, states)
+    return maps
 
 
 def run_seed(experiment: Experiment, seed: int, runs: int | None = None
@@ -74,23 +118,32 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
     """
     runs = experiment.runs if runs is None else runs
     warm_up()  # so that no run's time includes loading the compiled kernels
-    env_rng, agent_rng = seed_generators(seed)
-    env = TwoRoom(env_rng, experiment.env)
-    dim = env.observation_spec().shape[0]
-    agent = Agent(env.action_spec().num_values, dim, experiment.hedger, experiment.agent,
-                  agent_rng)
-    xs, ys = map_grid(experiment.env)
+    env, agent, arrays = build(experiment, seed)
+    grid = getattr(experiment.env, "map_states", None)
+    if grid is not None:
+        xs, ys, states = grid(MAP_RESOLUTION)
+        arrays.update(map_x=xs, map_y=ys)
+        shape = (len(ys), len(xs))
+        for option in agent.options:
+            if not option.primitive and option.spec.pretrain_runs:
+                arrays[f"{option.name}_policy_pretrained"] = option_map(option,
+                                                                        states).reshape(shape)
     map_runs = {r % runs for r in MAP_AFTER_RUNS}
-    rows, arrays = [], {"map_x": xs, "map_y": ys}
+    record = getattr(env, "run_record", None)
+    rows = []
     for r in range(runs):
         result = run_episode(env, agent)
-        rows.append((seed, r, result.steps, result.seconds, result.cpu_seconds,
-                     result.reached_goal, len(agent.q)))
+        rows.append({"seed": seed, "run": r, "steps": result.steps, "seconds": result.seconds,
+                     "cpu_seconds": result.cpu_seconds, "reached_goal": result.reached_goal,
+                     "samples": len(agent.q), "decisions": result.decisions,
+                     "option_calls": result.option_calls, "option_steps": result.option_steps,
+                     **(record() if record else {})})
         if r in TRAJECTORY_RUNS:
             arrays[f"trajectory_{r}"] = result.trajectory.astype(np.float32)
-        if r in map_runs:
-            arrays[f"policy_after_{r}"] = greedy_map(agent.q, xs, ys)
-    return pd.DataFrame(rows, columns=store.RUN_COLUMNS), arrays
+        if r in map_runs and grid is not None:
+            arrays.update({k: v.reshape(shape)
+                           for k, v in policy_maps(agent, states, f"after_{r}").items()})
+    return pd.DataFrame(rows), arrays
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -142,7 +195,7 @@ def _run_locked(experiment, seeds, jobs, folder, out, progress) -> Path:
         columns=store.RUN_COLUMNS)
     done = {int(s) for s in manifest["seeds"]} & set(table["seed"].astype(int))
     todo = [s for s in seeds if s not in done]
-    code = {"source_sha256": store.source_hash(SOURCES), **store.git_version()}
+    code = {"source_sha256": store.source_hash(), **store.git_version()}
     other = sorted({s["code"]["source_sha256"][:12] for s in manifest["seeds"].values()}
                    - {code["source_sha256"][:12]})
     if other and todo:
@@ -171,8 +224,8 @@ def _run_locked(experiment, seeds, jobs, folder, out, progress) -> Path:
 
 
 def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:
-    """Whether two tables of runs agree in everything but the time measurements."""
-    cols = [c for c in store.RUN_COLUMNS if c not in store.TIME_COLUMNS]
+    """Whether two tables of runs agree in every column they share but the time measurements."""
+    cols = [c for c in a.columns if c in b.columns and c not in store.TIME_COLUMNS]
     a = a[cols].sort_values(["seed", "run"]).reset_index(drop=True)
     b = b[cols].sort_values(["seed", "run"]).reset_index(drop=True)
     return a.astype("int64").equals(b.astype("int64"))

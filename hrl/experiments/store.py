@@ -35,7 +35,10 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 PREVIOUS_CORE_DIR = DATA_DIR / "previous-core"
 PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "joblib", "mujoco",
             "dm-control")
-RUN_COLUMNS = ("seed", "run", "steps", "seconds", "cpu_seconds", "reached_goal", "samples")
+#: The columns every experiment records per run; an environment may add its own after them
+#: (the humanoid field: simulated seconds, falls, stand-ups).
+RUN_COLUMNS = ("seed", "run", "steps", "seconds", "cpu_seconds", "reached_goal", "samples",
+               "decisions", "option_calls", "option_steps")
 #: The columns that measure time: they differ between reruns; everything else must not.
 TIME_COLUMNS = ("seconds", "cpu_seconds")
 
@@ -75,13 +78,18 @@ def write_npz(path: Path, **arrays) -> None:
     atomic_write(path, write)
 
 
-def source_hash(files) -> str:
-    """SHA-256 over the named library files (paths inside ``hrl/``).
+def library_files() -> list[str]:
+    """Every Python file of the library, as paths inside ``hrl/``."""
+    return sorted(p.relative_to(PACKAGE_DIR).as_posix() for p in PACKAGE_DIR.rglob("*.py"))
 
-    A result thereby names the exact code that made it.
+
+def source_hash(files=None) -> str:
+    """SHA-256 over the named library files (paths inside ``hrl/``; all of them by default).
+
+    A result thereby names the exact code that made it; no module can change unnoticed.
     """
     h = hashlib.sha256()
-    for name in sorted(files):
+    for name in sorted(library_files() if files is None else files):
         h.update(name.encode())
         h.update((PACKAGE_DIR / name).read_bytes())
     return h.hexdigest()

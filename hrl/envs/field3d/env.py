@@ -47,6 +47,10 @@ class HumanoidFieldConfig:
         if not self.time_limit > 0:
             raise ValueError(f"time_limit must be > 0, got {self.time_limit}")
 
+    def make(self, rng: np.random.Generator) -> HumanoidField:
+        """The field task, drawing its starts from ``rng``."""
+        return HumanoidField(rng, self)
+
 
 class HumanoidField(dm_env.Environment):
     """The humanoid walking to the goal corner of the 5 × 5 m field.
@@ -56,7 +60,9 @@ class HumanoidField(dm_env.Environment):
         config: the task's settings.
     """
 
-    def __init__(self, seed: int | np.random.SeedSequence | None = None,
+    action_names = ACTION_GAITS
+
+    def __init__(self, seed: int | np.random.SeedSequence | np.random.Generator | None = None,
                  config: HumanoidFieldConfig | None = None):
         self._config = config or HumanoidFieldConfig()
         self._gait_params = gait.gait_parameters(self._config.variant)
@@ -111,6 +117,11 @@ class HumanoidField(dm_env.Environment):
     def assisted_standups(self) -> int:
         """Times the robot was put back on its feet after every attempt failed."""
         return self._assisted
+
+    def run_record(self) -> dict[str, float | int]:
+        """What the experiments record of a run beside the steps: simulated time and falls."""
+        return {"sim_seconds": round(self._time, 6), "falls": self._falls,
+                "standups": self._standups, "assisted_standups": self._assisted}
 
     def pose(self) -> tuple[float, float, float]:
         """(x, y, heading) of the torso on the field; heading in rad, 0 facing +y, CCW."""

@@ -1,0 +1,196 @@
+"""Options ⟨I, π, β⟩ (thesis §3.2.2–3.2.4): primitive options, and sub-goal options that learn.
+
+A *primitive option* wraps one action: available everywhere, it takes its action and ends after
+one step (β = 1). A *sub-goal option* such as to-door is available where its initiation set
+holds, ends after each step with probability β(s′) = gauss(s′, c, h) (and always outside its
+initiation set), and learns its own policy as a separate SMDP over the primitive actions
+(§3.2.4): its own HEDGER and reverse experience cache, the reward r_term·gauss(s′, c, h) when it
+terminates at s′ and 0 on every other step.
+
+``SubgoalOption`` is the frozen configuration an experiment holds; ``Subgoal`` is the option at
+run time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from hrl.agent import AgentParams, Experience, Learner, execute
+from hrl.hedger import HedgerParams
+
+Bound = tuple[float | None, float | None]
+"""(low, high) of one state coordinate: low <= s_i < high; None is unbounded."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SubgoalOption:
+    """A sub-goal option's configuration (Table 3.1 for to-door)."""
+
+    name: str
+    """How the book and the tables call it."""
+    centre: tuple[float, ...]
+    """The sub-goal c: β and the termination reward are Gaussian in the distance to it."""
+    initiation: tuple[Bound, ...]
+    """The initiation set I, one (low, high) bound per state coordinate."""
+    h: float = 10.0
+    """Width of the Gaussian (Table 2.1's h)."""
+    r_term: float = 1000.0
+    """The option's reward for terminating at its sub-goal (§3.2.4; not given, the ledger's)."""
+    pretrain_runs: int = 0
+    """0: the policy is learned during the task (uninitialised). Otherwise it is learned first
+    on the sub-task alone for this many runs, then frozen (pre-initialised)."""
+    greedy: bool = False
+    """Whether the frozen policy acts purely greedily (an ablation; ε-greedy by default)."""
+
+    def __post_init__(self):
+        if len(self.initiation) != len(self.centre):
+            raise ValueError(f"option {self.name!r}: initiation has {len(self.initiation)} "
+                             f"bounds for a {len(self.centre)}-dimensional centre")
+        for low, high in self.initiation:
+            if low is not None and high is not None and not low < high:
+                raise ValueError(f"option {self.name!r}: initiation bound ({low}, {high}) is "
+                                 "empty; use low < high, or None for unbounded")
+        if not self.h > 0:
+            raise ValueError(f"option {self.name!r}: h must be > 0, got {self.h}")
+        if self.pretrain_runs < 0:
+            raise ValueError(f"option {self.name!r}: pretrain_runs must be >= 0, got "
+                             f"{self.pretrain_runs}")
+        if self.greedy and not self.pretrain_runs:
+            raise ValueError(f"option {self.name!r}: greedy applies to a pre-initialised "
+                             "(frozen) policy; set pretrain_runs")
+
+
+def inside(state: np.ndarray, bounds: tuple[Bound, ...]) -> bool:
+    """Whether ``state`` lies in the box: low <= s_i < high for every coordinate."""
+    for s, (low, high) in zip(state.tolist(), bounds, strict=True):
+        if (low is not None and s < low) or (high is not None and s >= high):
+            return False
+    return True
+
+
+def gauss(state: np.ndarray, centre, h: float) -> float:
+    """gauss(s, c, h) = exp(−(|s − c| / h)²), the kernel of eq. 2.24."""
+    d2 = sum((s - c) ** 2 for s, c in zip(state.tolist(), centre, strict=True))
+    return math.exp(-d2 / (h * h))
+
+
+class Primitive:
+    """The primitive option of one action: I = S, π = the action, β = 1 (§3.2.2)."""
+
+    primitive = True
+    everywhere = True
+
+    def __init__(self, action: int, name: str):
+        self.action, self.name = action, name
+
+    def available(self, state) -> bool:
+        return True
+
+    def termination(self, state) -> float:
+        return 1.0
+
+    def terminates(self, state, rng) -> bool:
+        return True  # β = 1: no draw
+
+    def act(self, state) -> int:
+        return self.action
+
+    def observe(self, state, action, next_state, terminated, gamma) -> None:
+        pass
+
+    def end_execution(self) -> None:
+        pass
+
+    def end_run(self) -> None:
+        pass
+
+
+class Subgoal:
+    """A sub-goal option at run time, with its own ε-greedy HEDGER learner over actions.
+
+    Args:
+        spec: its configuration.
+        n_actions: the primitive actions its policy chooses among.
+        hedger, params: its learner's parameters (the top level's, by the ledger's reading).
+        rng: the generator its learner explores with.
+    """
+
+    primitive = False
+    everywhere = False
+
+    def __init__(self, spec: SubgoalOption, n_actions: int, hedger: HedgerParams,
+                 params: AgentParams, rng: np.random.Generator):
+        self.spec, self.name = spec, spec.name
+        self.learner = Learner(n_actions, len(spec.centre), hedger, params, rng)
+
+    def available(self, state: np.ndarray) -> bool:
+        """s ∈ I."""
+        return inside(state, self.spec.initiation)
+
+    def termination(self, state: np.ndarray) -> float:
+        """β(s): gauss(s, c, h) inside I, 1 outside."""
+        if not self.available(state):
+            return 1.0
+        return gauss(state, self.spec.centre, self.spec.h)
+
+    def terminates(self, state: np.ndarray, rng: np.random.Generator) -> bool:
+        """Draws whether the option ends in ``state`` (no draw where β is 0 or 1)."""
+        beta = self.termination(state)
+        return beta >= 1.0 or (beta > 0.0 and rng.random() < beta)
+
+    def reward(self, state: np.ndarray) -> float:
+        """The sub-task's reward for terminating in ``state``: r_term·gauss(s, c, h)."""
+        return self.spec.r_term * gauss(state, self.spec.centre, self.spec.h)
+
+    def act(self, state: np.ndarray) -> int:
+        return self.learner.act(state)
+
+    def observe(self, state, action, next_state, terminated: bool, gamma: float) -> None:
+        """Learns from one step of its sub-task: r_term·gauss at termination, else 0."""
+        if terminated:
+            self.learner.observe(Experience(state, action, self.reward(next_state), next_state,
+                                            0.0))
+        else:
+            self.learner.observe(Experience(state, action, 0.0, next_state, gamma))
+
+    def end_execution(self) -> None:
+        """An execution ended: the sub-task's run ends with it."""
+        self.learner.end_run()
+
+    def end_run(self) -> None:
+        pass
+
+    def freeze(self) -> None:
+        """Stops learning; acts ε-greedily, or greedily if its configuration says so."""
+        self.learner.learning = False
+        self.learner.greedy = self.spec.greedy
+
+
+def primitives(action_names) -> list[Primitive]:
+    """One primitive option per action."""
+    return [Primitive(a, name) for a, name in enumerate(action_names)]
+
+
+def pretrain(option: Subgoal, env, runs: int, rng: np.random.Generator, gamma: float
+             ) -> np.ndarray:
+    """Learns ``option``'s policy on its sub-task alone, then freezes it (pre-initialised).
+
+    Each of the ``runs`` runs starts where ``env`` starts a run and executes the option until it
+    terminates or the environment cuts the run; ``rng`` is the pre-training's own generator,
+    for exploring and for the terminations. Returns the primitive steps of each run.
+    """
+    task_rng = option.learner.rng
+    option.learner.rng = rng
+    steps = np.zeros(runs, dtype=np.int64)
+    for r in range(runs):
+        state = env.reset().observation
+        if not option.available(state):
+            raise ValueError(f"option {option.name!r} cannot be pre-trained from {state}: the "
+                             "environment's starts must lie in its initiation set")
+        steps[r] = len(execute(env, option, state, rng, gamma).states)
+    option.learner.rng = task_rng
+    option.freeze()
+    return steps

@@ -1,0 +1,171 @@
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from hrl.agent import Agent, AgentParams, run_episode, smdp_return
+from hrl.envs.two_room import RIGHT, TwoRoom, TwoRoomConfig
+from hrl.experiments import get, run_seed
+from hrl.experiments.registry import FIELD3D_FLAT, TO_DOOR_INITIATION, to_door
+from hrl.hedger import HedgerParams
+from hrl.options import Subgoal, SubgoalOption, gauss, inside, pretrain, primitives
+
+TO_DOOR = to_door()
+
+
+def subgoal(spec=TO_DOOR, hedger=HedgerParams(), params=AgentParams(), seed=0):
+    return Subgoal(spec, 4, hedger, params, np.random.default_rng(seed))
+
+
+def test_smdp_return_hand_worked():
+    # three steps, reward 10 on the third: R = 0.9^2 * 10 = 8.1, and gamma^3 = 0.729
+    assert smdp_return([0.0, 0.0, 10.0], 0.9) == pytest.approx((8.1, 0.729), rel=1e-12)
+    # one step is chapter 2's update: (r, gamma)
+    assert smdp_return([5.0], 0.99) == (5.0, 0.99)
+
+
+def test_to_door_is_table_3_1_at_the_doorway():
+    assert TO_DOOR.centre == (50.0, 25.0) and TO_DOOR.initiation == TO_DOOR_INITIATION
+    option = subgoal()
+    assert option.available(np.array([49.9, 3.0])) and not option.available(np.array([50.0, 3.0]))
+    # gauss(s, c, h) = exp(-(d/h)^2): 5 m from the doorway with h = 10, exp(-0.25)
+    assert option.termination(np.array([45.0, 25.0])) == pytest.approx(math.exp(-0.25))
+    assert option.termination(np.array([50.0, 25.0])) == 1.0  # outside I: always ends
+    assert inside(np.array([1.0, 2.0]), ((None, 2.0), (2.0, None)))
+    assert not inside(np.array([1.0, 1.9]), ((None, 2.0), (2.0, None)))
+
+
+def test_smdp_update_of_a_three_step_option():
+    # The top level chooses the option in (10, 10); its policy moves right until it leaves
+    # I = {x < 25} at (25, 10), after 3 steps with no reward. With online training the sample
+    # stored for (s, option) is alpha * (0 + gamma^3 * max_{o' in O_s'} Q(s', o')): the option
+    # itself is not available in s', so its high value there must not count.
+    spec = SubgoalOption("right", centre=(100.0, 10.0), initiation=((None, 25.0), (None, None)))
+    hedger = HedgerParams(gamma=0.9, alpha=0.2, k_min=1, hull="none", d_max=10.0)
+    params = AgentParams(replay="online")
+    env = TwoRoom(np.random.default_rng(0), TwoRoomConfig(start_area=(10.0, 10.0, 10.0, 10.0)))
+    rng = np.random.default_rng(1)
+    option = Subgoal(spec, 4, hedger, params, rng)
+    option.act = lambda state: RIGHT
+    agent = Agent(primitives("udlr") + [option], 2, hedger, params, rng)
+    agent.q.add([25.0, 10.0], 0, 100.0)   # max over the options available at s' = (25, 10)
+    agent.q.add([30.0, 10.0], 4, 500.0)   # the option's value near s', where it is unavailable
+    seen, real_act, real_observe = [], agent.top.act, agent.top.observe
+    agent.top.act = lambda s, available: 4 if not seen else real_act(s, available)
+
+    def observe(e):
+        real_observe(e)
+        if not seen:
+            first = np.flatnonzero(agent.q.actions == 4)[-1]
+            seen.append((e, float(agent.q.values[first])))
+    agent.top.observe = observe
+    result = run_episode(env, agent)
+    e, stored = seen[0]
+    assert e.action == 4 and e.reward == 0.0 and e.discount == pytest.approx(0.729)
+    np.testing.assert_array_equal(e.next_state, [25.0, 10.0])
+    np.testing.assert_array_equal(e.next_available, [True] * 4 + [False])
+    assert stored == pytest.approx(0.2 * 0.729 * 100.0, rel=1e-12)  # 14.58
+    assert result.option_calls >= 1 and result.option_steps >= 3
+    assert result.decisions == result.steps - result.option_steps + result.option_calls
+
+
+def test_option_offered_only_in_its_initiation_set():
+    rng = np.random.default_rng(2)
+    option = subgoal(seed=3)
+    agent = Agent(primitives("udlr") + [option], 2, HedgerParams(), AgentParams(epsilon=1.0), rng)
+    mask = agent.available(np.array([60.0, 10.0]))
+    np.testing.assert_array_equal(mask, [True, True, True, True, False])
+    assert agent.available(np.array([10.0, 10.0])).all()
+    chosen, real_act = [], agent.top.act
+    agent.top.act = lambda s, available: chosen.append((s[0], real_act(s, available))) or \
+        chosen[-1][1]
+    env = TwoRoom(np.random.default_rng(4), TwoRoomConfig())
+    for _ in range(5):
+        run_episode(env, agent)
+    right = [c for x, c in chosen if x >= 50.0]
+    left = [c for x, c in chosen if x < 50.0]
+    assert right and 4 not in right
+    # exploring uniformly among the five options available in the left room
+    n, p = len(left), 0.2
+    assert abs(left.count(4) - n * p) < 4 * math.sqrt(n * p * (1 - p))
+
+
+def test_termination_frequency_matches_beta():
+    option, rng = subgoal(), np.random.default_rng(5)
+    state = np.array([45.0, 25.0])   # beta = exp(-0.25) = 0.7788
+    n, p = 20000, math.exp(-0.25)
+    ends = sum(option.terminates(state, rng) for _ in range(n))
+    assert abs(ends - n * p) < 4 * math.sqrt(n * p * (1 - p))
+    state = np.array([10.0, 5.0])    # beta = exp(-(1600 + 400)/100) = 2.06e-9
+    assert sum(option.terminates(state, rng) for _ in range(1000)) == 0
+    before = rng.bit_generator.state
+    assert option.terminates(np.array([70.0, 5.0]), rng)  # outside I: beta = 1, no draw
+    assert rng.bit_generator.state == before
+
+
+def test_termination_reward_is_learned_by_the_option():
+    # The option's sub-task: r_term * gauss(s', c, h) when it terminates at s', 0 otherwise.
+    option = subgoal(hedger=HedgerParams(alpha=0.2, gamma=0.99))
+    s, s_next = np.array([40.0, 25.0]), np.array([45.0, 25.0])
+    assert option.reward(s_next) == pytest.approx(1000.0 * math.exp(-0.25))
+    option.observe(s, RIGHT, s_next, terminated=False, gamma=0.99)   # no reward: stacked
+    assert len(option.learner.q) == 0
+    option.observe(s_next, RIGHT, s_next, terminated=True, gamma=0.99)  # reward: replayed
+    values = option.learner.q.values
+    # newest first: the terminal step gets alpha * r (no next value), 155.76
+    assert values[0] == pytest.approx(0.2 * 1000.0 * math.exp(-0.25), rel=1e-12)
+    assert len(values) == 2
+
+
+def test_pretraining_learns_then_freezes():
+    option = subgoal(spec=to_door(pretrain_runs=200), seed=6)
+    task_rng = option.learner.rng
+    env = TwoRoom(np.random.default_rng(7), TwoRoomConfig())
+    steps = pretrain(option, env, 200, np.random.default_rng(8), 0.99)
+    assert steps.shape == (200,) and option.learner.rng is task_rng
+    assert not option.learner.learning and not option.learner.greedy
+    # it learned to reach the doorway: the last 50 runs are far shorter than the first 50
+    assert steps[-50:].mean() < 0.5 * steps[:50].mean()
+    samples = len(option.learner.q)
+    option.observe(np.array([40.0, 25.0]), RIGHT, np.array([45.0, 25.0]), True, 0.99)
+    assert len(option.learner.q) == samples  # frozen: no more learning
+
+
+def test_bad_option_configuration():
+    with pytest.raises(ValueError, match="bound \\(50.0, 10.0\\) is empty"):
+        SubgoalOption("x", (1.0, 1.0), ((50.0, 10.0), (None, None)))
+    with pytest.raises(ValueError, match="2 bounds for a 1-dimensional centre"):
+        SubgoalOption("x", (1.0,), ((None, None), (None, None)))
+    with pytest.raises(ValueError, match="greedy applies to a pre-initialised"):
+        SubgoalOption("x", (1.0,), ((None, None),), greedy=True)
+    with pytest.raises(ValueError, match="h must be > 0"):
+        SubgoalOption("x", (1.0,), ((None, None),), h=0.0)
+
+
+def test_option_experiments_record_option_use():
+    rows, arrays = run_seed(get("2d-option-init"), 0, runs=3)
+    assert {"decisions", "option_calls", "option_steps"} <= set(rows.columns)
+    assert (rows.decisions == rows.steps - rows.option_steps + rows.option_calls).all()
+    assert arrays["to-door_pretrain_steps"].shape == (200,)
+    policy = arrays["to-door_policy_pretrained"]
+    xs = arrays["map_x"]
+    assert (policy[:, xs >= 50] == -2).all() and (policy[:, xs < 50] >= -1).all()
+    assert (policy[:, xs < 50] >= 0).mean() > 0.5  # 200 runs cover most of the left room
+    top = arrays["policy_after_0"]
+    assert top.shape == policy.shape and top.max() <= 4
+
+
+def test_the_engine_runs_the_humanoid_field():
+    # The same loop, with primitive options only, on the humanoid: two short runs.
+    env = dataclasses.replace(FIELD3D_FLAT.env, time_limit=6.0)
+    rows, arrays = run_seed(dataclasses.replace(FIELD3D_FLAT, env=env, runs=2), 0)
+    assert len(rows) == 2 and (rows.decisions == rows.steps).all()
+    assert {"sim_seconds", "falls", "standups"} <= set(rows.columns)
+    assert (rows.sim_seconds >= 6.0).all() or rows.reached_goal.any()
+    assert arrays["trajectory_0"].shape == (rows.steps[0] + 1, 4)
+    assert "map_x" not in arrays  # the field's features have no 2D map
+
+
+def test_gauss_is_eq_2_24():
+    assert gauss(np.array([3.0, 4.0]), (0.0, 0.0), 5.0) == pytest.approx(math.exp(-1.0))
