@@ -81,6 +81,9 @@ html:
 latex:
   latex_documents:
     targetname: hrl.tex
+  # Its LaTeX extension switches Sphinx's figure numbering back on (for every builder), which
+  # would put "Fig. 3.5" before our "Figure 3.4." The book is built as HTML only.
+  use_jupyterbook_latex: false
 
 sphinx:
   # MathJax 3 (tex-chtml, with its fonts) copied into _build/html/_static/mathjax.

@@ -14,3 +14,4 @@ parts:
     chapters:
       - file: book/ch1_environments
       - file: book/ch2_rl
+      - file: book/ch3_options

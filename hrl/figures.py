@@ -15,6 +15,9 @@ from hrl.envs.two_room import ACTION_NAMES, TwoRoomConfig
 #: One colour per action (up, down, left, right) and grey for 'no preference' (all values tie).
 ACTION_COLOURS = ("#4477aa", "#ee6677", "#ccbb44", "#228833")
 NO_PREFERENCE = "#dddddd"
+#: Colours of the options beyond the primitive moves (to-door first), and of 'not defined'.
+OPTION_COLOURS = ("#aa3377", "#66ccee", "#bbbbbb", "#994455")
+UNDEFINED_COLOUR = "#000000"
 START_COLOUR, GOAL_COLOUR, OBSTACLE_COLOUR = "#b8e6b8", "#d62728", "#444444"
 
 
@@ -85,31 +88,42 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
 
 
 def policy_map(policy: np.ndarray, xs: np.ndarray, ys: np.ndarray, config: TwoRoomConfig,
-               trajectory: np.ndarray | None = None, title: str = "", ax=None):
-    """A greedy-action map (Figs. 2.6 and 2.8), optionally with a trajectory overlaid.
+               trajectory: np.ndarray | None = None, title: str = "", ax=None,
+               names: tuple[str, ...] = ACTION_NAMES):
+    """A greedy-choice map (Figs. 2.6, 2.8 and 3.1-3.6), optionally with a trajectory overlaid.
 
     Args:
-        policy: (len(ys), len(xs)) greedy action per cell, -1 where all values tie.
+        policy: (len(ys), len(xs)) greedy choice per cell: an index into ``names``, -1 where
+            all values tie ('no preference'), -2 where nothing is defined (outside an option's
+            initiation set, black as in the thesis's Fig. 3.1).
         xs: cell centres along x.
         ys: cell centres along y.
         config: the world, drawn on top.
         trajectory: (n, 2) states to overlay as a black line, its start an open square.
         title: the axes' title.
         ax: where to draw (a new figure by default).
+        names: the choices' names: the four moves, then any options (coloured by
+            ``OPTION_COLOURS``).
     """
+    colours = (*ACTION_COLOURS, *OPTION_COLOURS)[:len(names)]
+    if len(colours) < len(names):
+        raise ValueError(f"{len(names)} choices but only {len(colours)} colours; extend "
+                         "OPTION_COLOURS")
     if ax is None:
         _, ax = plt.subplots(figsize=(8, 4.2))
-    cmap = ListedColormap((NO_PREFERENCE, *ACTION_COLOURS))
+    cmap = ListedColormap((UNDEFINED_COLOUR, NO_PREFERENCE, *colours))
     dx, dy = xs[1] - xs[0], ys[1] - ys[0]
     extent = (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)
-    ax.imshow(policy + 1, origin="lower", extent=extent, cmap=cmap, vmin=0, vmax=4,
-              interpolation="nearest")
+    ax.imshow(policy + 2, origin="lower", extent=extent, cmap=cmap, vmin=0,
+              vmax=len(colours) + 1, interpolation="nearest")
     draw_world(ax, config, start=False)
     if trajectory is not None:
         ax.plot(trajectory[:, 0], trajectory[:, 1], color="black", lw=1)
         ax.plot(*trajectory[0], marker="s", mfc="none", mec="black", ms=9, mew=1.5)
-    handles = [Patch(color=c, label=n) for c, n in zip(ACTION_COLOURS, ACTION_NAMES, strict=True)]
+    handles = [Patch(color=c, label=n) for c, n in zip(colours, names, strict=True)]
     handles.append(Patch(color=NO_PREFERENCE, label="no preference"))
+    if (policy == -2).any():
+        handles.append(Patch(color=UNDEFINED_COLOUR, label="not defined"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1), fontsize=8)
     ax.set_title(title)
     return ax.figure

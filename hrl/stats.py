@@ -9,15 +9,23 @@ from scipy import stats
 ALTERNATIVES = ("two-sided", "less", "greater")
 
 
+#: Per-run counts that ``per_experiment`` sums when a table of runs has them.
+COUNTS = ("decisions", "option_calls", "option_steps", "sim_seconds", "falls")
+
+
 def per_experiment(runs: pd.DataFrame) -> pd.DataFrame:
-    """Cumulative measures of each experiment (seed) after all its runs (Table 2.3).
+    """Cumulative measures of each experiment (seed) after all its runs (Tables 2.3 and 3.3).
 
     Columns: ``steps`` (cumulative steps to goal), ``seconds`` (cumulative run time) and
-    ``seconds_per_step`` (their ratio, Table 2.3c's RT/STG).
+    ``seconds_per_step`` (their ratio, Table 2.3c's RT/STG), and the sum of each of ``COUNTS``
+    that the runs record (cumulative top-level decisions, option calls, ...).
     """
     g = runs.groupby("seed")
     out = pd.DataFrame({"steps": g["steps"].sum(), "seconds": g["seconds"].sum()})
     out["seconds_per_step"] = out["seconds"] / out["steps"]
+    for column in COUNTS:
+        if column in runs:
+            out[column] = g[column].sum()
     return out
 
 

@@ -29,3 +29,26 @@ TABLE_2_1 = {
     "alpha": 0.2, "gamma": 0.99, "epsilon": 0.1, "k_min": 5, "k_max": 10, "d_max": 30.0,
     "h": 10.0, "goal_reward": 1000.0, "goal_radius": 5.0,
 }
+
+#: Table 3.1: the 2D to-door option: I = {s : s_x < 50}, beta = gauss(s, (50, 50), h).
+TABLE_3_1 = {"initiation_x_below": 50.0, "centre": (50.0, 50.0)}
+
+#: Table 3.3: cumulative steps to goal after 100 runs over 30 experiments, mean and sample
+#: variance (the unit is not stated; the text of §3.4 calls it Table 3.4).
+TABLE_3_3 = {
+    "flat": (4160.0, 8.91e6),
+    "init": (1280.0, 5.21e5),
+    "uninit": (2880.0, 2.04e6),
+}
+
+#: §3.5: Welch's t-tests on Table 3.3's distributions: (a, b, alternative for a against b, p).
+WELCH_3_5 = (
+    ("flat", "init", "greater", 6.5e-6),
+    ("flat", "uninit", "greater", 0.020),
+    ("init", "uninit", "less", 1.1e-6),
+)
+
+#: §3.5, read from the text: with the pre-initialised option the agent needs about 40% fewer
+#: steps in the first runs, and has learned a good policy after about 10 runs.
+FIRST_RUNS_FEWER = 0.40
+INIT_LEARNED_AFTER_RUNS = 10
