@@ -174,6 +174,8 @@ class Agent:
         self.top = Learner(len(self.options), state_dim, hedger, params, rng)
         self.rng = rng
         self._always = all(o.everywhere for o in self.options)
+        self._conditional = [o for o in self.options if not o.everywhere]
+        self._masks: dict[tuple[bool, ...], np.ndarray] = {}
 
     @property
     def q(self) -> QFunction:
@@ -189,10 +191,16 @@ class Agent:
         """The options whose initiation set holds ``state`` (None: all, as with primitives)."""
         if self._always:
             return None
-        mask = np.array([o.available(state) for o in self.options])
-        if not mask.any():
-            raise ValueError(f"no option is available in state {state}: every agent needs "
-                             "options whose initiation sets cover the state space")
+        key = tuple(o.available(state) for o in self._conditional)
+        mask = self._masks.get(key)
+        if mask is None:  # one read-only array per combination, shared by the experiences
+            it = iter(key)
+            mask = np.array([True if o.everywhere else next(it) for o in self.options])
+            if not mask.any():
+                raise ValueError(f"no option is available in state {state}: every agent needs "
+                                 "options whose initiation sets cover the state space")
+            mask.flags.writeable = False
+            self._masks[key] = mask
         return mask
 
     def end_run(self) -> None:

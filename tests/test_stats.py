@@ -76,3 +76,12 @@ def test_compare_runs_counts_identical_seeds_and_tests_the_means():
     assert got["p"] == sps.ttest_ind(cn, co, equal_var=False).pvalue
     with pytest.raises(ValueError, match="same seeds"):
         compare_runs(new[new.seed < 5], old)
+
+
+def test_per_experiment_sums_decisions_and_option_use():
+    runs = pd.DataFrame({"seed": [0, 0, 1], "run": [0, 1, 0], "steps": [10, 4, 7],
+                         "seconds": [1.0, 0.5, 2.0], "decisions": [6, 4, 7],
+                         "option_calls": [1, 0, 0], "option_steps": [5, 0, 0]})
+    per = per_experiment(runs)
+    assert per.loc[0].tolist() == [14, 1.5, 1.5 / 14, 10, 1, 5]
+    assert per.loc[1, "decisions"] == 7 and "falls" not in per
