@@ -1,5 +1,7 @@
 import dataclasses
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -56,11 +58,26 @@ def test_flat_agent_is_the_options_agent_with_primitives_only():
             np.testing.assert_array_equal(arrays[key], old[key])
 
 
-def test_source_hash_covers_every_library_file():
+def test_source_hash_covers_every_library_file_but_presentation():
     files = store.library_files()
-    assert {"agent.py", "options.py", "tables.py", "experiments/runner.py",
-            "envs/field3d/env.py"} <= set(files)
+    every = {p.relative_to(store.PACKAGE_DIR).as_posix()
+             for p in store.PACKAGE_DIR.rglob("*.py")}
+    assert set(files) == every - set(store.PRESENTATION)
+    assert {"agent.py", "options.py", "experiments/runner.py", "envs/field3d/env.py"} <= set(files)
     assert store.source_hash() == store.source_hash(files) != store.source_hash(files[1:])
+
+
+def test_running_an_experiment_never_imports_presentation_modules():
+    # What the source hash leaves out must not be able to change a result: a whole seed (and
+    # the command line) runs without importing it.
+    code = ("import sys; from hrl.cli import main; from hrl.experiments import get, run_seed; "
+            "run_seed(get('2d-option-init'), 0, runs=2); "
+            "print(','.join(sorted(m for m in sys.modules if m.startswith('hrl'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip().split(",")
+    assert "hrl.options" in out and "hrl.experiments.runner" in out
+    loaded = {m.removeprefix("hrl.") + ".py" for m in out}
+    assert not loaded & set(store.PRESENTATION), loaded & set(store.PRESENTATION)
 
 
 def test_serial_and_parallel_agree_and_resume(tmp_path):

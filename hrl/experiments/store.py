@@ -78,9 +78,18 @@ def write_npz(path: Path, **arrays) -> None:
     atomic_write(path, write)
 
 
+#: The library's presentation modules: they draw, format and compare cached results, and the
+#: runner never imports them (a test checks), so they cannot change a result. Every other file
+#: of ``hrl/``, present or future, is in the source hash.
+PRESENTATION = ("analysis.py", "figures.py", "tables.py", "thesis.py")
+
+
 def library_files() -> list[str]:
-    """Every Python file of the library, as paths inside ``hrl/``."""
-    return sorted(p.relative_to(PACKAGE_DIR).as_posix() for p in PACKAGE_DIR.rglob("*.py"))
+    """The library files that can change a result: every ``.py`` of ``hrl/`` but
+    ``PRESENTATION``, as paths inside ``hrl/``."""
+    return sorted(name for name in (p.relative_to(PACKAGE_DIR).as_posix()
+                                    for p in PACKAGE_DIR.rglob("*.py"))
+                  if name not in PRESENTATION)
 
 
 def source_hash(files=None) -> str:
