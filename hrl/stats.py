@@ -59,6 +59,14 @@ def welch(a, b, alternative: str = "two-sided") -> float:
     return float(2.0 * stats.t.sf(abs(t), r))
 
 
+def band_quantile(n: int, level: float = 0.95) -> float:
+    """The t quantile that a ``level`` confidence band of a mean over ``n`` values spans in
+    standard errors either side: t((1 + level) / 2, n − 1), 2.05 for 30 experiments."""
+    if n < 2:
+        raise ValueError(f"a confidence band needs at least 2 values, got {n}")
+    return float(stats.t.ppf((1.0 + level) / 2.0, n - 1))
+
+
 def curve(runs: pd.DataFrame, value: str = "steps", cumulative: bool = False) -> pd.DataFrame:
     """Mean over experiments of ``value`` per run, with a 95% band of the mean.
 
@@ -71,7 +79,7 @@ def curve(runs: pd.DataFrame, value: str = "steps", cumulative: bool = False) ->
         wide = wide.cumsum()
     mean = wide.mean(axis=1)
     n = wide.shape[1]
-    half = stats.t.ppf(0.975, n - 1) * wide.std(axis=1, ddof=1) / np.sqrt(n)
+    half = band_quantile(n) * wide.std(axis=1, ddof=1) / np.sqrt(n)
     return pd.DataFrame({"mean": mean, "lo": mean - half, "hi": mean + half})
 
 

@@ -51,6 +51,15 @@ def whole(x: float) -> str:
     return f"{float(x):.0f}"
 
 
+def plain(x) -> str:
+    """A parameter as it is written, with no digits added (0.2, 0.99, 5, 30, 1000)."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return MISSING
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise TypeError(f"plain() prints numbers, got {x!r}")
+    return f"{x:g}".replace("-", "−") if abs(x) < 1e6 else sig(x)
+
+
 def p_value(p: float) -> str:
     """A p-value to two significant figures, as §2.5 and §3.5 print them (0.82, 6.5·10⁻⁶)."""
     if p is None or (isinstance(p, float) and math.isnan(p)):

@@ -76,3 +76,13 @@ def test_compare_runs_counts_identical_seeds_and_tests_the_means():
     assert got["p"] == sps.ttest_ind(cn, co, equal_var=False).pvalue
     with pytest.raises(ValueError, match="same seeds"):
         compare_runs(new[new.seed < 5], old)
+
+
+def test_band_quantile_is_students_t_for_the_number_of_seeds():
+    from hrl.stats import band_quantile
+    # printed tables of Student's t: t(0.975, 29) = 2.045, t(0.975, 1) = 12.706
+    assert abs(band_quantile(30) - 2.045) < 1e-3
+    assert abs(band_quantile(2) - 12.706) < 1e-3
+    assert abs(band_quantile(30, 0.90) - 1.699) < 1e-3
+    with pytest.raises(ValueError):
+        band_quantile(1)

@@ -1,7 +1,7 @@
 import pandas as pd
 import pytest
 
-from hrl.tables import MISSING, markdown, p_value, sig, whole
+from hrl.tables import MISSING, markdown, p_value, plain, sig, whole
 
 
 @pytest.mark.parametrize("x, text", [
@@ -25,3 +25,16 @@ def test_markdown_refuses_unformatted_cells():
     assert "4160" in text and "|   0 |" not in text and text.splitlines()[0].startswith("| measure")
     with pytest.raises(TypeError, match="column 'ours' holds 4160.0"):
         markdown(pd.DataFrame({"ours": [4160.0]}))
+
+
+@pytest.mark.parametrize("x, text", [
+    (0.2, "0.2"), (0.99, "0.99"), (5, "5"), (30.0, "30"), (1000.0, "1000"), (2.5, "2.5"),
+    (0.0, "0"), (-1.5, "−1.5"), (float("nan"), MISSING),
+])
+def test_plain_prints_parameters_as_written(x, text):
+    assert plain(x) == text
+
+
+def test_plain_refuses_what_is_not_a_number():
+    with pytest.raises(TypeError):
+        plain("0.2")

@@ -1,0 +1,380 @@
+"""What chapter 2 computes from the cached runs, beyond loading and showing them.
+
+The chapter loads ``data/``, calls these functions and shows what they return. Functions named
+``*_table`` return a frame of text ready for :func:`hrl.tables.markdown`, with readable labels
+(never an experiment's identifier or a column name) and numbers printed as the thesis prints
+them; the others return numbers, which the tests check.
+
+A runs table has one row per run: ``seed``, ``run``, ``steps``, ``seconds``, ``cpu_seconds`` and
+``reached_goal``, as :func:`hrl.experiments.store.load_runs` gives it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from hrl import stats, thesis
+from hrl.tables import MISSING, p_value, plain, sig, whole
+
+#: A reader's label for each experiment of the registry (``hrl list`` gives their identifiers).
+LABELS = {
+    "2d-flat-wa": "WA",
+    "2d-flat-lwr": "LWR",
+    "2d-flat-wa-hull-origin": "WA, hull test without intercept",
+    "2d-flat-wa-hull-none": "WA, no hull test",
+    "2d-flat-wa-replay-episode-end": "WA, replay after every run",
+    "2d-flat-wa-replay-online": "WA, training at every step",
+    "2d-flat-wa-online-optimistic": "WA, training at every step, unknown values 1000",
+    "2d-flat-lwr-fit-lstsq": "LWR, joint minimum norm",
+    "2d-flat-lwr-fit-ridge": "LWR, ridge 10⁻³",
+}
+
+
+def label(name: str) -> str:
+    """The reader's label of experiment ``name``."""
+    try:
+        return LABELS[name]
+    except KeyError:
+        raise KeyError(f"no reader's label for experiment {name!r}; add one to "
+                       "hrl.analysis.LABELS") from None
+
+
+# -- runs, pooled over experiments ------------------------------------------------------------
+
+def _window(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> pd.DataFrame:
+    keep = runs.run >= start
+    if stop is not None:
+        keep &= runs.run < stop
+    selected = runs[keep]
+    if selected.empty:
+        raise ValueError(f"no runs in [{start}, {stop})")
+    return selected
+
+
+def window_mean(runs: pd.DataFrame, start: int = 0, stop: int | None = None,
+                column: str = "steps") -> float:
+    """Mean of ``column`` over the runs ``start <= run < stop`` of all experiments."""
+    return float(_window(runs, start, stop)[column].mean())
+
+
+def cut_share(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> float:
+    """Percentage of the runs ``start <= run < stop`` that were cut (did not reach the goal)."""
+    return float(100.0 * (1.0 - _window(runs, start, stop).reached_goal.mean()))
+
+
+def cut_share_per_run(runs: pd.DataFrame) -> pd.Series:
+    """Percentage of the experiments whose run was cut, indexed by run."""
+    return 100.0 * (1.0 - runs.groupby("run").reached_goal.mean())
+
+
+def learned_after(runs: pd.DataFrame, threshold: float = 100.0, window: int = 10) -> int | None:
+    """The first run from which the learning curve stays at or below ``threshold`` steps.
+
+    The curve is the mean steps per run over the experiments; a run r counts as learned from
+    when the mean of that curve over runs r … r + window − 1 is at most ``threshold`` for r and
+    for every later r whose window lies inside the runs. None if there is no such run ("never").
+    """
+    curve = runs.groupby("run").steps.mean().sort_index().to_numpy(dtype=float)
+    if len(curve) < window:
+        raise ValueError(f"need at least {window} runs, got {len(curve)}")
+    means = np.convolve(curve, np.ones(window) / window, mode="valid")  # window starting at r
+    bad = np.flatnonzero(means > threshold)
+    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
+    return first if first < len(means) else None
+
+
+def step_time(runs: pd.DataFrame) -> float:
+    """Wall-clock seconds per step over all runs and experiments pooled."""
+    return float(runs.seconds.sum() / runs.steps.sum())
+
+
+def cpu_seconds_per_step(runs: pd.DataFrame) -> pd.Series:
+    """CPU seconds per step of each experiment (seed), over all its runs."""
+    g = runs.groupby("seed")[["cpu_seconds", "steps"]].sum()
+    return g.cpu_seconds / g.steps
+
+
+def run_summary(runs: pd.DataFrame) -> dict:
+    """The numbers of the run-0 table for one experiment (all means over its experiments).
+
+    ``run0``, ``run1``: mean steps of runs 0 and 1; ``run0_reached``: % of run 0s that reached
+    the goal; ``late``: mean steps of runs 20 on; ``late_cut``: % of those cut;
+    ``learned_after``: :func:`learned_after`; ``cumulative``: mean cumulative steps.
+    """
+    return {
+        "run0": window_mean(runs, 0, 1),
+        "run0_reached": 100.0 - cut_share(runs, 0, 1),
+        "run1": window_mean(runs, 1, 2),
+        "late": window_mean(runs, 20),
+        "late_cut": cut_share(runs, 20),
+        "learned_after": learned_after(runs),
+        "cumulative": float(stats.per_experiment(runs).steps.mean()),
+    }
+
+
+def late_runs(runs: pd.DataFrame, start: int = 20) -> dict:
+    """How the runs from ``start`` on end: ``cut`` (%), the mean and median steps of those that
+    reached the goal (``reached_mean``, ``reached_median``), and ``stuck``: the number of
+    experiments in which more than half of those runs were cut."""
+    late = _window(runs, start)
+    reached = late[late.reached_goal]
+    per_seed_cut = 1.0 - late.groupby("seed").reached_goal.mean()
+    return {"cut": cut_share(runs, start), "reached_mean": float(reached.steps.mean()),
+            "reached_median": float(reached.steps.median()),
+            "stuck": int((per_seed_cut > 0.5).sum())}
+
+
+def phases(runs: pd.DataFrame) -> dict:
+    """LWR's late runs: mean steps of runs 20–59 (``mid``) and 60–99 (``end``), and the % of
+    runs 80–99 cut at the step limit (``end_cut``)."""
+    return {"mid": window_mean(runs, 20, 60), "end": window_mean(runs, 60),
+            "end_cut": cut_share(runs, 80)}
+
+
+def run1_outcomes(runs: pd.DataFrame) -> tuple[list[int], list[int]]:
+    """The experiments (seeds) whose run 0 reached the goal, split by whether their run 1 did:
+    (reached, cut), each in increasing order of seed (Fig. 2.8)."""
+    first_two = runs[runs.run <= 1].pivot(index="seed", columns="run", values="reached_goal")
+    found = first_two[first_two[0].astype(bool)].sort_index()
+    ok = found[1].astype(bool)
+    return [int(s) for s in found.index[ok]], [int(s) for s in found.index[~ok]]
+
+
+def standard_error(values) -> float:
+    """Standard error of the mean: sample standard deviation (ddof 1) over √n."""
+    values = np.asarray(values, dtype=float)
+    return float(values.std(ddof=1) / np.sqrt(len(values)))
+
+
+# -- Table 2.1 --------------------------------------------------------------------------------
+
+#: Table 2.1's rows: key of thesis.TABLE_2_1 → (reader's label, where the experiment holds it).
+TABLE_2_1_ROWS = {
+    "alpha": ("Learning rate α", "hedger"), "gamma": ("Discount factor γ", "hedger"),
+    "epsilon": ("Exploration rate ε", "agent"),
+    "k_min": ("Min. nearest neighbours k_min", "hedger"),
+    "k_max": ("Max. nearest neighbours k_max", "hedger"),
+    "d_max": ("Max. neighbour distance d_max (m)", "hedger"),
+    "h": ("Bandwidth h (m)", "hedger"), "goal_reward": ("Reward at the goal", "env"),
+    "goal_radius": ("Goal radius: reward if dist(s, g) < this (m)", "env"),
+}
+
+
+def table_2_1_values(experiment) -> list[tuple[str, float, float | None]]:
+    """(label, ours, thesis's) for each parameter of Table 2.1, read from ``experiment``'s
+    configuration, and the default value of an unknown prediction (not in the thesis: None)."""
+    rows = [(text, getattr(getattr(experiment, part), key), thesis.TABLE_2_1[key])
+            for key, (text, part) in TABLE_2_1_ROWS.items()]
+    rows.append(("Default value of an unknown prediction q_default",
+                 experiment.hedger.q_default, None))
+    return rows
+
+
+def table_2_1(experiment) -> pd.DataFrame:
+    """Table 2.1 for reading: parameter, ours, the thesis's ("not stated" where it has none)."""
+    return pd.DataFrame(
+        [(text, plain(ours), "not stated" if theirs is None else plain(theirs))
+         for text, ours, theirs in table_2_1_values(experiment)],
+        columns=["Parameter", "Ours", "Thesis (Table 2.1)"])
+
+
+# -- Table 2.3 --------------------------------------------------------------------------------
+
+#: Table 2.3's measures: column of stats.per_experiment → (its part and name, unit, scale from
+#: the cached unit to the shown one).
+MEASURES = {
+    "steps": ("(a) steps to goal", "", 1.0),
+    "seconds": ("(b) run time", "s", 1.0),
+    "seconds_per_step": ("(c) run time per step", "ms", 1e3),
+}
+
+
+def table_2_3_values(ours: dict, previous: dict) -> pd.DataFrame:
+    """Table 2.3's numbers: sample mean and variance after all runs over the experiments.
+
+    ``ours`` and ``previous`` map a method ("wa", "lwr") to its runs table. One row per
+    (method, source) with source "ours", "previous" or "thesis"; columns ``(measure, "mean")``
+    and ``(measure, "var")`` for each measure of :data:`MEASURES`, in its shown unit (run time
+    per step in ms, its variance in ms²).
+    """
+    rows, index = [], []
+    for m in ("wa", "lwr"):
+        per = {"ours": stats.per_experiment(ours[m]),
+               "previous": stats.per_experiment(previous[m])}
+        for source in ("ours", "previous", "thesis"):
+            row = {}
+            for key, (_, _, scale) in MEASURES.items():
+                if source == "thesis":
+                    mean, var = thesis.TABLE_2_3[key][m]
+                else:
+                    mean, var = stats.mean_variance(per[source][key])
+                row[key, "mean"], row[key, "var"] = mean * scale, var * scale**2
+            rows.append(row)
+            index.append((m, source))
+    columns = pd.MultiIndex.from_tuples([(key, part) for key in MEASURES
+                                         for part in ("mean", "var")])
+    return pd.DataFrame([[row[c] for c in columns] for row in rows], columns=columns,
+                        index=pd.MultiIndex.from_tuples(index, names=["method", "source"]))
+
+
+SOURCES = {"ours": "ours", "previous": "ours, previous implementation", "thesis": "thesis"}
+
+
+def table_2_3(ours: dict, previous: dict) -> pd.DataFrame:
+    """Table 2.3 for reading: a row per method and source, X̄ and s² of each measure, steps as
+    whole numbers (4160) and the rest to three significant figures (97.3, 8.91·10⁶)."""
+    values = table_2_3_values(ours, previous)
+    out = {"Method": [f"{m.upper()}, {SOURCES[s]}" for m, s in values.index]}
+    for key, (name, unit, _) in MEASURES.items():
+        mean_unit = f" ({unit})" if unit else ""
+        var_unit = f" ({unit}²)" if unit else ""
+        show_mean = whole if key == "steps" and values[key, "mean"].max() < 1e5 else sig
+        out[f"{name}: X̄{mean_unit}"] = [show_mean(v) for v in values[key, "mean"]]
+        out[f"s²{var_unit}"] = [sig(v) for v in values[key, "var"]]
+    return pd.DataFrame(out)
+
+
+# -- the Welch tests of §2.5 ------------------------------------------------------------------
+
+WELCH_MEASURES = {
+    "steps": "(a) cumulative steps to goal",
+    "seconds": "(b) cumulative run time",
+    "seconds_per_step": "(c) run time per step",
+    "cpu_seconds_per_step": "(c′) CPU time per step",
+}
+HYPOTHESES = {"two-sided": "μ_WA ≠ μ_LWR", "less": "μ_WA < μ_LWR", "greater": "μ_WA > μ_LWR"}
+
+
+def welch_tests(wa: pd.DataFrame, lwr: pd.DataFrame) -> pd.DataFrame:
+    """§2.5's Welch tests of WA against LWR on Table 2.3's per-experiment measures, with the
+    thesis's alternatives, and test (c) again on CPU rather than wall-clock time.
+
+    Index: the measures of :data:`WELCH_MEASURES`; columns ``alternative``, ``p`` (ours) and
+    ``p_thesis`` (NaN where the thesis has no test).
+    """
+    per_wa, per_lwr = stats.per_experiment(wa), stats.per_experiment(lwr)
+    rows = {}
+    for key, (alternative, p_thesis) in thesis.WELCH_2_5.items():
+        rows[key] = (alternative, stats.welch(per_wa[key], per_lwr[key], alternative), p_thesis)
+    rows["cpu_seconds_per_step"] = (
+        "less", stats.welch(cpu_seconds_per_step(wa), cpu_seconds_per_step(lwr), "less"),
+        float("nan"))
+    return pd.DataFrame.from_dict(rows, orient="index", columns=["alternative", "p", "p_thesis"])
+
+
+def welch_table(tests: pd.DataFrame) -> pd.DataFrame:
+    """The Welch tests for reading: measure, H₁, our p and the thesis's (a dash where none)."""
+    return pd.DataFrame({
+        "Measure": [WELCH_MEASURES[k] for k in tests.index],
+        "H₁": [HYPOTHESES[a] for a in tests.alternative],
+        "p, ours": [p_value(p) for p in tests.p],
+        "p, thesis (§2.5)": [p_value(p) for p in tests.p_thesis],
+    })
+
+
+# -- the run-0 table ---------------------------------------------------------------------------
+
+def summary_table(variants: dict, walk, floor) -> pd.DataFrame:
+    """Run 0, run 1 and learning speed of each experiment, for reading.
+
+    ``variants`` maps an experiment's name to its runs; ``walk`` is the exact uniform random
+    walk (``capped_mean``, ``p_reach``) and ``floor`` the best ε-greedy policy (``mean``), from
+    :mod:`hrl.lattice`. "never" where the curve never settles; a dash where a row has no value.
+    """
+    rows = []
+    for name, runs in variants.items():
+        s = run_summary(runs)
+        rows.append((label(name), whole(s["run0"]), whole(s["run0_reached"]), whole(s["run1"]),
+                     whole(s["late"]),
+                     "never" if s["learned_after"] is None else str(s["learned_after"]),
+                     whole(s["cumulative"])))
+    rows += [
+        ("Thesis (§2.5, Table 2.3a, WA)", f"< {whole(thesis.RUN0_UNDER)}", MISSING,
+         f"≈ {whole(thesis.RUN1_ABOUT)}", MISSING, f"≈ {thesis.LEARNED_AFTER_RUNS}",
+         whole(thesis.TABLE_2_3["steps"]["wa"][0])),
+        ("Uniform random walk (exact)", whole(walk.capped_mean), whole(100 * walk.p_reach),
+         MISSING, MISSING, MISSING, MISSING),
+        ("Best ε-greedy policy (exact)", MISSING, MISSING, MISSING, whole(floor.mean), MISSING,
+         whole(100 * floor.mean)),
+    ]
+    return pd.DataFrame(rows, columns=[
+        "Learner", "Run 0 (steps)", "Run 0 reached the goal (%)", "Run 1 (steps)",
+        "Runs 20–99 (mean steps)", "Learned after run", "Cumulative steps"])
+
+
+# -- the compiled core against the previous implementation ------------------------------------
+
+def core_table(comparisons: dict) -> pd.DataFrame:
+    """Table 2.A for reading, from experiment name → :func:`hrl.stats.compare_runs`."""
+    rows = []
+    for name, c in comparisons.items():
+        differ = c["identical_seeds"] < c["seeds"]
+        rows.append((label(name), whole(c["steps_old"]), whole(c["steps_new"]),
+                     f"{c['identical_seeds']} of {c['seeds']}", whole(100 * c["identical_runs"]),
+                     p_value(c["p"]) if differ else MISSING))
+    return pd.DataFrame(rows, columns=[
+        "Experiment", "Cumulative steps, previous", "Cumulative steps, compiled",
+        "Experiments identical run for run", "Runs identical (%)", "Welch p (equal means)"])
+
+
+def speedup(previous: pd.DataFrame, new: pd.DataFrame) -> float:
+    """How many times fewer wall-clock seconds per step ``new`` takes than ``previous``."""
+    return step_time(previous) / step_time(new)
+
+
+def lwr_fit_table(variants: dict, wa: pd.DataFrame) -> pd.DataFrame:
+    """Table 2.C for reading: for each learner (label → runs) its mean cumulative steps, its
+    late runs (:func:`phases`) and Welch's two-sided p against ``wa`` (a dash for WA itself)."""
+    cum_wa = stats.per_experiment(wa).steps
+    rows = []
+    for text, runs in variants.items():
+        cum = stats.per_experiment(runs).steps
+        ph = phases(runs)
+        rows.append((text, whole(cum.mean()), whole(ph["mid"]), whole(ph["end"]),
+                     whole(ph["end_cut"]),
+                     MISSING if runs is wa else p_value(stats.welch(cum_wa, cum))))
+    return pd.DataFrame(rows, columns=[
+        "Learner", "Cumulative steps", "Runs 20–59 (mean steps)", "Runs 60–99 (mean steps)",
+        "Runs 80–99 cut at 1000 steps (%)", "Welch p against WA"])
+
+
+# -- the benchmark ----------------------------------------------------------------------------
+
+def _medians(bench: pd.DataFrame) -> pd.Series:
+    return bench.set_index(["impl", "dim", "method", "op", "n_samples"])["median_us"]
+
+
+def benchmark_summary(bench: pd.DataFrame) -> dict:
+    """From ``data/benchmarks/hedger.csv``: for each (dim, method) the compiled core's worst
+    agent step in µs (``worst``) and its growth from the fewest to the most samples
+    (``growth``); and the median over 2D methods and sizes of the previous implementation's
+    step time over the compiled core's (``speedup``)."""
+    med = _medians(bench)
+    sizes = sorted(bench.n_samples.unique())
+    worst, growth = {}, {}
+    for dim, method in sorted(set(zip(bench.dim, bench.method, strict=True))):
+        steps = [med["compiled", dim, method, "step", n] for n in sizes]
+        worst[dim, method] = float(max(steps))
+        growth[dim, method] = float(steps[-1] / steps[0])
+    ratios = [med["previous", 2, m, "step", n] / med["compiled", 2, m, "step", n]
+              for m in sorted(bench[bench.dim == 2].method.unique()) for n in sizes]
+    return {"worst": worst, "growth": growth, "speedup": float(np.median(ratios))}
+
+
+def benchmark_table(bench: pd.DataFrame) -> pd.DataFrame:
+    """Table 2.B for reading: the compiled core's median query and agent step, and the previous
+    and reference implementations' step with its ratio to the compiled core's."""
+    med = _medians(bench)
+    rows = []
+    for (dim, method), group in bench.groupby(["dim", "method"], sort=True):
+        for n in sorted(group.n_samples.unique()):
+            step = med["compiled", dim, method, "step", n]
+            others = [f"{whole(med[impl, dim, method, 'step', n])} "
+                      f"({whole(med[impl, dim, method, 'step', n] / step)}×)"
+                      for impl in ("previous", "reference")]
+            rows.append((f"{dim}D", method.upper(), f"{n:,}",
+                         sig(med["compiled", dim, method, "query", n]), sig(step), *others))
+    return pd.DataFrame(rows, columns=[
+        "State", "Method", "Samples", "Query (µs)", "Agent step (µs)",
+        "Previous: step (µs)", "Reference: step (µs)"])

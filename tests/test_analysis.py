@@ -1,0 +1,258 @@
+"""Chapter 2's analysis: hand-worked examples, brute force and scipy."""
+
+import itertools
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats as sps
+
+from hrl import analysis, stats, thesis
+from hrl.experiments import EXPERIMENTS, get
+from hrl.tables import MISSING, markdown, p_value
+
+
+def make_runs(steps, reached=None, seconds=None, cpu=None):
+    """A runs table from ``steps[seed][run]`` (and the same shapes for the other columns).
+
+    By default a run reached the goal unless it took 1000 steps, and took 1 ms per step."""
+    steps = np.asarray(steps, dtype=int)
+    reached = steps < 1000 if reached is None else np.asarray(reached, dtype=bool)
+    seconds = steps * 1e-3 if seconds is None else np.asarray(seconds, dtype=float)
+    cpu = seconds if cpu is None else np.asarray(cpu, dtype=float)
+    rows = [{"seed": s, "run": r, "steps": int(steps[s, r]), "seconds": float(seconds[s, r]),
+             "cpu_seconds": float(cpu[s, r]), "reached_goal": bool(reached[s, r]), "samples": 0}
+            for s, r in itertools.product(range(steps.shape[0]), range(steps.shape[1]))]
+    return pd.DataFrame(rows)
+
+
+def test_every_experiment_has_a_readable_label():
+    assert set(analysis.LABELS) == set(EXPERIMENTS)
+    labels = list(analysis.LABELS.values())
+    assert len(set(labels)) == len(labels)
+    assert not any("2d-" in text or "_" in text for text in labels)
+    with pytest.raises(KeyError, match="no reader's label"):
+        analysis.label("2d-flat-unknown")
+
+
+def test_window_mean_and_cut_share_by_hand():
+    runs = make_runs([[1000, 10, 20], [1000, 1000, 40]])
+    assert analysis.window_mean(runs, 1) == pytest.approx((10 + 20 + 1000 + 40) / 4)
+    assert analysis.window_mean(runs, 0, 1) == 1000
+    assert analysis.cut_share(runs) == pytest.approx(100 * 3 / 6)
+    assert analysis.cut_share(runs, 1, 2) == pytest.approx(50)
+    assert analysis.cut_share_per_run(runs).tolist() == pytest.approx([100, 50, 0])
+    with pytest.raises(ValueError):
+        analysis.window_mean(runs, 5)
+
+
+def test_learned_after_by_hand():
+    # one experiment; windows of 2: means 750, 275, 50, 50 -> learned from run 2
+    runs = make_runs([[1000, 500, 50, 50, 50]])
+    assert analysis.learned_after(runs, threshold=100, window=2) == 2
+    # a relapse at run 3 (window means 750, 275, 125, 125): learned only... never
+    runs = make_runs([[1000, 500, 50, 200, 50]])
+    assert analysis.learned_after(runs, threshold=100, window=2) is None
+    # everything below the threshold: learned from run 0
+    assert analysis.learned_after(make_runs([[10] * 12]), threshold=100) == 0
+    # the curve is the mean over experiments: (150 + 50) / 2 = 100 <= 100
+    runs = make_runs([[1000, 150, 150, 150], [1000, 50, 50, 50]])
+    assert analysis.learned_after(runs, threshold=100, window=1) == 1
+
+
+def brute_learned_after(curve, threshold, window):
+    starts = range(len(curve) - window + 1)
+    for r in starts:
+        if all(np.mean(curve[q:q + window]) <= threshold for q in starts if q >= r):
+            return r
+    return None
+
+
+def test_learned_after_against_brute_force():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n_runs, window = int(rng.integers(5, 30)), int(rng.integers(1, 5))
+        steps = rng.integers(5, 250, size=(3, n_runs))
+        curve = steps.mean(axis=0)
+        got = analysis.learned_after(make_runs(steps), threshold=100, window=window)
+        assert got == brute_learned_after(curve, 100, window)
+
+
+def test_run_summary_and_late_runs_by_hand():
+    steps = np.full((2, 25), 30)
+    steps[:, 0] = [1000, 400]
+    steps[:, 1] = [200, 600]
+    steps[0, 20:] = [1000, 1000, 1000, 30, 30]  # experiment 0: 3 of 5 late runs cut
+    runs = make_runs(steps)
+    s = analysis.run_summary(runs)
+    assert s["run0"] == 700 and s["run1"] == 400 and s["run0_reached"] == 50
+    assert s["late"] == pytest.approx((3 * 1000 + 7 * 30) / 10)
+    assert s["late_cut"] == pytest.approx(30)
+    assert s["cumulative"] == pytest.approx(steps.sum(axis=1).mean())
+    late = analysis.late_runs(runs)
+    assert late == {"cut": pytest.approx(30), "reached_mean": 30.0, "reached_median": 30.0,
+                    "stuck": 1}
+
+
+def test_phases_by_hand():
+    steps = np.full((1, 100), 10)
+    steps[0, 20:60] = 200
+    steps[0, 90:] = 1000
+    ph = analysis.phases(make_runs(steps))
+    assert ph["mid"] == 200
+    assert ph["end"] == pytest.approx((30 * 10 + 10 * 1000) / 40)
+    assert ph["end_cut"] == pytest.approx(50)
+
+
+def test_run1_outcomes():
+    runs = make_runs([[500, 1000], [1000, 20], [30, 40], [40, 1000]])
+    assert analysis.run1_outcomes(runs) == ([2], [0, 3])
+
+
+def test_step_times_and_standard_error():
+    runs = make_runs([[100, 300]], seconds=[[1.0, 1.0]], cpu=[[0.5, 1.5]])
+    assert analysis.step_time(runs) == pytest.approx(2 / 400)
+    assert analysis.cpu_seconds_per_step(runs).tolist() == pytest.approx([2 / 400])
+    fast = make_runs([[100, 300]], seconds=[[0.1, 0.1]])
+    assert analysis.speedup(runs, fast) == pytest.approx(10)
+    assert analysis.standard_error([1, 2, 3]) == pytest.approx(1 / np.sqrt(3))
+
+
+def test_table_2_1_is_the_thesis_s():
+    rows = analysis.table_2_1_values(get("2d-flat-wa"))
+    assert all(ours == theirs for _, ours, theirs in rows[:-1])
+    assert rows[-1][2] is None
+    table = analysis.table_2_1(get("2d-flat-wa"))
+    assert table.Ours.tolist()[:3] == ["0.2", "0.99", "0.1"]
+    assert table["Thesis (Table 2.1)"].iloc[-1] == "not stated"
+    markdown(table)
+
+
+def two_methods():
+    wa = make_runs([[100, 200], [300, 400], [500, 1000]],
+                   seconds=[[0.1, 0.2], [0.3, 0.4], [0.5, 1.0]])
+    lwr = make_runs([[200, 200], [100, 100], [900, 1000]],
+                    seconds=[[0.4, 0.4], [0.2, 0.2], [1.8, 2.0]])
+    return wa, lwr
+
+
+def test_table_2_3_values_by_hand():
+    wa, lwr = two_methods()
+    values = analysis.table_2_3_values({"wa": wa, "lwr": lwr}, {"wa": lwr, "lwr": wa})
+    # WA's cumulative steps per experiment: 300, 700, 1500
+    assert values.loc[("wa", "ours"), ("steps", "mean")] == pytest.approx(2500 / 3)
+    assert values.loc[("wa", "ours"), ("steps", "var")] == pytest.approx(
+        np.var([300, 700, 1500], ddof=1))
+    # 1 ms per step in every WA experiment: mean 1 ms, variance 0 ms²
+    assert values.loc[("wa", "ours"), ("seconds_per_step", "mean")] == pytest.approx(1.0)
+    assert values.loc[("wa", "ours"), ("seconds_per_step", "var")] == pytest.approx(0, abs=1e-12)
+    # LWR's: 2 ms per step; the previous WA is our LWR here
+    assert values.loc[("wa", "previous"), ("seconds_per_step", "mean")] == pytest.approx(2.0)
+    assert values.loc[("lwr", "ours"), ("seconds", "mean")] == pytest.approx(5.0 / 3)
+    # the thesis's row, in ms and ms²
+    assert values.loc[("wa", "thesis"), ("steps", "mean")] == 4160
+    assert values.loc[("wa", "thesis"), ("seconds_per_step", "mean")] == pytest.approx(22.6)
+    assert values.loc[("lwr", "thesis"), ("seconds_per_step", "var")] == pytest.approx(321)
+
+
+def test_table_2_3_prints_as_the_thesis():
+    wa, lwr = two_methods()
+    table = analysis.table_2_3({"wa": wa, "lwr": lwr}, {"wa": wa, "lwr": lwr})
+    thesis_wa = table[table.Method == "WA, thesis"].iloc[0].tolist()
+    assert thesis_wa == ["WA, thesis", "4160", "8.91·10⁶", "97.3", "5250", "22.6", "305"]
+    assert table[table.Method == "WA, ours"].iloc[0, 1] == "833"
+    assert list(table.columns)[1:] == [
+        "(a) steps to goal: X̄", "s²", "(b) run time: X̄ (s)", "s² (s²)",
+        "(c) run time per step: X̄ (ms)", "s² (ms²)"]
+    text = markdown(table)
+    assert "e+" not in text and "nan" not in text.lower()
+
+
+def test_welch_tests_against_scipy():
+    wa, lwr = two_methods()
+    tests = analysis.welch_tests(wa, lwr)
+    per_wa, per_lwr = stats.per_experiment(wa), stats.per_experiment(lwr)
+    for key, (alternative, p_thesis) in thesis.WELCH_2_5.items():
+        expected = sps.ttest_ind(per_wa[key], per_lwr[key], equal_var=False,
+                                 alternative=alternative).pvalue
+        assert tests.loc[key, "p"] == pytest.approx(expected)
+        assert tests.loc[key, "p_thesis"] == p_thesis
+    cpu = sps.ttest_ind([1e-3] * 3, [2e-3, 2e-3, 3.8 / 1900], equal_var=False,
+                        alternative="less").pvalue
+    assert tests.loc["cpu_seconds_per_step", "p"] == pytest.approx(cpu)
+    table = analysis.welch_table(tests)
+    assert table["p, thesis (§2.5)"].tolist() == ["0.82", "0.18", "2.2·10⁻¹¹", MISSING]
+    assert table["H₁"].tolist()[:2] == ["μ_WA ≠ μ_LWR", "μ_WA < μ_LWR"]
+
+
+def test_summary_table_has_no_blank_or_internal_name():
+    steps = np.full((2, 30), 500)
+    steps[1, 0] = 1000
+    fast = np.full((2, 30), 50)
+    fast[:, :5] = 1000
+    variants = {"2d-flat-wa": make_runs(steps), "2d-flat-lwr": make_runs(fast)}
+    walk = SimpleNamespace(capped_mean=800.4, p_reach=0.44)
+    floor = SimpleNamespace(mean=21.93)
+    table = analysis.summary_table(variants, walk, floor)
+    assert table["Learned after run"].tolist()[:2] == ["never", "5"]
+    assert table.iloc[0].tolist() == ["WA", "750", "50", "500", "500", "never", "15250"]
+    assert table.iloc[-2].tolist()[:3] == ["Uniform random walk (exact)", "800", "44"]
+    assert table.iloc[-1].tolist()[-3:] == ["22", MISSING, "2193"]
+    text = markdown(table)
+    assert "2d-" not in text and "nan" not in text.lower() and "None" not in text
+
+
+def test_core_and_lwr_fit_tables():
+    comparisons = {
+        "2d-flat-wa": {"steps_old": 100.0, "steps_new": 100.0, "identical_seeds": 30,
+                       "seeds": 30, "identical_runs": 1.0, "p": float("nan")},
+        "2d-flat-lwr": {"steps_old": 4950.6, "steps_new": 3364.1, "identical_seeds": 3,
+                        "seeds": 30, "identical_runs": 0.318, "p": 0.0551},
+    }
+    table = analysis.core_table(comparisons)
+    assert table.iloc[0].tolist() == ["WA", "100", "100", "30 of 30", "100", MISSING]
+    assert table.iloc[1].tolist() == ["LWR", "4951", "3364", "3 of 30", "32", "0.055"]
+    wa = make_runs(np.full((3, 100), 100) + np.arange(3)[:, None])
+    steps = np.full((3, 100), 100)
+    steps[:, 80:] = 1000
+    steps[0, 0] = 400
+    late = make_runs(steps)
+    fits = analysis.lwr_fit_table({"LWR": late, "WA": wa}, wa)
+    cum_late = stats.per_experiment(late).steps
+    assert fits.iloc[0].tolist() == [
+        "LWR", "28100", "100", "550", "100",
+        p_value(stats.welch(stats.per_experiment(wa).steps, cum_late))]
+    assert fits.iloc[1, -1] == MISSING
+
+
+def bench_frame():
+    rows = []
+    for dim, method, n, compiled, previous, query in [
+            (2, "wa", 1000, 40.0, 800.0, 10.0), (2, "wa", 100000, 50.0, 600.0, 12.0),
+            (2, "lwr", 1000, 20.0, 200.0, 9.0), (2, "lwr", 100000, 30.0, 900.0, 11.0),
+            (4, "wa", 1000, 60.0, 100.0, 13.0), (4, "wa", 100000, 90.0, 100.0, 14.0)]:
+        for impl, value in (("compiled", compiled), ("previous", previous),
+                            ("reference", 10 * compiled)):
+            rows.append({"impl": impl, "dim": dim, "method": method, "op": "step",
+                         "n_samples": n, "median_us": value})
+            rows.append({"impl": impl, "dim": dim, "method": method, "op": "query",
+                         "n_samples": n, "median_us": query})
+    return pd.DataFrame(rows)
+
+
+def test_benchmark_summary_by_hand():
+    s = analysis.benchmark_summary(bench_frame())
+    assert s["worst"] == {(2, "lwr"): 30.0, (2, "wa"): 50.0, (4, "wa"): 90.0}
+    assert s["growth"][2, "wa"] == pytest.approx(1.25)
+    assert s["growth"][4, "wa"] == pytest.approx(1.5)
+    # 2D ratios: 800/40 = 20, 600/50 = 12, 200/20 = 10, 900/30 = 30 -> median 16
+    assert s["speedup"] == pytest.approx(16)
+
+
+def test_benchmark_table_prints_ratios():
+    table = analysis.benchmark_table(bench_frame())
+    first = table.iloc[0].tolist()
+    assert first == ["2D", "LWR", "1,000", "9.00", "20.0", "200 (10×)", "200 (10×)"]
+    assert len(table) == 6
+    markdown(table)
