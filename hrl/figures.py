@@ -5,6 +5,8 @@ No function here reads files or trains: the chapters load ``data/`` and hand the
 
 from __future__ import annotations
 
+import itertools
+
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
@@ -16,6 +18,8 @@ from hrl.envs.two_room import ACTION_NAMES, TwoRoomConfig
 ACTION_COLOURS = ("#4477aa", "#ee6677", "#ccbb44", "#228833")
 NO_PREFERENCE = "#dddddd"
 START_COLOUR, GOAL_COLOUR, OBSTACLE_COLOUR = "#b8e6b8", "#d62728", "#444444"
+#: The markers of the reference points on learning curves (the thesis's values), in turn.
+REF_MARKERS = ("x", "+", "^", "v", "D")
 
 
 def draw_world(ax, config: TwoRoomConfig, start: bool = True) -> None:
@@ -53,7 +57,8 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         ylabel: the vertical axis's label.
         floor: a horizontal line drawn at this value (e.g. the best ε-greedy policy's steps).
         floor_label: its legend entry.
-        refs: label → (run, value) points to mark, e.g. the thesis's reported values.
+        refs: label → (run, value) points to mark, e.g. the thesis's reported values; each
+            has its own black marker, named in the legend.
         ax: where to draw (a new figure by default).
         logy: a logarithmic vertical axis.
         bands: whether to draw the 95% bands.
@@ -69,10 +74,10 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
             ax.fill_between(c.index, c["lo"], c["hi"], color=line.get_color(), alpha=0.2, lw=0)
     if floor is not None:
         ax.axhline(floor, color="black", ls="--", lw=1, label=floor_label)
-    for i, (label, (x, y)) in enumerate((refs or {}).items()):
-        ax.plot(x, y, "kx", ms=9, mew=2)
-        ax.annotate(label, (x, y), textcoords="offset points", xytext=(-6, 8 + 12 * i),
-                    fontsize=8, ha="right" if x > ax.get_xlim()[1] / 2 else "left")
+    # the marks are named in the legend, not beside them, so that no label can cover a curve,
+    # another label or the title
+    for (label, (x, y)), marker in zip((refs or {}).items(), itertools.cycle(REF_MARKERS)):
+        ax.plot(x, y, marker, color="black", ms=8, mew=2, ls="none", label=label)
     if logy:
         ax.set_yscale("log")
     else:
