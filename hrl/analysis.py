@@ -114,9 +114,12 @@ def run_summary(runs: pd.DataFrame) -> dict:
 
 
 def late_runs(runs: pd.DataFrame, start: int = 20) -> dict:
-    """How the runs from ``start`` on end: ``cut`` (%), the mean and median steps of those that
-    reached the goal (``reached_mean``, ``reached_median``), and ``stuck``: the number of
-    experiments in which more than half of those runs were cut."""
+    """How the runs from ``start`` on end.
+
+    ``cut``: the % of them cut; ``reached_mean``, ``reached_median``: the mean and median steps
+    of those that reached the goal; ``stuck``: the number of experiments in which more than half
+    of them were cut.
+    """
     late = _window(runs, start)
     reached = late[late.reached_goal]
     per_seed_cut = 1.0 - late.groupby("seed").reached_goal.mean()
@@ -126,15 +129,20 @@ def late_runs(runs: pd.DataFrame, start: int = 20) -> dict:
 
 
 def phases(runs: pd.DataFrame) -> dict:
-    """LWR's late runs: mean steps of runs 20–59 (``mid``) and 60–99 (``end``), and the % of
-    runs 80–99 cut at the step limit (``end_cut``)."""
+    """The late runs (where our LWR used to unlearn), over all experiments.
+
+    ``mid``, ``end``: mean steps of runs 20–59 and 60–99; ``end_cut``: % of runs 80–99 cut.
+    """
     return {"mid": window_mean(runs, 20, 60), "end": window_mean(runs, 60),
             "end_cut": cut_share(runs, 80)}
 
 
 def run1_outcomes(runs: pd.DataFrame) -> tuple[list[int], list[int]]:
-    """The experiments (seeds) whose run 0 reached the goal, split by whether their run 1 did:
-    (reached, cut), each in increasing order of seed (Fig. 2.8)."""
+    """The experiments whose run 0 reached the goal, split by how their run 1 ended (Fig. 2.8).
+
+    Returns (reached, cut): the seeds whose run 1 reached the goal and those whose run 1 was
+    cut, each in increasing order.
+    """
     first_two = runs[runs.run <= 1].pivot(index="seed", columns="run", values="reached_goal")
     found = first_two[first_two[0].astype(bool)].sort_index()
     ok = found[1].astype(bool)
@@ -162,8 +170,11 @@ TABLE_2_1_ROWS = {
 
 
 def table_2_1_values(experiment) -> list[tuple[str, float, float | None]]:
-    """(label, ours, thesis's) for each parameter of Table 2.1, read from ``experiment``'s
-    configuration, and the default value of an unknown prediction (not in the thesis: None)."""
+    """(label, ours, thesis's) for each parameter of Table 2.1.
+
+    Ours are read from ``experiment``'s configuration; a last row gives the default value of an
+    unknown prediction, which the thesis does not state (None).
+    """
     rows = [(text, getattr(getattr(experiment, part), key), thesis.TABLE_2_1[key])
             for key, (text, part) in TABLE_2_1_ROWS.items()]
     rows.append(("Default value of an unknown prediction q_default",
@@ -222,8 +233,10 @@ SOURCES = {"ours": "ours", "previous": "ours, previous implementation", "thesis"
 
 
 def table_2_3(ours: dict, previous: dict) -> pd.DataFrame:
-    """Table 2.3 for reading: a row per method and source, X̄ and s² of each measure, steps as
-    whole numbers (4160) and the rest to three significant figures (97.3, 8.91·10⁶)."""
+    """Table 2.3 for reading: a row per method and source, X̄ and s² of each measure.
+
+    Steps are whole numbers (4160), the rest three significant figures (97.3, 8.91·10⁶).
+    """
     values = table_2_3_values(ours, previous)
     out = {"Method": [f"{m.upper()}, {SOURCES[s]}" for m, s in values.index]}
     for key, (name, unit, _) in MEASURES.items():
@@ -247,8 +260,9 @@ HYPOTHESES = {"two-sided": "μ_WA ≠ μ_LWR", "less": "μ_WA < μ_LWR", "greate
 
 
 def welch_tests(wa: pd.DataFrame, lwr: pd.DataFrame) -> pd.DataFrame:
-    """§2.5's Welch tests of WA against LWR on Table 2.3's per-experiment measures, with the
-    thesis's alternatives, and test (c) again on CPU rather than wall-clock time.
+    """§2.5's Welch tests of WA against LWR on Table 2.3's per-experiment measures.
+
+    With the thesis's alternatives, and test (c) again on CPU rather than wall-clock time.
 
     Index: the measures of :data:`WELCH_MEASURES`; columns ``alternative``, ``p`` (ours) and
     ``p_thesis`` (NaN where the thesis has no test).
@@ -324,8 +338,11 @@ def speedup(previous: pd.DataFrame, new: pd.DataFrame) -> float:
 
 
 def lwr_fit_table(variants: dict, wa: pd.DataFrame) -> pd.DataFrame:
-    """Table 2.C for reading: for each learner (label → runs) its mean cumulative steps, its
-    late runs (:func:`phases`) and Welch's two-sided p against ``wa`` (a dash for WA itself)."""
+    """Table 2.C for reading, from learner's label → runs.
+
+    Each learner's mean cumulative steps, its late runs (:func:`phases`) and Welch's two-sided
+    p against ``wa`` (a dash for WA itself).
+    """
     cum_wa = stats.per_experiment(wa).steps
     rows = []
     for text, runs in variants.items():
@@ -346,10 +363,12 @@ def _medians(bench: pd.DataFrame) -> pd.Series:
 
 
 def benchmark_summary(bench: pd.DataFrame) -> dict:
-    """From ``data/benchmarks/hedger.csv``: for each (dim, method) the compiled core's worst
-    agent step in µs (``worst``) and its growth from the fewest to the most samples
-    (``growth``); and the median over 2D methods and sizes of the previous implementation's
-    step time over the compiled core's (``speedup``)."""
+    """What the text says of the benchmark (``data/benchmarks/hedger.csv``).
+
+    ``worst``, ``growth``: for each (dim, method) the compiled core's worst agent step in µs and
+    its growth from the fewest to the most samples; ``speedup``: the median over 2D methods and
+    sizes of the previous implementation's step time over the compiled core's.
+    """
     med = _medians(bench)
     sizes = sorted(bench.n_samples.unique())
     worst, growth = {}, {}
@@ -363,8 +382,11 @@ def benchmark_summary(bench: pd.DataFrame) -> dict:
 
 
 def benchmark_table(bench: pd.DataFrame) -> pd.DataFrame:
-    """Table 2.B for reading: the compiled core's median query and agent step, and the previous
-    and reference implementations' step with its ratio to the compiled core's."""
+    """Table 2.B for reading.
+
+    The compiled core's median query and agent step, and the previous and reference
+    implementations' step with its ratio to the compiled core's.
+    """
     med = _medians(bench)
     rows = []
     for (dim, method), group in bench.groupby(["dim", "method"], sort=True):

@@ -60,8 +60,10 @@ def welch(a, b, alternative: str = "two-sided") -> float:
 
 
 def band_quantile(n: int, level: float = 0.95) -> float:
-    """The t quantile that a ``level`` confidence band of a mean over ``n`` values spans in
-    standard errors either side: t((1 + level) / 2, n − 1), 2.05 for 30 experiments."""
+    """How many standard errors a ``level`` confidence band of a mean over ``n`` values spans.
+
+    Either side of the mean: t((1 + level) / 2, n − 1), Student's quantile; 2.05 for 30.
+    """
     if n < 2:
         raise ValueError(f"a confidence band needs at least 2 values, got {n}")
     return float(stats.t.ppf((1.0 + level) / 2.0, n - 1))

@@ -36,7 +36,8 @@ def sig(x: float, digits: int = 3) -> str:
         places = digits - 1 - int(math.floor(math.log10(abs(x))))
         rounded = round(x, places)
         # rounding can carry into a new digit (99.96 -> 100.0): recount the places
-        if rounded != 0 and int(math.floor(math.log10(abs(rounded)))) != int(math.floor(math.log10(abs(x)))):
+        magnitude = int(math.floor(math.log10(abs(x))))
+        if rounded != 0 and int(math.floor(math.log10(abs(rounded)))) != magnitude:
             places -= 1
             rounded = round(x, places)
         return f"{rounded:.{max(places, 0)}f}".replace("-", "−")

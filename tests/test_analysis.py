@@ -131,7 +131,8 @@ def test_table_2_1_is_the_thesis_s():
 
 def two_methods():
     wa = make_runs([[100, 200], [300, 400], [500, 1000]],
-                   seconds=[[0.1, 0.2], [0.3, 0.4], [0.5, 1.0]])
+                   seconds=[[0.1, 0.2], [0.3, 0.4], [0.5, 1.0]],
+                   cpu=[[0.1, 0.2], [0.3, 0.5], [0.5, 1.0]])
     lwr = make_runs([[200, 200], [100, 100], [900, 1000]],
                     seconds=[[0.4, 0.4], [0.2, 0.2], [1.8, 2.0]])
     return wa, lwr
@@ -178,7 +179,8 @@ def test_welch_tests_against_scipy():
                                  alternative=alternative).pvalue
         assert tests.loc[key, "p"] == pytest.approx(expected)
         assert tests.loc[key, "p_thesis"] == p_thesis
-    cpu = sps.ttest_ind([1e-3] * 3, [2e-3, 2e-3, 3.8 / 1900], equal_var=False,
+    # CPU seconds over steps per experiment: WA 0.3/300, 0.8/700, 1.5/1500; LWR as wall clock
+    cpu = sps.ttest_ind([1e-3, 0.8 / 700, 1e-3], [2e-3, 2e-3, 3.8 / 1900], equal_var=False,
                         alternative="less").pvalue
     assert tests.loc["cpu_seconds_per_step", "p"] == pytest.approx(cpu)
     table = analysis.welch_table(tests)
