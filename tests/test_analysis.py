@@ -131,10 +131,10 @@ def test_table_2_1_is_the_thesis_s():
 
 def two_methods():
     wa = make_runs([[100, 200], [300, 400], [500, 1000]],
-                   seconds=[[0.1, 0.2], [0.3, 0.4], [0.5, 1.0]],
+                   seconds=[[0.1, 0.2], [0.3, 0.4], [0.6, 1.0]],
                    cpu=[[0.1, 0.2], [0.3, 0.5], [0.5, 1.0]])
     lwr = make_runs([[200, 200], [100, 100], [900, 1000]],
-                    seconds=[[0.4, 0.4], [0.2, 0.2], [1.8, 2.0]])
+                    seconds=[[0.4, 0.4], [0.2, 0.3], [1.8, 2.0]])
     return wa, lwr
 
 
@@ -145,12 +145,15 @@ def test_table_2_3_values_by_hand():
     assert values.loc[("wa", "ours"), ("steps", "mean")] == pytest.approx(2500 / 3)
     assert values.loc[("wa", "ours"), ("steps", "var")] == pytest.approx(
         np.var([300, 700, 1500], ddof=1))
-    # 1 ms per step in every WA experiment: mean 1 ms, variance 0 ms²
-    assert values.loc[("wa", "ours"), ("seconds_per_step", "mean")] == pytest.approx(1.0)
-    assert values.loc[("wa", "ours"), ("seconds_per_step", "var")] == pytest.approx(0, abs=1e-12)
-    # LWR's: 2 ms per step; the previous WA is our LWR here
-    assert values.loc[("wa", "previous"), ("seconds_per_step", "mean")] == pytest.approx(2.0)
-    assert values.loc[("lwr", "ours"), ("seconds", "mean")] == pytest.approx(5.0 / 3)
+    # WA's ms per step: 0.3/300, 0.7/700 and 1.6/1500 seconds, so 1, 1 and 16/15 ms
+    per_step = [1.0, 1.0, 16 / 15]
+    assert values.loc[("wa", "ours"), ("seconds_per_step", "mean")] == pytest.approx(
+        np.mean(per_step))
+    assert values.loc[("wa", "ours"), ("seconds_per_step", "var")] == pytest.approx(
+        np.var(per_step, ddof=1))
+    # LWR's: 2, 2.5 and 2 ms per step; the previous WA is our LWR here
+    assert values.loc[("wa", "previous"), ("seconds_per_step", "mean")] == pytest.approx(6.5 / 3)
+    assert values.loc[("lwr", "ours"), ("seconds", "mean")] == pytest.approx(5.1 / 3)
     # the thesis's row, in ms and ms²
     assert values.loc[("wa", "thesis"), ("steps", "mean")] == 4160
     assert values.loc[("wa", "thesis"), ("seconds_per_step", "mean")] == pytest.approx(22.6)
@@ -180,7 +183,7 @@ def test_welch_tests_against_scipy():
         assert tests.loc[key, "p"] == pytest.approx(expected)
         assert tests.loc[key, "p_thesis"] == p_thesis
     # CPU seconds over steps per experiment: WA 0.3/300, 0.8/700, 1.5/1500; LWR as wall clock
-    cpu = sps.ttest_ind([1e-3, 0.8 / 700, 1e-3], [2e-3, 2e-3, 3.8 / 1900], equal_var=False,
+    cpu = sps.ttest_ind([1e-3, 0.8 / 700, 1e-3], [2e-3, 2.5e-3, 3.8 / 1900], equal_var=False,
                         alternative="less").pvalue
     assert tests.loc["cpu_seconds_per_step", "p"] == pytest.approx(cpu)
     table = analysis.welch_table(tests)
