@@ -36,7 +36,8 @@ def sig(x: float, digits: int = 3) -> str:
         places = digits - 1 - int(math.floor(math.log10(abs(x))))
         rounded = round(x, places)
         # rounding can carry into a new digit (99.96 -> 100.0): recount the places
-        if rounded != 0 and int(math.floor(math.log10(abs(rounded)))) != int(math.floor(math.log10(abs(x)))):
+        magnitude = int(math.floor(math.log10(abs(x))))
+        if rounded != 0 and int(math.floor(math.log10(abs(rounded)))) != magnitude:
             places -= 1
             rounded = round(x, places)
         return f"{rounded:.{max(places, 0)}f}".replace("-", "−")
@@ -49,6 +50,15 @@ def whole(x: float) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return MISSING
     return f"{float(x):.0f}"
+
+
+def plain(x) -> str:
+    """A parameter as it is written, with no digits added (0.2, 0.99, 5, 30, 1000)."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return MISSING
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise TypeError(f"plain() prints numbers, got {x!r}")
+    return f"{x:g}".replace("-", "−") if abs(x) < 1e6 else sig(x)
 
 
 def p_value(p: float) -> str:

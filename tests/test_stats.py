@@ -85,3 +85,13 @@ def test_per_experiment_sums_decisions_and_option_use():
     per = per_experiment(runs)
     assert per.loc[0].tolist() == [14, 1.5, 1.5 / 14, 10, 1, 5]
     assert per.loc[1, "decisions"] == 7 and "falls" not in per
+
+
+def test_band_quantile_is_students_t_for_the_number_of_seeds():
+    from hrl.stats import band_quantile
+    # printed tables of Student's t: t(0.975, 29) = 2.045, t(0.975, 1) = 12.706
+    assert abs(band_quantile(30) - 2.045) < 1e-3
+    assert abs(band_quantile(2) - 12.706) < 1e-3
+    assert abs(band_quantile(30, 0.90) - 1.699) < 1e-3
+    with pytest.raises(ValueError):
+        band_quantile(1)

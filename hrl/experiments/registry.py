@@ -52,6 +52,8 @@ class Experiment:
     """Number of experiments; experiment i uses seed i (§2.3.1: 30 experiments)."""
     ablation_of: str | None = None
     """The default experiment this one varies, if it is an ablation."""
+    chapter: int = 2
+    """The chapter that shows it."""
 
     def __post_init__(self):
         if self.runs < 1:
@@ -131,7 +133,7 @@ def _options(name: str, option: SubgoalOption, what: str) -> Experiment:
         name=f"2d-option-{name}",
         description=f"WA with {what} to-door option beside the primitive moves (§3.3.1; "
                     "Figs. 3.1-3.6, Table 3.3).",
-        options=(option,),
+        options=(option,), chapter=3,
     )
 
 
@@ -165,6 +167,11 @@ EXPERIMENTS: dict[str, Experiment] = {
             ablation_of="2d-option-init"),
     )
 }
+
+
+def of_chapter(chapter: int) -> dict[str, Experiment]:
+    """The experiments that chapter ``chapter`` shows, in the registry's order."""
+    return {name: e for name, e in EXPERIMENTS.items() if e.chapter == chapter}
 
 
 def get(name: str) -> Experiment:
