@@ -403,3 +403,88 @@ def benchmark_table(bench: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=[
         "State", "Method", "Samples", "Query (µs)", "Agent step (µs)",
         "Previous: step (µs)", "Reference: step (µs)"])
+
+
+# -- chapter 3: options ------------------------------------------------------------------------
+
+#: Chapter 3's learners, in the order of Table 3.3: the thesis's three, then our ablation.
+LEARNERS_3 = {"flat": "2d-flat-wa", "init": "2d-option-init", "uninit": "2d-option-uninit",
+              "greedy": "2d-option-init-greedy"}
+SIDES = {"greater": ">", "less": "<", "two-sided": "≠"}
+
+
+def cumulative(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per experiment: cumulative primitive steps and top-level decisions, option calls and the
+    steps inside options (a flat learner, which records no decisions, decides once per step)."""
+    per = stats.per_experiment(runs)
+    if "decisions" not in per:
+        per["decisions"] = per["steps"]
+    for column in ("option_calls", "option_steps"):
+        if column not in per:
+            per[column] = 0
+    return per
+
+
+def table_3_3_values(per: dict) -> pd.DataFrame:
+    """Table 3.3's numbers: mean and variance of cumulative steps and of decisions per learner,
+    beside the thesis's (NaN where the thesis has none). ``per``: key → :func:`cumulative`."""
+    rows = {}
+    for key, p in per.items():
+        s_mean, s_var = stats.mean_variance(p.steps)
+        d_mean, d_var = stats.mean_variance(p.decisions)
+        t_mean, t_var = thesis.TABLE_3_3.get(key, (float("nan"), float("nan")))
+        rows[key] = (s_mean, s_var, d_mean, d_var, t_mean, t_var)
+    return pd.DataFrame.from_dict(rows, orient="index", columns=[
+        "steps_mean", "steps_var", "decisions_mean", "decisions_var", "thesis_mean",
+        "thesis_var"])
+
+
+def table_3_3(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
+    """Table 3.3 for reading: means as whole numbers (1280), variances to three figures."""
+    return pd.DataFrame({
+        "Learner": [labels[k] for k in values.index],
+        "X̄, primitive steps": [whole(v) for v in values.steps_mean],
+        "s², primitive steps": [sig(v) for v in values.steps_var],
+        "X̄, decisions": [whole(v) for v in values.decisions_mean],
+        "s², decisions": [sig(v) for v in values.decisions_var],
+        "X̄, thesis": [whole(v) for v in values.thesis_mean],
+        "s², thesis": [sig(v) for v in values.thesis_var],
+    })
+
+
+def welch_tests_3_5(per: dict) -> pd.DataFrame:
+    """§3.5's three Welch tests on Table 3.3's distributions, in primitive steps and in
+    decisions, with the thesis's sidedness and p-values. Columns: ``a``, ``b``,
+    ``alternative`` (for μ_a against μ_b), ``p_steps``, ``p_decisions``, ``p_thesis``."""
+    rows = []
+    for a, b, alternative, p_thesis in thesis.WELCH_3_5:
+        rows.append((a, b, alternative,
+                     stats.welch(per[a].steps, per[b].steps, alternative),
+                     stats.welch(per[a].decisions, per[b].decisions, alternative), p_thesis))
+    return pd.DataFrame(rows, columns=["a", "b", "alternative", "p_steps", "p_decisions",
+                                       "p_thesis"])
+
+
+def welch_table_3_5(tests: pd.DataFrame) -> pd.DataFrame:
+    """The tests of §3.5 for reading: H₁ and the p-values, ours in both units and the thesis's."""
+    return pd.DataFrame({
+        "H₁ (H₀: equal means)": [f"μ_{a} {SIDES[alt]} μ_{b}"
+                                 for a, b, alt in zip(tests.a, tests.b, tests.alternative,
+                                                      strict=True)],
+        "p, primitive steps (ours)": [p_value(p) for p in tests.p_steps],
+        "p, decisions (ours)": [p_value(p) for p in tests.p_decisions],
+        "p, thesis (§3.5)": [p_value(p) for p in tests.p_thesis],
+    })
+
+
+def option_use(per: pd.DataFrame, runs: int) -> tuple[float, float]:
+    """How often an option was called per run, and how many primitive steps a call lasted, on
+    average over all experiments (``per``: :func:`cumulative`; ``runs`` per experiment)."""
+    calls = per.option_calls.sum()
+    return float(calls / (runs * len(per))), float(per.option_steps.sum() / calls)
+
+
+def pretraining_runs(steps: dict) -> pd.DataFrame:
+    """A runs table (seed, run, steps) from each experiment's pre-training steps per run."""
+    return pd.concat([pd.DataFrame({"seed": seed, "run": np.arange(len(s)), "steps": s})
+                      for seed, s in sorted(steps.items())], ignore_index=True)

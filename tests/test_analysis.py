@@ -261,3 +261,49 @@ def test_benchmark_table_prints_ratios():
     assert first == ["2D", "LWR", "1,000", "9.00", "20.0", "200 (10×)", "200 (10×)"]
     assert len(table) == 6
     markdown(table)
+
+
+def _option_runs(steps, decisions, calls, option_steps):
+    """Two experiments of two runs each."""
+    return pd.DataFrame({"seed": [0, 0, 1, 1], "run": [0, 1, 0, 1], "steps": steps,
+                         "seconds": [1.0] * 4, "decisions": decisions, "option_calls": calls,
+                         "option_steps": option_steps})
+
+
+def test_cumulative_counts_a_flat_learners_steps_as_decisions():
+    flat = pd.DataFrame({"seed": [0, 0, 1], "run": [0, 1, 0], "steps": [5, 3, 4],
+                         "seconds": [1.0, 1.0, 1.0]})
+    per = analysis.cumulative(flat)
+    assert per.decisions.tolist() == [8, 4] and per.option_calls.tolist() == [0, 0]
+
+
+def test_table_3_3_and_welch_3_5_hand_worked():
+    per = {"flat": analysis.cumulative(_option_runs([500, 500, 700, 700], [500, 500, 700, 700],
+                                                    [0] * 4, [0] * 4)),
+           "init": analysis.cumulative(_option_runs([100, 100, 200, 200], [60, 60, 150, 150],
+                                                    [2, 2, 1, 1], [42, 42, 51, 51])),
+           "uninit": analysis.cumulative(_option_runs([300, 300, 300, 500], [200, 200, 250, 350],
+                                                      [1, 1, 1, 1], [101, 101, 51, 151]))}
+    values = analysis.table_3_3_values(per)
+    # init: cumulative steps 200 and 400: mean 300, variance 20000; decisions 120, 300
+    assert values.loc["init"].tolist()[:4] == [300.0, 20000.0, 210.0, 16200.0]
+    assert values.loc["init", "thesis_mean"] == 1280.0
+    table = analysis.table_3_3(values, {"flat": "Flat", "init": "Init", "uninit": "Uninit"})
+    assert table.iloc[1].tolist() == ["Init", "300", "2.00·10⁴", "210", "1.62·10⁴", "1280",
+                                      "5.21·10⁵"]
+    tests = analysis.welch_tests_3_5(per)
+    assert tests[["a", "b", "alternative"]].values.tolist() == [
+        ["flat", "init", "greater"], ["flat", "uninit", "greater"], ["init", "uninit", "less"]]
+    expected = sps.ttest_ind([1000, 1400], [200, 400], equal_var=False,
+                             alternative="greater").pvalue
+    assert tests.p_steps[0] == pytest.approx(expected, rel=1e-12)
+    assert tests.p_thesis.tolist() == [6.5e-6, 0.020, 1.1e-6]
+    assert analysis.welch_table_3_5(tests).iloc[0, 0] == "μ_flat > μ_init"
+    # init calls: 4 + 2 = 6 over 2 experiments x 2 runs; 84 + 102 = 186 steps in 6 calls
+    assert analysis.option_use(per["init"], 2) == (1.5, 31.0)
+
+
+def test_pretraining_runs_table():
+    table = analysis.pretraining_runs({1: np.array([7, 3]), 0: np.array([9, 5])})
+    assert table.values.tolist() == [[0, 0, 9], [0, 1, 5], [1, 0, 7], [1, 1, 3]]
+    assert stats.curve(table)["mean"].tolist() == [8.0, 4.0]
