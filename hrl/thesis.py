@@ -3,6 +3,8 @@
 The chapters print these beside our own results; nothing in the library computes with them.
 """
 
+import math
+
 #: Table 2.3: cumulative measures after 100 runs over 30 experiments, mean and sample variance.
 TABLE_2_3 = {
     "steps": {"wa": (4160.0, 8.91e6), "lwr": (4340.0, 9.38e6)},          # (a) steps to goal
@@ -29,3 +31,14 @@ TABLE_2_1 = {
     "alpha": 0.2, "gamma": 0.99, "epsilon": 0.1, "k_min": 5, "k_max": 10, "d_max": 30.0,
     "h": 10.0, "goal_reward": 1000.0, "goal_radius": 5.0,
 }
+
+#: Fig. A.1's caption: the wave of eq. A.4, y(t) = A sin(2πt/T + φ) + C.
+FIG_A_1 = {"amplitude": 2.0, "period": 3.0, "phase": math.pi / 4, "offset": 1.0}
+
+#: Fig. A.2's caption: the two waves y_1 and y_2 whose sum it plots, as (A_i, T_i, φ_i, C_i).
+FIG_A_2 = ((2.0, 5.0, 0.0, 1.0), (2.5, 5.0, math.pi, 0.0))
+
+#: Appendix B, eq. B.2: the blood-test example. P(I) the prior of infection, P(T|I) and P(T|¬I)
+#: the chances of a positive test with and without it, and the posterior P(I|T) it prints.
+BAYES_B_2 = {"prior": 1e-6, "p_positive_infected": 0.99, "p_positive_healthy": 0.05,
+             "posterior": 1.98e-5}

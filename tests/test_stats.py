@@ -76,3 +76,61 @@ def test_compare_runs_counts_identical_seeds_and_tests_the_means():
     assert got["p"] == sps.ttest_ind(cn, co, equal_var=False).pvalue
     with pytest.raises(ValueError, match="same seeds"):
         compare_runs(new[new.seed < 5], old)
+
+
+def test_welch_statistic_fails_when_a_formula_is_off():
+    # guards that the scipy comparison above can fail: a pooled t, or ddof 0, differs from
+    # Welch's on unequal samples by far more than the tolerance used
+    rng = np.random.default_rng(11)
+    x, y = rng.normal(0, 1, 5), rng.normal(1, 4, 12)
+    t, r = welch_statistic(x, y)
+    ref = sps.ttest_ind(x, y, equal_var=False)
+    pooled = sps.ttest_ind(x, y, equal_var=True)
+    assert t != pytest.approx(pooled.statistic, rel=1e-3) and r != pytest.approx(pooled.df)
+    biased = (x.mean() - y.mean()) / np.sqrt(x.var() / 5 + y.var() / 12)
+    assert biased != pytest.approx(ref.statistic, rel=1e-3)
+
+
+def test_welch_statistic_on_chapter_2s_cumulative_steps_equals_scipy():
+    from hrl.experiments import store
+    wa, lwr = (per_experiment(store.load_runs(name)).steps
+               for name in ("2d-flat-wa", "2d-flat-lwr"))
+    t, r = welch_statistic(wa, lwr)
+    ref = sps.ttest_ind(wa, lwr, equal_var=False)
+    assert (t, r) == (pytest.approx(ref.statistic, rel=1e-12), pytest.approx(ref.df, rel=1e-12))
+    assert welch(wa, lwr) == pytest.approx(ref.pvalue, rel=1e-10)
+
+
+def test_welch_from_summary_equals_scipy_and_reproduces_section_2_5():
+    from hrl import thesis
+    from hrl.stats import p_from_t, welch_from_summary
+    rng = np.random.default_rng(2)
+    x, y = rng.normal(3, 2, 9), rng.normal(1, 5, 14)
+    assert welch_from_summary(x.mean(), x.var(ddof=1), 9, y.mean(), y.var(ddof=1), 14) == \
+        pytest.approx(welch_statistic(x, y), rel=1e-14)
+    # Table 2.3a's printed means and variances over 30 experiments give §2.5's p = 0.82, and
+    # Table 2.3b's give its one-sided p = 0.18
+    (mw, vw), (ml, vl) = thesis.TABLE_2_3["steps"]["wa"], thesis.TABLE_2_3["steps"]["lwr"]
+    t, r = welch_from_summary(mw, vw, 30, ml, vl, 30)
+    ref = sps.ttest_ind_from_stats(mw, np.sqrt(vw), 30, ml, np.sqrt(vl), 30, equal_var=False)
+    assert t == pytest.approx(ref.statistic, rel=1e-12)
+    assert round(p_from_t(t, r), 2) == thesis.WELCH_2_5["steps"][1] == 0.82
+    (mw, vw), (ml, vl) = thesis.TABLE_2_3["seconds"]["wa"], thesis.TABLE_2_3["seconds"]["lwr"]
+    assert round(p_from_t(*welch_from_summary(mw, vw, 30, ml, vl, 30), "less"), 2) == 0.18
+    with pytest.raises(ValueError, match="at least 2"):
+        welch_from_summary(0.0, 1.0, 1, 0.0, 1.0, 5)
+    with pytest.raises(ValueError, match="variances"):
+        welch_from_summary(0.0, 0.0, 3, 0.0, 0.0, 5)
+
+
+def test_student_statistic_equals_scipy_and_hand_formula():
+    from hrl.stats import student_statistic
+    rng = np.random.default_rng(4)
+    x, y = rng.normal(0, 1, 7), rng.normal(0.5, 2, 11)
+    t, r = student_statistic(x, y)
+    ref = sps.ttest_ind(x, y, equal_var=True)
+    assert t == pytest.approx(ref.statistic, rel=1e-12) and r == ref.df == 16
+    # by hand: x = (1, 2, 3), y = (2, 4, 6, 8): S_p² = (2·1 + 3·20/3)/5 = 22/5,
+    # t = −3 / (sqrt(4.4) sqrt(1/3 + 1/4)) = −1.8726
+    t, r = student_statistic([1.0, 2.0, 3.0], [2.0, 4.0, 6.0, 8.0])
+    assert t == pytest.approx(-3 / (np.sqrt(4.4) * np.sqrt(7 / 12)), rel=1e-12) and r == 5
