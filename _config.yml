@@ -79,6 +79,10 @@ html:
     utterances: false
 
 latex:
+  # sphinx-jupyterbook-latex switches Sphinx's figure numbering (numfig) back on for every
+  # builder, HTML included, which puts "Fig. 2.1" before the thesis's own numbers in the
+  # captions; the book is not built as a PDF, so it is off.
+  use_jupyterbook_latex: false
   latex_documents:
     targetname: hrl.tex
 

@@ -14,3 +14,10 @@ parts:
     chapters:
       - file: book/ch1_environments
       - file: book/ch2_rl
+  # The thesis's appendices, lettered as the thesis letters them. Not numbered: numbering
+  # continues across parts (use_multitoc_numbering), which would make them 3, 4 and 5.
+  - caption: Appendices
+    chapters:
+      - file: book/appendix_a
+      - file: book/appendix_b
+      - file: book/appendix_c

@@ -165,7 +165,7 @@ def sine_sum_figure(t: np.ndarray, waves: dict, total: np.ndarray,
         total: their sum at ``t``.
         printed: the sum as eq. A.6 as printed predicts it (drawn dotted), if given.
     """
-    fig, ax = plt.subplots(figsize=(8, 3.8))
+    fig, ax = plt.subplots(figsize=(8, 4.2))
     for (label, y), colour in zip(waves.items(), ("#4477aa", "#ee6677"), strict=False):
         ax.plot(t, y, lw=1.4, color=colour, label=label)
     ax.plot(t, total, lw=2.2, color="black", label="y₁(t) + y₂(t)")
@@ -176,7 +176,7 @@ def sine_sum_figure(t: np.ndarray, waves: dict, total: np.ndarray,
     ax.set_xlabel("t")
     ax.set_ylabel("y(t)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1))
+    ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2)
     return fig
 
 
@@ -225,9 +225,9 @@ def metrics_figure(a, b, distances: dict, unit_balls: dict):
     ax.set_aspect("equal")
     ax.set_xticks(range(lo, hi + 1))
     ax.set_yticks(range(lo, hi + 1))
-    ax.tick_params(labelsize=7)
-    ax.legend(fontsize=8, loc="upper left", title="dist(a, b)", title_fontsize=8)
-    ax.set_title("Between two points", fontsize=10)
+    ax.tick_params(labelsize=9)
+    ax.legend(fontsize=9, loc="upper left", title="dist(a, b)", title_fontsize=9)
+    ax.set_title("Between two points", fontsize=11)
     colours = {"Manhattan": "#cc3311", "Euclidean": "#228833", "Chebyshev": "#0077bb"}
     for label, pts in unit_balls.items():
         colour = next((c for k, c in colours.items() if label.startswith(k)), None)
@@ -237,8 +237,8 @@ def metrics_figure(a, b, distances: dict, unit_balls: dict):
     bx.set_ylim(-1.25, 1.25)
     bx.set_aspect("equal")
     bx.grid(alpha=0.3)
-    bx.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=1)
-    bx.set_title("Points at distance 1 from the origin", fontsize=10)
+    bx.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=1)
+    bx.set_title("Points at distance 1 from the origin", fontsize=11)
     fig.tight_layout()
     return fig
 
@@ -263,5 +263,5 @@ def kernels_figure(distance: np.ndarray, kernels: dict, xlabel: str = "dist(x, r
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
     axes[0, 0].set_ylabel("kernel(x, r, h)")
-    fig.tight_layout()
+    fig.tight_layout(w_pad=2.5)
     return fig

@@ -64,11 +64,14 @@ def markdown(frame: pd.DataFrame) -> str:
     """A table for reading: Markdown, no index column, every cell as already formatted text.
 
     Cells that are not strings are refused, so that no raw float (``1.000000``, ``NaN``) reaches
-    a page: format them with ``sig``, ``whole`` or ``p_value`` first.
+    a page: format them with ``sig``, ``whole`` or ``p_value`` first. A ``|`` in a cell or a
+    header (``P(T | I)``) is escaped, so that it does not split the cell.
     """
     for column in frame.columns:
         for value in frame[column]:
             if not isinstance(value, str):
                 raise TypeError(f"column {column!r} holds {value!r} ({type(value).__name__}); "
                                 "format every cell as text (hrl.tables.sig, whole, p_value)")
+    frame = frame.apply(lambda column: column.str.replace("|", r"\|", regex=False))
+    frame.columns = [str(c).replace("|", r"\|") for c in frame.columns]
     return frame.to_markdown(index=False, disable_numparse=True)

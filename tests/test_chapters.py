@@ -12,8 +12,9 @@ import pytest
 from nbclient import NotebookClient
 
 BOOK = Path(__file__).resolve().parents[1] / "book"
-#: The chapters with code cells: the numbered chapters, and the introduction if it gets code.
-CHAPTERS = sorted(p for p in [*BOOK.glob("ch*.md"), BOOK / "intro.md"]
+#: The chapters with code cells: the numbered chapters, the appendices, and the introduction if
+#: it gets code.
+CHAPTERS = sorted(p for p in [*BOOK.glob("ch*.md"), *BOOK.glob("appendix_*.md"), BOOK / "intro.md"]
                   if "```{code-cell}" in p.read_text(encoding="utf-8"))
 #: The build's limit per cell (_config.yml, execute.timeout).
 TIMEOUT = 600

@@ -25,3 +25,12 @@ def test_markdown_refuses_unformatted_cells():
     assert "4160" in text and "|   0 |" not in text and text.splitlines()[0].startswith("| measure")
     with pytest.raises(TypeError, match="column 'ours' holds 4160.0"):
         markdown(pd.DataFrame({"ours": [4160.0]}))
+
+
+def test_markdown_escapes_pipes_in_cells_and_headers():
+    text = markdown(pd.DataFrame({"P(n | I)": ["P(T | I)", "0.99"]}))
+    lines = text.splitlines()
+    assert r"P(n \| I)" in lines[0] and r"P(T \| I)" in lines[2]
+    # every row still has exactly one cell: two unescaped pipes round it
+    for line in lines:
+        assert line.replace(r"\|", "").count("|") == 2
