@@ -15,3 +15,10 @@ parts:
       - file: book/ch1_environments
       - file: book/ch2_rl
       - file: book/ch3_options
+  # The thesis's appendices, lettered as the thesis letters them. Not numbered: numbering
+  # continues across parts (use_multitoc_numbering), which would give them chapter numbers.
+  - caption: Appendices
+    chapters:
+      - file: book/appendix_a
+      - file: book/appendix_b
+      - file: book/appendix_c

@@ -44,7 +44,7 @@ def measure(names: list[str], seeds: list[int]) -> list[dict]:
                   " us per step", flush=True)
     out = []
     for name in names:
-        cpu, steps, decisions = (np.array(c, dtype=float) for c in zip(*per[name]))
+        cpu, steps, decisions = (np.array(c, dtype=float) for c in zip(*per[name], strict=True))
         out.append({"experiment": name, "seeds": len(seeds), "steps": int(steps.sum()),
                     "decisions": int(decisions.sum()), "cpu_seconds": float(cpu.sum()),
                     "median_us_per_step": float(np.median(1e6 * cpu / steps)),

@@ -414,8 +414,10 @@ SIDES = {"greater": ">", "less": "<", "two-sided": "≠"}
 
 
 def cumulative(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per experiment: cumulative primitive steps and top-level decisions, option calls and the
-    steps inside options (a flat learner, which records no decisions, decides once per step)."""
+    """Per experiment: cumulative steps, decisions, option calls and steps inside options.
+
+    A flat learner, which records no decisions, decides once per step.
+    """
     per = stats.per_experiment(runs)
     if "decisions" not in per:
         per["decisions"] = per["steps"]
@@ -426,8 +428,11 @@ def cumulative(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def table_3_3_values(per: dict) -> pd.DataFrame:
-    """Table 3.3's numbers: mean and variance of cumulative steps and of decisions per learner,
-    beside the thesis's (NaN where the thesis has none). ``per``: key → :func:`cumulative`."""
+    """Table 3.3's numbers: mean and variance of cumulative steps and of decisions.
+
+    One row per learner, beside the thesis's (NaN where the thesis has none). ``per``: key →
+    :func:`cumulative`.
+    """
     rows = {}
     for key, p in per.items():
         s_mean, s_var = stats.mean_variance(p.steps)
@@ -453,9 +458,11 @@ def table_3_3(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
 
 
 def welch_tests_3_5(per: dict) -> pd.DataFrame:
-    """§3.5's three Welch tests on Table 3.3's distributions, in primitive steps and in
-    decisions, with the thesis's sidedness and p-values. Columns: ``a``, ``b``,
-    ``alternative`` (for μ_a against μ_b), ``p_steps``, ``p_decisions``, ``p_thesis``."""
+    """§3.5's three Welch tests on Table 3.3's distributions, in steps and in decisions.
+
+    With the thesis's sidedness and p-values. Columns: ``a``, ``b``, ``alternative`` (for μ_a
+    against μ_b), ``p_steps``, ``p_decisions``, ``p_thesis``.
+    """
     rows = []
     for a, b, alternative, p_thesis in thesis.WELCH_3_5:
         rows.append((a, b, alternative,
@@ -478,8 +485,10 @@ def welch_table_3_5(tests: pd.DataFrame) -> pd.DataFrame:
 
 
 def option_use(per: pd.DataFrame, runs: int) -> tuple[float, float]:
-    """How often an option was called per run, and how many primitive steps a call lasted, on
-    average over all experiments (``per``: :func:`cumulative`; ``runs`` per experiment)."""
+    """Option calls per run, and primitive steps per call, over all experiments.
+
+    ``per``: :func:`cumulative`; ``runs``: runs per experiment.
+    """
     calls = per.option_calls.sum()
     return float(calls / (runs * len(per))), float(per.option_steps.sum() / calls)
 

@@ -72,7 +72,7 @@ def inside(state: np.ndarray, bounds: tuple[Bound, ...]) -> bool:
 
 
 def gauss(state: np.ndarray, centre, h: float) -> float:
-    """gauss(s, c, h) = exp(−(|s − c| / h)²), the kernel of eq. 2.24."""
+    """The kernel of eq. 2.24: gauss(s, c, h) = exp(−(|s − c| / h)²)."""
     d2 = sum((s - c) ** 2 for s, c in zip(state.tolist(), centre, strict=True))
     return math.exp(-d2 / (h * h))
 
@@ -87,25 +87,29 @@ class Primitive:
         self.action, self.name = action, name
 
     def available(self, state) -> bool:
+        """I = S: always."""
         return True
 
     def termination(self, state) -> float:
+        """β = 1."""
         return 1.0
 
     def terminates(self, state, rng) -> bool:
-        return True  # β = 1: no draw
+        """Always, without drawing from ``rng``."""
+        return True
 
     def act(self, state) -> int:
+        """π: its action."""
         return self.action
 
     def observe(self, state, action, next_state, terminated, gamma) -> None:
-        pass
+        """Nothing to learn."""
 
     def end_execution(self) -> None:
-        pass
+        """Nothing to end."""
 
     def end_run(self) -> None:
-        pass
+        """Nothing to end."""
 
 
 class Subgoal:
@@ -127,7 +131,7 @@ class Subgoal:
         self.learner = Learner(n_actions, len(spec.centre), hedger, params, rng)
 
     def available(self, state: np.ndarray) -> bool:
-        """s ∈ I."""
+        """S ∈ I."""
         return inside(state, self.spec.initiation)
 
     def termination(self, state: np.ndarray) -> float:
@@ -146,6 +150,7 @@ class Subgoal:
         return self.spec.r_term * gauss(state, self.spec.centre, self.spec.h)
 
     def act(self, state: np.ndarray) -> int:
+        """π: its learner's ε-greedy (or, frozen greedy, greedy) action."""
         return self.learner.act(state)
 
     def observe(self, state, action, next_state, terminated: bool, gamma: float) -> None:
@@ -161,7 +166,7 @@ class Subgoal:
         self.learner.end_run()
 
     def end_run(self) -> None:
-        pass
+        """Nothing beyond the executions' ends."""
 
     def freeze(self) -> None:
         """Stops learning; acts ε-greedily, or greedily if its configuration says so."""

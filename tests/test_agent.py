@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from hrl.agent import Agent, AgentParams, Experience, Learner, greedy_action, run_episode
-from hrl.options import primitives
 from hrl.envs.two_room import RIGHT, TwoRoom, TwoRoomConfig
 from hrl.hedger import HedgerParams
+from hrl.options import primitives
 
 
 def test_greedy_ties_broken_uniformly():
@@ -76,8 +76,8 @@ def test_reverse_experience_cache(replay, after_failure, after_success):
     assert agent.q.trained == after_success
 
 
-def flat_agent(params, rng, hedger=HedgerParams()):
-    return Agent(primitives("udlr"), 2, hedger, params, rng)
+def flat_agent(params, rng, hedger=None):
+    return Agent(primitives("udlr"), 2, hedger or HedgerParams(), params, rng)
 
 
 def test_run_learns_only_from_reward_and_records_trajectory():

@@ -14,8 +14,9 @@ from hrl.options import Subgoal, SubgoalOption, gauss, inside, pretrain, primiti
 TO_DOOR = to_door()
 
 
-def subgoal(spec=TO_DOOR, hedger=HedgerParams(), params=AgentParams(), seed=0):
-    return Subgoal(spec, 4, hedger, params, np.random.default_rng(seed))
+def subgoal(spec=TO_DOOR, hedger=None, params=None, seed=0):
+    return Subgoal(spec, 4, hedger or HedgerParams(), params or AgentParams(),
+                   np.random.default_rng(seed))
 
 
 def test_smdp_return_hand_worked():

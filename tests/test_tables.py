@@ -38,3 +38,12 @@ def test_plain_prints_parameters_as_written(x, text):
 def test_plain_refuses_what_is_not_a_number():
     with pytest.raises(TypeError):
         plain("0.2")
+
+
+def test_markdown_escapes_pipes_in_cells_and_headers():
+    text = markdown(pd.DataFrame({"P(n | I)": ["P(T | I)", "0.99"]}))
+    lines = text.splitlines()
+    assert r"P(n \| I)" in lines[0] and r"P(T \| I)" in lines[2]
+    # every row still has exactly one cell: two unescaped pipes round it
+    for line in lines:
+        assert line.replace(r"\|", "").count("|") == 2

@@ -2,15 +2,15 @@
 
 Every experiment is a plain value: the world (any environment configuration that can ``make``
 its environment: the 2D world, the humanoid field), HEDGER's parameters, the learning loop's,
-the options beyond the primitive ones, and how many runs and seeds. Experiment i of a condition uses seed i (the ledger's 'Experiments and
-seeds'), from which the world's and the agent's generators are spawned.
+the options beyond the primitive ones, and how many runs and seeds. Experiment i of a condition
+uses seed i (the ledger's 'Experiments and seeds'), from which the world's and the agent's
+generators are spawned.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-
 from typing import Protocol
 
 import dm_env

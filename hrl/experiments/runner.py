@@ -38,9 +38,11 @@ TIE, UNDEFINED = -1, -2
 
 def greedy_map(q: QFunction, states: np.ndarray, available: np.ndarray | None = None
                ) -> np.ndarray:
-    """The greedy choice at each of ``states``: ``TIE`` where the values of all the (two or
-    more) available choices tie, ``UNDEFINED`` where nothing is available (``available``:
-    (n, n_actions) booleans, all by default)."""
+    """The greedy choice at each of ``states``.
+
+    ``TIE`` where the values of all the (two or more) available choices tie, ``UNDEFINED``
+    where nothing is available (``available``: (n, n_actions) booleans, all by default).
+    """
     n = len(states)
     values = q.predict(np.repeat(states, q.n_actions, axis=0),
                        np.tile(np.arange(q.n_actions), n)).q.reshape(n, q.n_actions)
@@ -56,8 +58,11 @@ def greedy_map(q: QFunction, states: np.ndarray, available: np.ndarray | None = 
 
 
 def seed_generators(seed: int) -> tuple[np.random.Generator, ...]:
-    """The generators of experiment ``seed``: the world's and the agent's, then the world's and
-    the learner's of the options' pre-training (a stream of their own)."""
+    """The generators of experiment ``seed``.
+
+    The world's and the agent's, then the world's and the learner's of the options'
+    pre-training (a stream of their own).
+    """
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
     return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))

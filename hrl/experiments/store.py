@@ -81,12 +81,15 @@ def write_npz(path: Path, **arrays) -> None:
 #: The library's presentation modules: they draw, format and compare cached results, and the
 #: runner never imports them (a test checks), so they cannot change a result. Every other file
 #: of ``hrl/``, present or future, is in the source hash.
-PRESENTATION = ("analysis.py", "figures.py", "tables.py", "thesis.py")
+PRESENTATION = ("analysis.py", "bayes.py", "figures.py", "functions.py", "tables.py",
+                "thesis.py")
 
 
 def library_files() -> list[str]:
-    """The library files that can change a result: every ``.py`` of ``hrl/`` but
-    ``PRESENTATION``, as paths inside ``hrl/``."""
+    """The library files that can change a result, as paths inside ``hrl/``.
+
+    Every ``.py`` of ``hrl/`` but ``PRESENTATION``.
+    """
     return sorted(name for name in (p.relative_to(PACKAGE_DIR).as_posix()
                                     for p in PACKAGE_DIR.rglob("*.py"))
                   if name not in PRESENTATION)
