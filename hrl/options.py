@@ -72,7 +72,7 @@ def inside(state: np.ndarray, bounds: tuple[Bound, ...]) -> bool:
 
 
 def gauss(state: np.ndarray, centre, h: float) -> float:
-    """The kernel of eq. 2.24: gauss(s, c, h) = exp(−(|s − c| / h)²)."""
+    """The Gaussian kernel of eq. 2.24 at ``state`` around ``centre``: exp(−(|s − c| / h)²)."""
     d2 = sum((s - c) ** 2 for s, c in zip(state.tolist(), centre, strict=True))
     return math.exp(-d2 / (h * h))
 
