@@ -133,9 +133,11 @@ def expressions(p: Percept) -> list[str]:
 
 
 def message(p: Percept, width: int | None = None) -> str:
-    """The message as the server sends it, on one line; or, given ``width``, laid out as the
-    thesis's Fig. 1.2 prints it (the clock and game state, the gyroscope, the joints and the feet
-    each starting a line, wrapped at ``width`` characters, inside a pair of parentheses)."""
+    """The message as the server sends it, on one line, or laid out as Fig. 1.2 prints it.
+
+    Given ``width``, the clock and game state, the gyroscope, the joints and the feet each start a
+    line, wrapped at ``width`` characters, inside a pair of parentheses.
+    """
     parts = expressions(p)
     if width is None:
         return "(" + " ".join(parts) + ")"
