@@ -13,8 +13,9 @@ Commands:
     gait-report     literal vs calibrated: per-option displacement, turn and falls over chained
                     random sequences, walking into a wall, stand-ups, simulation speed.
     speed           repeated speed tests on one core (appends to speed.csv).
-    render          Fig. 1.1, Fig. 1.3, Fig. 2.2 and a stand-up filmstrip as PNGs, and one gait
-                    cycle's commanded and achieved joint angles as a CSV.
+    render          Fig. 1.1 (the football field), Fig. 1.3 (the robot's joints), Fig. 2.2 (the
+                    task field) and a grid of stand-up frames as PNGs, and one gait cycle's
+                    commanded and achieved joint angles as a CSV.
 """
 
 from __future__ import annotations
@@ -830,17 +831,17 @@ def timestep_check(args: argparse.Namespace) -> None:
 
 # ----------------------------------------------------------------------------------- renders
 def render(args: argparse.Namespace) -> None:
-    """Fig. 1.1, Fig. 1.3 (front and side, joints labelled), Fig. 2.2 and the gait cycle."""
+    """Figs. 1.1, 1.3 and 2.2, the stand-up grid, and one gait cycle's joint angles."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import mujoco
 
-    from hrl.envs.field3d import sim
     from hrl.envs.field3d.env import HumanoidField, HumanoidFieldConfig
 
-    write_manifest("renders", "render", {"width": args.width, "height": args.height})
+    write_manifest("renders", "render", {"width": args.width, "height": args.height,
+                                         "seed": args.seed})
+    football_figure(DATA_DIR / "fig1_1_field.png")
     env = HumanoidField(seed=args.seed, config=HumanoidFieldConfig())
     env.reset()
     env._stand((1.2, 2.2), -0.4)  # noqa: SLF001 - a fixed, pleasing pose for the figure
@@ -850,36 +851,12 @@ def render(args: argparse.Namespace) -> None:
         cam.lookat[:] = [2.5, 2.3, 0.0]
         cam.distance, cam.azimuth, cam.elevation = 6.8, 90.0, -45.0
         r.update_scene(d, cam)
-        _save_png(DATA_DIR / "fig1_1_field.png", r.render())
+        _save_png(DATA_DIR / "fig2_2_field.png", r.render())
         cam.distance, cam.elevation, cam.azimuth = 7.2, -90.0, 90.0
         cam.lookat[:] = [2.5, 2.5, 0.0]
         r.update_scene(d, cam)
         _save_png(DATA_DIR / "fig2_2_field_top.png", r.render())
-    # Fig. 1.3: the robot alone, front and side, with the joints labelled.
-    w = measure.Walker(walker.walker_config("calibrated"), gait_lib.gait_parameters("calibrated"))
-    w.stand()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 6))
-    views = (("a", "front", -90.0, "LR"), ("b", "side (right)", 180.0, "HR"))
-    for ax, (letter, title, azimuth, sides) in zip(axes, views, strict=True):
-        image, pixels = _robot_view(w.model, w.data, azimuth, 480, 400)
-        ax.imshow(image)
-        groups: dict[tuple[int, int], list[str]] = {}
-        for name, (u, v) in pixels.items():
-            if name[0] in sides and not (letter == "a" and "ARM" in name):
-                groups.setdefault((int(round(u / 6)), int(round(v / 6))), []).append(name)
-        for names in groups.values():
-            u, v = pixels[names[0]]
-            ax.annotate("/".join(names), (u, v), xytext=(8, 0), textcoords="offset points",
-                        fontsize=6, color="navy",
-                        bbox=dict(fc="white", alpha=0.7, lw=0, pad=0.5))
-            ax.plot(u, v, "o", ms=3, color="crimson")
-        ax.set_title(f"Fig. 1.3{letter}: {title}")
-        ax.axis("off")
-    fig.tight_layout()
-    tmp = DATA_DIR / "fig1_3_robot.tmp.png"
-    fig.savefig(tmp, dpi=150)
-    os.replace(tmp, DATA_DIR / "fig1_3_robot.png")
-    plt.close(fig)
+    robot_figure(DATA_DIR / "fig1_3_robot.png")
     # One gait cycle: commanded vs achieved hip, knee and ankle pitch, both variants.
     rows = []
     for variant in ("literal", "calibrated"):
@@ -897,16 +874,168 @@ def render(args: argparse.Namespace) -> None:
                              "joint": joint, "commanded_deg": np.rad2deg(controls[k, j]),
                              "achieved_deg": np.rad2deg(q[k, j])})
     atomic_write_csv(DATA_DIR / "gait_cycle.csv", rows)
-    _standup_filmstrip(DATA_DIR / "fig_standup.png")
+    standup_grid(DATA_DIR / "fig_standup.png")
     print("renders written to", DATA_DIR)
 
 
-#: Times (s from the start of the attempt) of the stand-up filmstrip's frames.
+#: Where Fig. 1.1's robots stand, (x, y, heading), and the camera (azimuth, elevation,
+#: distance, look-at point) over the football field.
+FOOTBALL_ROBOTS = {"red/": (-0.6, 0.25, -np.pi / 2), "blue/": (2.0, -1.0, np.pi / 2 + 0.4)}
+FOOTBALL_CAMERA = (90.0, -33.0, 11.6, (0.0, 0.4, 0.0))
+
+
+def football_figure(path: Path, width: int = 1280, height: int = 720) -> None:
+    """Fig. 1.1: the 12 × 8 m field, two goals, the ball and two robots, with a score bar."""
+    import matplotlib.pyplot as plt
+    import mujoco
+    from dm_control import mjcf
+
+    from hrl.envs.field3d import arena
+
+    config = arena.FootballConfig()
+    body = walker.walker_config("calibrated")
+    root, _ = arena.build_football_field(config, body)
+    physics = mjcf.Physics.from_mjcf_model(root)
+    m, d = physics.model.ptr, physics.data.ptr
+    stance = np.deg2rad(gait_lib.stance_deg(gait_lib.gait_parameters("calibrated")))
+    arena.place_football_scene(m, d, body, stance, FOOTBALL_ROBOTS, (0.0, 0.0),
+                               config.ball_radius)
+    for _ in range(int(round(0.5 / m.opt.timestep))):  # let the feet settle on the grass
+        mujoco.mj_step(m, d)
+    azimuth, elevation, distance, lookat = FOOTBALL_CAMERA
+    with mujoco.Renderer(m, height, width) as r:
+        cam = mujoco.MjvCamera()
+        cam.lookat[:] = lookat
+        cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
+        r.update_scene(d, cam)
+        image = r.render()
+    fig = plt.figure(figsize=(width / 160, height / 160), dpi=160)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.imshow(image)
+    ax.axis("off")
+    ax.text(0.5, 0.975, "Red 0 : 0 Blue      BeforeKickOff      t = 0.00", transform=ax.transAxes,
+            ha="center", va="top", fontsize=11, family="monospace", color="white",
+            bbox=dict(fc="black", alpha=0.55, lw=0, pad=4))
+    _save_figure(fig, path, dpi=160)
+
+
+#: Fig. 1.3's labels: the joints that share an anchor, and what they turn.
+ROBOT_LABELS: tuple[tuple[tuple[str, ...], str], ...] = (
+    (("HEAD1",), "neck yaw"), (("HEAD2",), "head pitch"),
+    (("ARM1", "ARM2"), "shoulder pitch, roll"), (("ARM3", "ARM4"), "upper-arm yaw, elbow"),
+    (("LEG1", "LEG2", "LEG3"), "hip yaw-pitch, pitch, roll"), (("LEG4",), "knee"),
+    (("LEG5", "LEG6"), "ankle pitch, roll"),
+)
+
+
+def robot_label_groups(sides: str) -> list[tuple[list[str], str]]:
+    """Fig. 1.3's labels for the robot's ``sides`` ('L', 'R' or 'LR'): (joints, what they turn).
+
+    Every one of the 22 joints is in exactly one label when ``sides`` is 'LR'.
+    """
+    groups = []
+    for joints, what in ROBOT_LABELS:
+        if joints[0].startswith("HEAD"):
+            groups.append((list(joints), what))
+            continue
+        for side in sides:
+            groups.append(([side + j for j in joints], what))
+    return groups
+
+
+def _spread(wanted: list[float], gap: float, low: float, high: float) -> list[float]:
+    """Positions near ``wanted`` (sorted ascending) at least ``gap`` apart inside [low, high]."""
+    out = list(wanted)
+    for i in range(1, len(out)):
+        out[i] = max(out[i], out[i - 1] + gap)
+    if out and out[-1] > high:
+        out[-1] = high
+        for i in range(len(out) - 2, -1, -1):
+            out[i] = min(out[i], out[i + 1] - gap)
+    if out and out[0] < low:
+        out[0] = low
+        for i in range(1, len(out)):
+            out[i] = max(out[i], out[i - 1] + gap)
+    return out
+
+
+def _short_names(joints: list[str]) -> str:
+    """``["RLEG1", "RLEG2", "RLEG3"]`` as ``"RLEG1, 2, 3"``."""
+    return ", ".join([joints[0]] + [j[-1] for j in joints[1:]])
+
+
+def robot_figure(path: Path) -> None:
+    """Fig. 1.3: the robot from the front (a) and the right (b), every joint labelled.
+
+    Each label names the joints at one anchor (RLEG1, 2, 3 for RLEG1, RLEG2 and RLEG3); labels
+    stand in columns beside the render with a leader line to the anchor. From the front the
+    robot's right side is on the left of the picture and every joint is labelled; from the right
+    side the left side's joints hide behind the right's, and the labels also say what the joints
+    turn.
+    """
+    import matplotlib.pyplot as plt
+
+    w = measure.Walker(walker.walker_config("calibrated"), gait_lib.gait_parameters("calibrated"))
+    w.stand()
+    height, width = 720, 360
+    ppi = 144.0  # image pixels per inch of the figure
+    columns_in = {"a": (0.95, 0.95), "b": (0.15, 1.85)}  # label columns' widths (in)
+    image_in = (width / ppi, height / ppi)
+    gap_in, top_in = 0.2, 0.35
+    fig_w = sum(a + image_in[0] + b for a, b in columns_in.values()) + gap_in
+    fig_h = image_in[1] + top_in
+    fig = plt.figure(figsize=(fig_w, fig_h))
+    # (letter, title, azimuth, robot sides labelled on the picture's left and right, describe)
+    views = (("a", "front", -90.0, "R", "L", False), ("b", "right side", 180.0, "", "R", True))
+    x0 = 0.0
+    for letter, title, azimuth, left, right, describe in views:
+        a, b = columns_in[letter]
+        ax = fig.add_axes(((x0 + a) / fig_w, 0, image_in[0] / fig_w, image_in[1] / fig_h))
+        x0 += a + image_in[0] + b + gap_in
+        image, pixels = _robot_view(w.model, w.data, azimuth, height, width)
+        ax.imshow(image, extent=(0, width, height, 0))
+        columns = {"left": robot_label_groups(left) if left else [],
+                   "right": robot_label_groups(right)}
+        if letter == "a":  # the head's two labels go one to each side
+            columns["left"] = [g for g in columns["left"] if g[0][0] != "HEAD1"]
+            columns["right"] = [g for g in columns["right"] if g[0][0] != "HEAD2"]
+        gap = (0.36 if describe else 0.22) * ppi
+        for where, groups in columns.items():
+            anchors = [pixels[joints[0]] for joints, _ in groups]
+            order = np.argsort([v for _, v in anchors])
+            ys = _spread([anchors[i][1] for i in order], gap=gap, low=gap / 2,
+                         high=height - gap / 2)
+            x_text = -0.1 * ppi if where == "left" else width + 0.1 * ppi
+            for i, y in zip(order, ys, strict=True):
+                joints, what = groups[i]
+                u, v = anchors[i]
+                text = _short_names(joints) + (f"\n{what}" if describe else "")
+                ax.annotate(text, (u, v), xytext=(x_text, y), textcoords="data",
+                            ha="right" if where == "left" else "left", va="center",
+                            fontsize=9, linespacing=1.1,
+                            arrowprops=dict(arrowstyle="-", color="crimson", lw=0.8,
+                                            shrinkA=1, shrinkB=2),
+                            annotation_clip=False)
+                ax.plot(u, v, "o", ms=4.5, color="crimson", mec="white", mew=0.6)
+        ax.set_xlim(0, width)
+        ax.set_ylim(height, 0)
+        ax.text(0.5, 1.0 + 0.06 / image_in[1], f"({letter}) {title}", transform=ax.transAxes,
+                ha="center", va="bottom", fontsize=11)
+        ax.axis("off")
+    _save_figure(fig, path, dpi=int(ppi))
+
+
+#: Seconds between the stand-up grid's frames, and frames per row of the grid.
 FILMSTRIP_EVERY = 0.75
+GRID_COLUMNS = 5
 
 
-def _standup_filmstrip(path: Path) -> None:
-    """Frames of a stand-up attempt from the back (top row) and from the front (bottom row)."""
+def standup_grid(path: Path) -> None:
+    """A stand-up attempt from the back (upper block) and from the front (lower block).
+
+    Frames every :data:`FILMSTRIP_EVERY` seconds from the start of the attempt, read left to
+    right and row by row, each block headed by where the robot starts.
+    """
     import matplotlib.pyplot as plt
     import mujoco
 
@@ -914,7 +1043,7 @@ def _standup_filmstrip(path: Path) -> None:
     stance = gait_lib.stance_deg(w.gait_params)
     m, d = w.model, w.data
     frames: dict[str, list] = {}
-    with mujoco.Renderer(m, 240, 240) as r:
+    with mujoco.Renderer(m, 300, 400) as r:
         for side in ("back", "front"):
             for seed in range(20):  # the first seeded drop that ends lying on that side
                 standup.drop_lying(m, d, np.random.default_rng(seed), side, stance)
@@ -923,7 +1052,7 @@ def _standup_filmstrip(path: Path) -> None:
             cam = mujoco.MjvCamera()
             up = d.xmat[m.body("nao/torso").id].reshape(3, 3)[:, 2]
             cam.azimuth = float(np.degrees(np.arctan2(up[1], up[0]))) + 120.0
-            cam.distance, cam.elevation = 1.2, -15.0
+            cam.distance, cam.elevation = 1.1, -20.0
             images = []
 
             def snap(model, data, _cam=cam, _images=images):
@@ -934,20 +1063,37 @@ def _standup_filmstrip(path: Path) -> None:
 
             standup.get_up(m, d, stance, on_step=snap, every=FILMSTRIP_EVERY)
             frames[side] = images
-    n = max(len(v) for v in frames.values())
-    fig, axes = plt.subplots(2, n, figsize=(1.6 * n, 3.6))
-    for row, side in enumerate(("back", "front")):
-        for k in range(n):
-            ax = axes[row, k]
-            ax.axis("off")
-            if k < len(frames[side]):
-                ax.imshow(frames[side][k])
-                ax.set_title(f"{k * FILMSTRIP_EVERY:.2f} s", fontsize=7)
-        axes[row, 0].text(-0.1, 0.5, f"from the {side}", transform=axes[row, 0].transAxes,
-                          rotation=90, va="center", ha="right", fontsize=8)
-    fig.tight_layout()
+    rows = {side: -(-len(images) // GRID_COLUMNS) for side, images in frames.items()}
+    n_rows = sum(rows.values())
+    fig = plt.figure(figsize=(10, 1.62 * n_rows + 0.5 * len(rows)))
+    grid = fig.add_gridspec(n_rows + len(rows), GRID_COLUMNS,
+                            height_ratios=sum(([0.22] + [1.0] * rows[s] for s in frames), []),
+                            hspace=0.25, wspace=0.04)
+    row = 0
+    for side, images in frames.items():
+        head = fig.add_subplot(grid[row, :])
+        head.axis("off")
+        head.text(0.0, 0.0, f"From the {side}: {len(images)} frames, "
+                  f"{(len(images) - 1) * FILMSTRIP_EVERY:.2f} s", fontsize=11,
+                  fontweight="bold", va="bottom")
+        row += 1
+        for k, image in enumerate(images):
+            ax = fig.add_subplot(grid[row + k // GRID_COLUMNS, k % GRID_COLUMNS])
+            ax.imshow(image)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.text(0.03, 0.95, f"{k * FILMSTRIP_EVERY:.2f} s", transform=ax.transAxes,
+                    fontsize=9, va="top", color="white",
+                    bbox=dict(fc="black", alpha=0.5, lw=0, pad=1.5))
+        row += rows[side]
+    _save_figure(fig, path, dpi=110)
+
+
+def _save_figure(fig, path: Path, dpi: int) -> None:
+    import matplotlib.pyplot as plt
+
     tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=dpi, bbox_inches="tight", pad_inches=0.05)
     os.replace(tmp, path)
     plt.close(fig)
 
@@ -966,8 +1112,10 @@ def _robot_view(model, data, azimuth: float, height: int, width: int):
 
     cam = mujoco.MjvCamera()
     torso = data.xpos[model.body("nao/torso").id]
-    cam.lookat[:] = [torso[0], torso[1], 0.22]
-    cam.distance, cam.azimuth, cam.elevation = 0.9, azimuth, 0.0
+    cam.lookat[:] = [torso[0], torso[1], 0.24]
+    cam.distance, cam.azimuth, cam.elevation = 0.85, azimuth, 0.0
+    model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
     with mujoco.Renderer(model, height, width) as r:
         r.update_scene(data, cam)
         image = r.render()
@@ -1003,7 +1151,7 @@ def main(argv: list[str] | None = None) -> None:
     p = sub.add_parser("gait-report", help="measure the literal and calibrated gaits")
     p.add_argument("--seed", type=int, default=REPORT_SEED)
     p.set_defaults(func=gait_report)
-    p = sub.add_parser("render", help="Figs. 1.1, 1.3, 2.2 and the gait cycle")
+    p = sub.add_parser("render", help="Figs. 1.1, 1.3, 2.2, the stand-up grid and the gait cycle")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--width", type=int, default=960)
     p.add_argument("--height", type=int, default=720)
