@@ -29,3 +29,6 @@ TABLE_2_1 = {
     "alpha": 0.2, "gamma": 0.99, "epsilon": 0.1, "k_min": 5, "k_max": 10, "d_max": 30.0,
     "h": 10.0, "goal_reward": 1000.0, "goal_radius": 5.0,
 }
+
+#: §2.3.2: a primitive option (2 s of one gait) moves the robot about half a metre.
+OPTION_DISTANCE_ABOUT = 0.5
