@@ -970,26 +970,27 @@ def robot_figure(path: Path) -> None:
     Each label names the joints at one anchor (RLEG1, 2, 3 for RLEG1, RLEG2 and RLEG3); labels
     stand in columns beside the render with a leader line to the anchor. From the front the
     robot's right side is on the left of the picture and every joint is labelled; from the right
-    side the left side's joints hide behind the right's, and the labels also say what the joints
-    turn.
+    side the left side's joints hide behind the right's. (What each joint turns is Table 1.1's.)
     """
     import matplotlib.pyplot as plt
 
     w = measure.Walker(walker.walker_config("calibrated"), gait_lib.gait_parameters("calibrated"))
     w.stand()
-    height, width = 720, 360
-    ppi = 144.0  # image pixels per inch of the figure
-    columns_in = {"a": (0.95, 0.95), "b": (0.15, 1.85)}  # label columns' widths (in)
-    image_in = (width / ppi, height / ppi)
-    gap_in, top_in = 0.2, 0.35
-    fig_w = sum(a + image_in[0] + b for a, b in columns_in.values()) + gap_in
-    fig_h = image_in[1] + top_in
+    height = 660
+    widths = {"a": 330, "b": 320}  # image pixels of each view
+    ppi = 160.0  # image pixels per inch of the figure
+    columns_in = {"a": (0.95, 0.95), "b": (0.1, 0.95)}  # label columns' widths (in)
+    gap_in, top_in = 0.15, 0.3
+    fig_w = sum(a + widths[k] / ppi + b for k, (a, b) in columns_in.items()) + gap_in
+    fig_h = height / ppi + top_in
     fig = plt.figure(figsize=(fig_w, fig_h))
-    # (letter, title, azimuth, robot sides labelled on the picture's left and right, describe)
-    views = (("a", "front", -90.0, "R", "L", False), ("b", "right side", 180.0, "", "R", True))
+    # (letter, title, azimuth, robot sides labelled on the picture's left and right)
+    views = (("a", "front", -90.0, "R", "L"), ("b", "right side", 180.0, "", "R"))
     x0 = 0.0
-    for letter, title, azimuth, left, right, describe in views:
+    for letter, title, azimuth, left, right in views:
         a, b = columns_in[letter]
+        width = widths[letter]
+        image_in = (width / ppi, height / ppi)
         ax = fig.add_axes(((x0 + a) / fig_w, 0, image_in[0] / fig_w, image_in[1] / fig_h))
         x0 += a + image_in[0] + b + gap_in
         image, pixels = _robot_view(w.model, w.data, azimuth, height, width)
@@ -999,28 +1000,26 @@ def robot_figure(path: Path) -> None:
         if letter == "a":  # the head's two labels go one to each side
             columns["left"] = [g for g in columns["left"] if g[0][0] != "HEAD1"]
             columns["right"] = [g for g in columns["right"] if g[0][0] != "HEAD2"]
-        gap = (0.36 if describe else 0.22) * ppi
+        gap = 0.23 * ppi
         for where, groups in columns.items():
             anchors = [pixels[joints[0]] for joints, _ in groups]
             order = np.argsort([v for _, v in anchors])
             ys = _spread([anchors[i][1] for i in order], gap=gap, low=gap / 2,
                          high=height - gap / 2)
-            x_text = -0.1 * ppi if where == "left" else width + 0.1 * ppi
+            x_text = -0.08 * ppi if where == "left" else width + 0.08 * ppi
             for i, y in zip(order, ys, strict=True):
-                joints, what = groups[i]
                 u, v = anchors[i]
-                text = _short_names(joints) + (f"\n{what}" if describe else "")
-                ax.annotate(text, (u, v), xytext=(x_text, y), textcoords="data",
-                            ha="right" if where == "left" else "left", va="center",
-                            fontsize=9, linespacing=1.1,
+                ax.annotate(_short_names(groups[i][0]), (u, v), xytext=(x_text, y),
+                            textcoords="data", ha="right" if where == "left" else "left",
+                            va="center", fontsize=10,
                             arrowprops=dict(arrowstyle="-", color="crimson", lw=0.8,
                                             shrinkA=1, shrinkB=2),
                             annotation_clip=False)
                 ax.plot(u, v, "o", ms=4.5, color="crimson", mec="white", mew=0.6)
         ax.set_xlim(0, width)
         ax.set_ylim(height, 0)
-        ax.text(0.5, 1.0 + 0.06 / image_in[1], f"({letter}) {title}", transform=ax.transAxes,
-                ha="center", va="bottom", fontsize=11)
+        ax.text(0.5, 1.0 + 0.05 / image_in[1], f"({letter}) {title}", transform=ax.transAxes,
+                ha="center", va="bottom", fontsize=10)
         ax.axis("off")
     _save_figure(fig, path, dpi=int(ppi))
 
@@ -1112,8 +1111,8 @@ def _robot_view(model, data, azimuth: float, height: int, width: int):
 
     cam = mujoco.MjvCamera()
     torso = data.xpos[model.body("nao/torso").id]
-    cam.lookat[:] = [torso[0], torso[1], 0.24]
-    cam.distance, cam.azimuth, cam.elevation = 0.85, azimuth, 0.0
+    cam.lookat[:] = [torso[0], torso[1], 0.27]
+    cam.distance, cam.azimuth, cam.elevation = 0.8, azimuth, 0.0
     model.vis.global_.offheight = max(model.vis.global_.offheight, height)
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
     with mujoco.Renderer(model, height, width) as r:
