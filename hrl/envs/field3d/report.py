@@ -1026,14 +1026,15 @@ def robot_figure(path: Path) -> None:
 
 #: Seconds between the stand-up grid's frames, and frames per row of the grid.
 FILMSTRIP_EVERY = 0.75
-GRID_COLUMNS = 5
+GRID_COLUMNS = 4
 
 
 def standup_grid(path: Path) -> None:
     """A stand-up attempt from the back (upper block) and from the front (lower block).
 
     Frames every :data:`FILMSTRIP_EVERY` seconds from the start of the attempt, read left to
-    right and row by row, each block headed by where the robot starts.
+    right and row by row, each block headed by where the robot starts; the frame at 0 s is left
+    out (the robot lies still for the first second, as at 0.75 s).
     """
     import matplotlib.pyplot as plt
     import mujoco
@@ -1042,6 +1043,7 @@ def standup_grid(path: Path) -> None:
     stance = gait_lib.stance_deg(w.gait_params)
     m, d = w.model, w.data
     frames: dict[str, list] = {}
+    seconds: dict[str, float] = {}
     with mujoco.Renderer(m, 300, 400) as r:
         for side in ("back", "front"):
             for seed in range(20):  # the first seeded drop that ends lying on that side
@@ -1051,20 +1053,21 @@ def standup_grid(path: Path) -> None:
             cam = mujoco.MjvCamera()
             up = d.xmat[m.body("nao/torso").id].reshape(3, 3)[:, 2]
             cam.azimuth = float(np.degrees(np.arctan2(up[1], up[0]))) + 120.0
-            cam.distance, cam.elevation = 1.1, -20.0
+            cam.distance, cam.elevation = 0.85, -20.0
             images = []
 
             def snap(model, data, _cam=cam, _images=images):
                 torso = data.xpos[model.body("nao/torso").id]
-                _cam.lookat[:] = [torso[0], torso[1], 0.15]
+                _cam.lookat[:] = [torso[0], torso[1], 0.1 + 0.45 * torso[2]]
                 r.update_scene(data, _cam)
                 _images.append(r.render())
 
-            standup.get_up(m, d, stance, on_step=snap, every=FILMSTRIP_EVERY)
-            frames[side] = images
+            seconds[side] = standup.get_up(m, d, stance, on_step=snap,
+                                           every=FILMSTRIP_EVERY).seconds
+            frames[side] = images[1:]  # the first second the robot lies still: one frame of it
     rows = {side: -(-len(images) // GRID_COLUMNS) for side, images in frames.items()}
     n_rows = sum(rows.values())
-    fig = plt.figure(figsize=(10, 1.62 * n_rows + 0.5 * len(rows)))
+    fig = plt.figure(figsize=(10, 2.0 * n_rows + 0.5 * len(rows)))
     grid = fig.add_gridspec(n_rows + len(rows), GRID_COLUMNS,
                             height_ratios=sum(([0.22] + [1.0] * rows[s] for s in frames), []),
                             hspace=0.25, wspace=0.04)
@@ -1072,8 +1075,8 @@ def standup_grid(path: Path) -> None:
     for side, images in frames.items():
         head = fig.add_subplot(grid[row, :])
         head.axis("off")
-        head.text(0.0, 0.0, f"From the {side}: {len(images)} frames, "
-                  f"{(len(images) - 1) * FILMSTRIP_EVERY:.2f} s", fontsize=11,
+        head.text(0.0, 0.0, f"From the {side}: the attempt takes {seconds[side]:.2f} s",
+                  fontsize=11,
                   fontweight="bold", va="bottom")
         row += 1
         for k, image in enumerate(images):
@@ -1081,7 +1084,7 @@ def standup_grid(path: Path) -> None:
             ax.imshow(image)
             ax.set_xticks([])
             ax.set_yticks([])
-            ax.text(0.03, 0.95, f"{k * FILMSTRIP_EVERY:.2f} s", transform=ax.transAxes,
+            ax.text(0.03, 0.95, f"{(k + 1) * FILMSTRIP_EVERY:.2f} s", transform=ax.transAxes,
                     fontsize=9, va="top", color="white",
                     bbox=dict(fc="black", alpha=0.5, lw=0, pad=1.5))
         row += rows[side]
