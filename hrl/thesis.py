@@ -66,3 +66,7 @@ FIG_A_2 = ((2.0, 5.0, 0.0, 1.0), (2.5, 5.0, math.pi, 0.0))
 #: the chances of a positive test with and without it, and the posterior P(I|T) it prints.
 BAYES_B_2 = {"prior": 1e-6, "p_positive_infected": 0.99, "p_positive_healthy": 0.05,
              "posterior": 1.98e-5}
+
+
+#: §2.3.2: a primitive option (2 s of one gait) moves the robot about half a metre.
+OPTION_DISTANCE_ABOUT = 0.5

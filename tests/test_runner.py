@@ -76,7 +76,8 @@ def test_running_an_experiment_never_imports_presentation_modules():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip().split(",")
     assert "hrl.options" in out and "hrl.experiments.runner" in out
-    loaded = {m.removeprefix("hrl.") + ".py" for m in out}
+    loaded = {m.removeprefix("hrl.").replace(".", "/") + ".py" for m in out}
+    assert "envs/field3d/env.py" in loaded
     assert not loaded & set(store.PRESENTATION), loaded & set(store.PRESENTATION)
 
 

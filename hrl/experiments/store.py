@@ -78,11 +78,13 @@ def write_npz(path: Path, **arrays) -> None:
     atomic_write(path, write)
 
 
-#: The library's presentation modules: they draw, format and compare cached results, and the
-#: runner never imports them (a test checks), so they cannot change a result. Every other file
-#: of ``hrl/``, present or future, is in the source hash.
+#: The library's presentation modules: they draw, format and compare cached results (and make
+#: the humanoid's renders and calibration reports, which have manifests of their own), and the
+#: runner never imports them (a test checks), so they cannot change an experiment's result.
+#: Every other file of ``hrl/``, present or future, is in the source hash.
 PRESENTATION = ("analysis.py", "bayes.py", "figures.py", "functions.py", "tables.py",
-                "thesis.py")
+                "thesis.py", "envs/field3d/percept.py", "envs/field3d/report.py",
+                "envs/field3d/summary.py")
 
 
 def library_files() -> list[str]:
