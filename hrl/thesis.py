@@ -32,6 +32,16 @@ TABLE_2_1 = {
     "h": 10.0, "goal_reward": 1000.0, "goal_radius": 5.0,
 }
 
+#: Table 2.2: the 3D experiments' parameters as printed; as Table 2.1 but for d_max and h, and
+#: the reward of 1000 if |f2| < 2 (m, the goal corner's distance in the agent's frame).
+TABLE_2_2 = {
+    "alpha": 0.2, "gamma": 0.99, "epsilon": 0.1, "k_min": 5, "k_max": 10, "d_max": 5.0,
+    "h": 2.5, "goal_reward": 1000.0, "goal_radius": 2.0,
+}
+
+#: §2.3.2: a 3D run ends after 3600 seconds or on reaching the goal area.
+TIME_LIMIT_3D = 3600.0
+
 #: Table 3.1: the 2D to-door option: I = {s : s_x < 50}, beta = gauss(s, (50, 50), h).
 TABLE_3_1 = {"initiation_x_below": 50.0, "centre": (50.0, 50.0)}
 

@@ -1,5 +1,6 @@
 """Chapter 2's analysis: hand-worked examples, brute force and scipy."""
 
+import dataclasses
 import itertools
 from types import SimpleNamespace
 
@@ -127,6 +128,36 @@ def test_table_2_1_is_the_thesis_s():
     assert table.Ours.tolist()[:3] == ["0.2", "0.99", "0.1"]
     assert table["Thesis (Table 2.1)"].iloc[-1] == "not stated"
     markdown(table)
+
+
+def test_table_2_2_is_the_thesis_s_and_follows_the_config():
+    from hrl.envs.field3d import task
+    from hrl.experiments.registry import FIELD3D_FLAT
+
+    rows = {text: (ours, theirs) for text, ours, theirs in analysis.table_2_2_values(FIELD3D_FLAT)}
+    assert rows["Max. neighbour distance d_max (m)"] == (5.0, 5.0)
+    assert rows["Bandwidth h (m)"] == (2.5, 2.5)
+    assert rows["Reward at the goal"] == (task.GOAL_REWARD, 1000.0)
+    assert rows["Goal radius: reward if |f₂| < this (m)"] == (2.0, 2.0)
+    assert rows["Run cut after (simulated s)"] == (3600.0, 3600.0)
+    assert rows["Default value of an unknown prediction q_default"][1] is None
+    assert all(ours == theirs for ours, theirs in rows.values() if theirs is not None)
+    # only d_max and h differ from Table 2.1's
+    t21 = {text: theirs for text, _, theirs in analysis.table_2_1_values(get("2d-flat-wa"))}
+    assert {t for t, (_, theirs) in rows.items() if t21.get(t, theirs) != theirs} == {
+        "Max. neighbour distance d_max (m)", "Bandwidth h (m)"}
+    # a changed configuration shows up in "Ours", not in the thesis's column
+    changed = dataclasses.replace(
+        FIELD3D_FLAT, hedger=dataclasses.replace(FIELD3D_FLAT.hedger, h=3.0),
+        env=dataclasses.replace(FIELD3D_FLAT.env, time_limit=1800.0, field=dataclasses.replace(
+            FIELD3D_FLAT.env.field, goal_radius=1.5)))
+    table = analysis.table_2_2(changed).set_index("Parameter")
+    assert table.loc["Bandwidth h (m)"].tolist() == ["3", "2.5"]
+    assert table.loc["Goal radius: reward if |f₂| < this (m)"].tolist() == ["1.5", "2"]
+    assert table.loc["Run cut after (simulated s)"].tolist() == ["1800", "3600"]
+    assert table.loc["Max. neighbour distance d_max (m)"].tolist() == ["5", "5"]
+    assert table["Thesis (Table 2.2)"].iloc[-1] == "not stated"
+    markdown(table.reset_index())
 
 
 def two_methods():
