@@ -1,12 +1,12 @@
-"""The command line: ``hrl list`` and ``hrl run NAME``."""
+"""The command line: ``hrl list``, ``hrl run NAME`` and ``hrl verify [NAME ...]``."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from hrl.experiments import EXPERIMENTS, get, parse_seeds, run
+from hrl.experiments import EXPERIMENTS, get, parse_seeds, run, store
+from hrl.experiments.runner import Interrupted, check_out
 
 
 def _list(args) -> int:
@@ -18,10 +18,33 @@ def _list(args) -> int:
 
 def _run(args) -> int:
     experiment = get(args.name)
-    seeds = parse_seeds(args.seeds) if args.seeds else list(range(experiment.seeds))
-    folder = run(experiment, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet)
-    print(f"{experiment.name}: seeds {args.seeds or f'0-{experiment.seeds - 1}'} in {folder}")
+    seeds = parse_seeds(args.seeds) if args.seeds is not None else list(range(experiment.seeds))
+    folder = run(experiment, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet,
+                 fresh=args.fresh, beyond_declared=args.beyond_declared)
+    print(f"{experiment.name}: seeds {store._ranges(seeds)} in {folder}")
     return 0
+
+
+def _verify(args) -> int:
+    out = check_out(args.out)
+    names = args.names or list(EXPERIMENTS)
+    failed = 0
+    for name in names:
+        experiment = get(name)
+        problems = store.verify(experiment, out)
+        if problems:
+            failed += 1
+            print(f"FAIL  {name}")
+            for problem in problems:
+                print(f"      {problem}")
+        else:
+            code = store.load_manifest(name, out)["seeds"]["0"]["code"]["source_sha256"][:12]
+            print(f"ok    {name}  ({experiment.seeds} seeds x {experiment.runs} runs, "
+                  f"source {code})")
+    if failed:
+        print(f"hrl verify: {failed} of {len(names)} experiments cannot be used as cached",
+              file=sys.stderr)
+    return 1 if failed else 0
 
 
 def parser() -> argparse.ArgumentParser:
@@ -34,15 +57,33 @@ def parser() -> argparse.ArgumentParser:
     r = sub.add_parser(
         "run", help="run an experiment's seeds, resuming those already cached",
         description="Run the seeds of a named experiment and write data/NAME/ (runs.csv, "
-                    "seeds/NNN.npz, manifest.json). Seeds already in the folder are skipped, so "
-                    "an interrupted run resumes. Serial and parallel runs give the same numbers.")
+                    "seeds/NNN.npz, manifest.json). Seeds already cached whole are skipped, so "
+                    "an interrupted run resumes; incomplete or damaged seeds are run again. "
+                    "Serial and parallel runs give the same numbers. Ctrl-C or SIGTERM keeps "
+                    "every finished seed.")
     r.add_argument("name", help="experiment name (see `hrl list`)")
-    r.add_argument("--seeds", help="seeds to run, e.g. 0-29, 3 or 0,2,5-7 (default: all)")
+    r.add_argument("--seeds", help="seeds to run, e.g. 0-29, 3 or 0,2,5-7 (default: all the "
+                                   "experiment's declared seeds)")
     r.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
-    r.add_argument("--out", type=Path, default=None,
+    r.add_argument("--out", default=None,
                    help="parent folder of the results (default: the repository's data/)")
+    r.add_argument("--fresh", action="store_true",
+                   help="discard the folder's cached results first (after a change of code or "
+                        "configuration)")
+    r.add_argument("--beyond-declared", action="store_true",
+                   help="allow seeds beyond the experiment's declared ones (the chapters and "
+                        "`hrl verify` refuse such a folder)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_run)
+    v = sub.add_parser(
+        "verify", help="check cached experiments as the chapters' loaders do",
+        description="Check each cached experiment (all by default) as the chapters' loaders "
+                    "do: configuration, code, seeds, runs and checksums. One line each: ok, or "
+                    "what is wrong and the command that fixes it. Exit status 1 if any fails.")
+    v.add_argument("names", nargs="*", metavar="NAME", help="experiments (default: all)")
+    v.add_argument("--out", default=None,
+                   help="parent folder of the results (default: the repository's data/)")
+    v.set_defaults(func=_verify)
     return p
 
 
@@ -51,8 +92,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
+    except Interrupted as stop:
+        print(f"hrl: {stop.message()}", file=sys.stderr)
+        return stop.exit_code
     except (ValueError, FileNotFoundError) as err:
         print(f"hrl: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        name = f" {err.filename}" if err.filename else ""
+        print(f"hrl: error:{name}: {err.strerror or err}", file=sys.stderr)
         return 2
 
 

@@ -8,16 +8,21 @@ cached.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import functools
+import multiprocessing
 import os
 import re
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
 import dm_env
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
 from hrl.agent import Agent, run_episode
@@ -151,17 +156,45 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
     return pd.DataFrame(rows), arrays
 
 
+#: At most this many seeds in one ``hrl run``.
+MAX_SEEDS = 10_000
+
+
 def parse_seeds(text: str) -> list[int]:
     """Seeds from text like ``0-29``, ``3`` or ``0,2,5-7``; says what is allowed otherwise."""
-    seeds: list[int] = []
+    allowed = "use non-negative integers like '0-29', '3' or '0,2,5-7' (low before high)"
+    if not text.strip():
+        raise ValueError(f"no seeds given ({text!r}): {allowed}")
+    ranges = []
     for part in text.split(","):
         match = re.fullmatch(r"\s*(\d+)(?:\s*-\s*(\d+))?\s*", part)
         lo, hi = (int(match[1]), int(match[2] or match[1])) if match else (0, -1)
         if hi < lo:
-            raise ValueError(f"bad seed range {text!r}: use non-negative integers like '0-29', "
-                             "'3' or '0,2,5-7' (low before high)")
-        seeds.extend(range(lo, hi + 1))
-    return sorted(set(seeds))
+            raise ValueError(f"bad seed range {text!r}: {allowed}")
+        ranges.append((lo, hi))
+    if sum(hi - lo + 1 for lo, hi in ranges) > MAX_SEEDS:
+        raise ValueError(f"too many seeds in {text!r}: at most {MAX_SEEDS} in one run")
+    return sorted({s for lo, hi in ranges for s in range(lo, hi + 1)})
+
+
+class Interrupted(Exception):
+    """``hrl run`` was stopped by a signal; what it finished is kept."""
+
+    def __init__(self, signum: int, folder: Path, name: str, kept: list[int], todo: list[int]):
+        self.signum, self.folder, self.name, self.kept, self.todo = signum, folder, name, kept, todo
+        super().__init__(self.message())
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal's number: 130 for Ctrl-C, 143 for SIGTERM."""
+        return 128 + self.signum
+
+    def message(self) -> str:
+        """One line: what stopped the run, what was kept, how to resume."""
+        what = signal.Signals(self.signum).name
+        kept = f"seeds {store._ranges(self.kept)}" if self.kept else "no new seed"
+        return (f"interrupted by {what}: {self.name} kept {kept} in {self.folder}; "
+                f"{len(self.todo)} left, resume with the same `hrl run` command")
 
 
 def _seed_task(experiment: Experiment, seed: int):
@@ -170,62 +203,263 @@ def _seed_task(experiment: Experiment, seed: int):
     return seed, rows, arrays, time.perf_counter() - start, (load + os.getloadavg()[0]) / 2
 
 
+def _worker_start(parent: int) -> None:
+    """A worker leaves signals to its parent and dies with it (Linux: PR_SET_PDEATHSIG)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def check_out(out) -> Path | None:
+    """``--out`` as a folder the results can be written under; a clear error otherwise."""
+    if out is None:
+        return None
+    if str(out).strip() == "":
+        raise ValueError("--out is empty: give the folder to write results under (the default "
+                         "is the repository's data/)")
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"--out {out} cannot be created ({err.strerror})") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out} is not writable")
+    return out
+
+
 def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | None = None,
-        progress: bool = True) -> Path:
+        progress: bool = True, fresh: bool = False, beyond_declared: bool = False) -> Path:
     """Runs ``seeds`` of ``experiment`` into ``out/NAME`` (``data/NAME`` by default).
 
-    Seeds already cached there are skipped; each finished seed is written at once, atomically,
-    so an interrupted run resumes where it stopped. Returns the experiment's folder.
+    Seeds already cached whole are skipped; a seed that is incomplete or damaged (rows missing,
+    duplicated or altered, a seed file missing or altered) is run again, and said so. Each
+    finished seed is written at once, atomically, so an interrupted run resumes where it
+    stopped. Results of another configuration or other code are refused (``fresh`` discards
+    them first). Seeds beyond the experiment's declared ones need ``beyond_declared``. A signal
+    (Ctrl-C, SIGTERM) stops the workers and raises :class:`Interrupted`, keeping every
+    finished seed. Returns the experiment's folder.
     """
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
-    folder = store.experiment_dir(experiment.name, out)
+    if not seeds:
+        raise ValueError("no seeds to run")
+    beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
+    if beyond and not beyond_declared:
+        raise ValueError(f"seeds {store._ranges(beyond)} lie beyond {experiment.name}'s "
+                         f"declared 0-{experiment.seeds - 1}; the chapters use only those")
+    folder = store.experiment_dir(experiment.name, check_out(out))
     folder.mkdir(parents=True, exist_ok=True)
     with store.exclusive(folder):
-        return _run_locked(experiment, seeds, jobs, folder, out, progress)
+        return _run_locked(experiment, seeds, jobs, folder, progress, fresh)
 
 
-def _run_locked(experiment, seeds, jobs, folder, out, progress) -> Path:
-    manifest_path = folder / "manifest.json"
-    runs_path = folder / "runs.csv"
+def _say(text: str) -> None:
+    print(f"hrl: {text}", file=sys.stderr)
+
+
+def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
+    for p in store.remove_temporary(folder):
+        _say(f"removed {p}, left by an interrupted write")
+    manifest_path, runs_path = folder / store.MANIFEST, folder / store.RUNS
+    if fresh:
+        for p in [manifest_path, runs_path, *sorted((folder / store.SEEDS).glob("*.npz"))]:
+            p.unlink(missing_ok=True)
     config = experiment.config()
-    manifest = store.load_manifest(experiment.name, out) if manifest_path.exists() else None
-    if manifest is not None and manifest["config"] != config:
-        raise ValueError(f"{folder} holds results of a different configuration of "
-                         f"{experiment.name}; remove it or choose another --out")
-    if manifest is None:
-        manifest = {"experiment": experiment.name, "description": experiment.description,
-                    "config": config, "seeds": {}}
-    table = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(
-        columns=store.RUN_COLUMNS)
-    done = {int(s) for s in manifest["seeds"]} & set(table["seed"].astype(int))
-    todo = [s for s in seeds if s not in done]
     code = {"source_sha256": store.source_hash(), **store.git_version()}
-    other = sorted({s["code"]["source_sha256"][:12] for s in manifest["seeds"].values()}
-                   - {code["source_sha256"][:12]})
-    if other and todo:
-        print(f"hrl: warning: {folder} holds seeds made by other code (source {', '.join(other)}"
-              f", now {code['source_sha256'][:12]}); the manifest records which made each seed",
-              file=sys.stderr)
+    manifest = None
+    if manifest_path.exists():
+        try:
+            manifest = store.read_json(manifest_path)
+        except store.CacheError as err:
+            _say(f"{err}: nothing in {folder} can be vouched for; running its seeds again")
+    if manifest is not None and manifest.get("config") != config:
+        raise store.CacheError(f"{folder} holds results of another configuration of "
+                               f"{experiment.name}; discard them with --fresh, or choose "
+                               "another --out")
+    if manifest is None:
+        manifest = {"seeds": {}}
+    manifest.update(experiment=experiment.name, description=experiment.description,
+                    config=config)
+    other = sorted({r.get("code", {}).get("source_sha256", "?")[:12]
+                    for r in manifest["seeds"].values()} - {code["source_sha256"][:12]})
+    if other:
+        raise store.CacheError(f"{folder} holds seeds made by other code (source "
+                               f"{', '.join(other)}, now {code['source_sha256'][:12]}); one "
+                               "folder never mixes them: remake them all with --fresh")
+    try:
+        text = runs_path.read_text() if runs_path.exists() else ""
+    except (OSError, UnicodeDecodeError) as err:
+        _say(f"{runs_path} cannot be read ({err}); running its seeds again")
+        text = ""
+    header, lines, junk = store.split_rows(text)
+    if junk:
+        _say(f"{runs_path}: dropping {junk} lines that are not whole rows")
+    for seed in sorted(set(lines) - {int(s) for s in manifest["seeds"]}):
+        _say(f"{runs_path}: dropping the rows of seed {seed}, which the manifest does not "
+             "vouch for")
+        del lines[seed]
+    damaged = set()
+    for key in sorted(manifest["seeds"], key=int):
+        problem = store.seed_problem(folder, int(key), manifest["seeds"][key],
+                                     lines.get(int(key)), experiment.runs)
+        if problem:
+            _say(f"seed {key} of {experiment.name} is damaged ({problem}): running it again")
+            del manifest["seeds"][key]
+            lines.pop(int(key), None)
+            damaged.add(int(key))
+    done = {int(s) for s in manifest["seeds"]}
+    todo = sorted((set(seeds) | damaged) - done)
+    if "columns" in manifest:
+        header = ",".join(manifest["columns"]) + "\n"
+    state = _Writer(folder, manifest, lines, header, jobs, code)
+    if state.table_text() != text:  # drop what is not vouched for, before anything else
+        state.write_table()
+    state.write_manifest()
+    if not todo:
+        return folder
     bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
-    results = Parallel(n_jobs=jobs, return_as="generator_unordered")(
-        delayed(_seed_task)(experiment, s) for s in todo)
-    for seed, rows, arrays, wall, load in results:
-        store.write_npz(folder / "seeds" / f"{seed:03d}.npz", **arrays)
-        table = pd.concat([table[table["seed"] != seed], rows]).sort_values(["seed", "run"])
-        store.write_csv(runs_path, table)
-        manifest["seeds"][str(seed)] = {"wall_seconds": round(wall, 3), "finished": store.now(),
-                                        "load_average": round(load, 2), "jobs": jobs,
-                                        "code": code}
-        manifest.update(packages=store.package_versions(), machine=store.machine(),
-                        jobs=jobs, updated=store.now(),
-                        wall_seconds=round(sum(s["wall_seconds"]
-                                               for s in manifest["seeds"].values()), 3))
-        manifest["seeds"] = dict(sorted(manifest["seeds"].items(), key=lambda kv: int(kv[0])))
-        store.write_json(manifest_path, manifest)
-        bar.update(1)
+    kept: list[int] = []
+    with _signals() as caught:
+        try:
+            warm_up()  # compiled once here; forked workers inherit it
+            for result in _results(experiment, todo, jobs):
+                with caught.deferred():
+                    state.add(*result)
+                kept.append(result[0])
+                bar.update(1)
+        except _Signal as sig:
+            bar.close()
+            store.remove_temporary(folder)
+            raise Interrupted(sig.signum, folder, experiment.name, kept,
+                              sorted(set(todo) - set(kept))) from None
     bar.close()
     return folder
+
+
+class _Signal(Exception):
+    def __init__(self, signum: int):
+        self.signum = signum
+
+
+class _Catcher:
+    """Turns SIGINT and SIGTERM into ``_Signal``.
+
+    Inside ``deferred()`` the signal waits until the write in progress has finished.
+    """
+
+    def __init__(self):
+        self._defer, self._pending = False, None
+
+    def handle(self, signum, frame):
+        if self._defer:
+            self._pending = signum
+        else:
+            raise _Signal(signum)
+
+    @contextlib.contextmanager
+    def deferred(self):
+        self._defer = True
+        try:
+            yield
+        finally:
+            self._defer = False
+        if self._pending is not None:
+            raise _Signal(self._pending)
+
+
+@contextlib.contextmanager
+def _signals():
+    catcher = _Catcher()
+    if threading.current_thread() is not threading.main_thread():
+        yield catcher
+        return
+    old = {s: signal.signal(s, catcher.handle) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield catcher
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
+def _results(experiment, todo, jobs):
+    """The finished seeds as they come.
+
+    In this process, or from ``jobs`` forked workers that stop with it.
+    """
+    task = functools.partial(_seed_task, experiment)
+    if jobs == 1 or len(todo) == 1:
+        yield from map(task, todo)
+        return
+    ctx = multiprocessing.get_context("fork")
+    pool = ctx.Pool(min(jobs, len(todo)), initializer=_worker_start, initargs=(os.getpid(),))
+    try:
+        yield from pool.imap_unordered(task, todo)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+class _Writer:
+    """Writes finished seeds into an experiment's folder: seed file, runs.csv, manifest."""
+
+    def __init__(self, folder, manifest, lines, header, jobs, code):
+        self.folder, self.manifest, self.lines, self.header = folder, manifest, lines, header
+        self.jobs, self.code = jobs, code
+        self.inode = folder.stat().st_ino
+
+    def _check_folder(self) -> None:
+        try:
+            same = self.folder.stat().st_ino == self.inode
+        except FileNotFoundError:
+            same = False
+        if not same:
+            raise store.CacheError(f"{self.folder} was removed while this run wrote to it; "
+                                   "stopped, and nothing more written: run the same `hrl run` "
+                                   "again")
+
+    def table_text(self) -> str:
+        """runs.csv as it should read: the header and every kept seed's rows, by seed."""
+        if not self.lines:
+            return ""
+        return self.header + "".join(line for s in sorted(self.lines) for line in self.lines[s])
+
+    def write_table(self) -> None:
+        self._check_folder()
+        text = self.table_text()
+        store.atomic_write(self.folder / store.RUNS, lambda p: p.write_text(text))
+
+    def write_manifest(self) -> None:
+        self._check_folder()
+        m = self.manifest
+        m["seeds"] = dict(sorted(m["seeds"].items(), key=lambda kv: int(kv[0])))
+        m.update(updated=store.now(), wall_seconds=round(sum(
+            s.get("wall_seconds", 0.0) for s in m["seeds"].values()), 3))
+        store.write_json(self.folder / store.MANIFEST, m)
+
+    def add(self, seed, rows, arrays, wall, load) -> None:
+        self._check_folder()
+        path = store.seed_path(self.folder, seed)
+        store.write_npz(path, **arrays)
+        header, lines = store.csv_lines(rows)
+        self.header, self.lines[seed] = header, lines
+        self.write_table()
+        self.manifest["columns"] = list(rows.columns)
+        self.manifest["seeds"][str(seed)] = {
+            "runs": len(lines), "rows_sha256": store.rows_digest(lines),
+            "npz_sha256": store.sha256_file(path), "wall_seconds": round(wall, 3),
+            "finished": store.now(), "load_average": round(load, 2), "jobs": self.jobs,
+            "code": self.code}
+        self.manifest.update(packages=store.package_versions(), machine=store.machine(),
+                             jobs=self.jobs)
+        self.write_manifest()
 
 
 def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:

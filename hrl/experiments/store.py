@@ -6,7 +6,10 @@ Layout of ``data/NAME/``:
   reached_goal, samples``).
 - ``seeds/NNN.npz``: per seed, what the figures need beyond the table (policy maps, the first
   runs' trajectories).
-- ``manifest.json``: the config, the code version, package versions, machine, date and wall time.
+- ``manifest.json``: the config, the code version, package versions, machine, date and wall
+  time; per seed, the code that made it and the checksums of its rows and of its seed file.
+
+The loaders the chapters call check all of it (:func:`verify`) and refuse what does not hold.
 """
 
 from __future__ import annotations
@@ -169,29 +172,250 @@ def experiment_dir(name: str, data_dir: Path | None = None) -> Path:
     return Path(data_dir or DATA_DIR) / name
 
 
-def load_runs(name: str, data_dir: Path | None = None) -> pd.DataFrame:
-    """The cached ``runs.csv`` of experiment ``name``; says how to make it if it is missing."""
-    path = experiment_dir(name, data_dir) / "runs.csv"
+# -- integrity -------------------------------------------------------------------------------
+#
+# A seed is finished only when the manifest vouches for it: its code, the number of its runs,
+# the SHA-256 of its rows in runs.csv (as written) and of its seed file. The runner repairs what
+# does not match; the loaders refuse it.
+
+RUNS, MANIFEST, SEEDS = "runs.csv", "manifest.json", "seeds"
+#: Folders of results that are kept as evidence of earlier code: loaded as they are, without
+#: checks against the current registry and code (their README says how they were made).
+ARCHIVES = (PREVIOUS_CORE_DIR,)
+
+
+class CacheError(ValueError):
+    """A cached result that cannot be used, with the file, what is wrong and the fix."""
+
+
+def seed_path(folder: Path, seed: int) -> Path:
+    """The seed file of ``seed`` in an experiment's folder."""
+    return Path(folder) / SEEDS / f"{seed:03d}.npz"
+
+
+def sha256_file(path: Path) -> str:
+    """SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def rows_digest(lines: list[str]) -> str:
+    """SHA-256 of a seed's rows, as the lines of runs.csv that hold them."""
+    return hashlib.sha256("".join(lines).encode()).hexdigest()
+
+
+def csv_lines(frame: pd.DataFrame) -> tuple[str, list[str]]:
+    """The header line and the row lines of ``frame`` exactly as runs.csv holds them."""
+    lines = frame.to_csv(index=False, lineterminator="\n").splitlines(keepends=True)
+    return lines[0], lines[1:]
+
+
+def split_rows(text: str) -> tuple[str, dict[int, list[str]], int]:
+    """runs.csv's text as its header line, the row lines of each seed, and a count of the rest.
+
+    The rest are lines that are not whole rows: cut, or with the wrong number of fields.
+    """
+    lines = text.splitlines(keepends=True)
+    if not lines:
+        return "", {}, 0
+    header, rows, junk = lines[0], {}, 0
+    fields = header.count(",")
+    for line in lines[1:]:
+        seed = line.split(",", 1)[0]
+        if not line.endswith("\n") or line.count(",") != fields or not seed.isdigit():
+            junk += 1
+            continue
+        rows.setdefault(int(seed), []).append(line)
+    return header, rows, junk
+
+
+def read_json(path: Path) -> dict:
+    """A JSON file; a clear error names it if it cannot be read or is not valid JSON."""
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise CacheError(f"{path} cannot be read as JSON ({err})") from None
+
+
+def remove_temporary(folder: Path) -> list[Path]:
+    """Removes the temporary files that an interrupted atomic write left; returns them."""
+    found = [p for d in (Path(folder), Path(folder) / SEEDS) if d.is_dir()
+             for p in d.glob(".*.tmp")]
+    for p in found:
+        p.unlink(missing_ok=True)
+    return found
+
+
+def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
+                 runs: int) -> str | None:
+    """What is wrong with a seed that the manifest lists, or None if it is whole."""
+    lines = lines or []
+    runs_of = sorted(int(line.split(",", 2)[1]) if line.split(",", 2)[1].isdigit() else -1
+                     for line in lines)
+    if len(lines) < runs:
+        return f"{RUNS} holds {len(lines)} of its {runs} runs"
+    if runs_of != list(range(runs)):
+        return f"{RUNS} holds {len(lines)} rows for its {runs} runs (duplicated or foreign rows)"
+    if rows_digest(lines) != record.get("rows_sha256"):
+        return f"its rows in {RUNS} differ from those the manifest vouches for"
+    path = seed_path(folder, seed)
     if not path.exists():
-        raise FileNotFoundError(f"no cached results at {path}; make them with `hrl run {name}`")
-    runs = pd.read_csv(path)
-    finished = {int(s) for s in load_manifest(name, data_dir)["seeds"]}
-    return runs[runs["seed"].isin(finished)].reset_index(drop=True)
+        return f"{SEEDS}/{path.name} is missing"
+    if sha256_file(path) != record.get("npz_sha256"):
+        return f"{SEEDS}/{path.name} is damaged (its checksum differs from the manifest's)"
+    return None
+
+
+def _command(name: str, data_dir: Path | None, *flags: str) -> str:
+    out = f" --out {data_dir}" if data_dir is not None and Path(data_dir) != DATA_DIR else ""
+    return " ".join([f"hrl run {name}{out}", *flags])
+
+
+def verify(experiment, data_dir: Path | None = None) -> list[str]:
+    """Everything that keeps the cache of ``experiment`` from being used, each with its fix.
+
+    Checked as the chapters need it: the manifest is readable and made with the registry's
+    configuration and the current code; it vouches for exactly the declared seeds, each whole
+    (every run once, its rows and its seed file as the manifest's checksums say); runs.csv holds
+    nothing else. An empty list means the cache is sound.
+    """
+    name = experiment.name
+    folder = experiment_dir(name, data_dir)
+    rerun, fresh = _command(name, data_dir), _command(name, data_dir, "--fresh")
+    if not (folder / MANIFEST).exists():
+        return [f"{folder}: no cached results; make them with `{rerun}`"]
+    try:
+        manifest = read_json(folder / MANIFEST)
+    except CacheError as err:
+        return [f"{err}; the runner repairs it: `{rerun}`"]
+    if manifest.get("config") != experiment.config():
+        return [f"{folder / MANIFEST}: made with another configuration of {name} than the "
+                f"registry's; remake it with `{fresh}`"]
+    problems = []
+    code = source_hash()
+    other = sorted({rec.get("code", {}).get("source_sha256", "?")[:12]
+                    for rec in manifest.get("seeds", {}).values()} - {code[:12]})
+    if other:
+        problems.append(f"{folder}: seeds made by other code (source {', '.join(other)}, now "
+                        f"{code[:12]}); remake them with `{fresh}`")
+    declared = set(range(experiment.seeds))
+    listed = {int(s) for s in manifest.get("seeds", {})}
+    if listed - declared:
+        problems.append(f"{folder}: seeds beyond the declared 0-{experiment.seeds - 1} "
+                        f"({_ranges(listed - declared)}); remake it with `{fresh}`")
+    if declared - listed:
+        problems.append(f"{folder}: seeds {_ranges(declared - listed)} are not finished; "
+                        f"`{rerun}` runs them")
+    try:
+        text = (folder / RUNS).read_text()
+    except FileNotFoundError:
+        text = ""
+    except (OSError, UnicodeDecodeError) as err:
+        return [*problems, f"{folder / RUNS} cannot be read ({err}); the runner repairs it: "
+                           f"`{rerun}`"]
+    header, rows, junk = split_rows(text)
+    columns = manifest.get("columns")
+    if columns is not None and header.rstrip("\n") != ",".join(columns) and listed:
+        problems.append(f"{folder / RUNS}: its header is not the manifest's columns; the runner "
+                        f"repairs it: `{rerun}`")
+    if junk:
+        problems.append(f"{folder / RUNS}: {junk} lines are not whole rows; the runner repairs "
+                        f"it: `{rerun}`")
+    if set(rows) - listed:
+        problems.append(f"{folder / RUNS}: rows of seeds the manifest does not vouch for "
+                        f"({_ranges(set(rows) - listed)}); the runner drops them: `{rerun}`")
+    for seed in sorted(listed):
+        problem = seed_problem(folder, seed, manifest["seeds"][str(seed)], rows.get(seed),
+                               experiment.runs)
+        if problem:
+            problems.append(f"{folder}: seed {seed}: {problem}; the runner repairs it: `{rerun}`")
+    return problems
+
+
+def _ranges(seeds) -> str:
+    """Seeds as short ranges: 0-4, 7."""
+    seeds, parts = sorted(seeds), []
+    for s in seeds:
+        if parts and s == parts[-1][1] + 1:
+            parts[-1][1] = s
+        else:
+            parts.append([s, s])
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in parts)
+
+
+def _experiment(name_or_experiment):
+    if isinstance(name_or_experiment, str):
+        from hrl.experiments.registry import get  # the registry needs the store's neighbours
+        return get(name_or_experiment)
+    return name_or_experiment
+
+
+def _archived(folder: Path) -> bool:
+    return any(Path(folder).resolve().is_relative_to(a.resolve()) for a in ARCHIVES)
+
+
+def checked(name_or_experiment, data_dir: Path | None = None) -> Path:
+    """The folder of a sound cache of the experiment; a ``CacheError`` says what is wrong."""
+    experiment = _experiment(name_or_experiment)
+    folder = experiment_dir(experiment.name, data_dir)
+    if _archived(folder):
+        return folder
+    problems = verify(experiment, data_dir)
+    if problems:
+        raise CacheError("the cached results cannot be used:\n  " + "\n  ".join(problems))
+    return folder
+
+
+def load_runs(name, data_dir: Path | None = None) -> pd.DataFrame:
+    """The checked ``runs.csv`` of an experiment (its name, or the experiment itself).
+
+    Every declared seed, whole, made by the current code with the registry's configuration; or
+    a ``CacheError`` that names the file, what is wrong and the command that fixes it.
+    """
+    folder = checked(name, data_dir)
+    if _archived(folder):
+        path = folder / RUNS
+        if not path.exists():
+            raise FileNotFoundError(f"no cached results at {path}")
+        runs = pd.read_csv(path)
+        finished = {int(s) for s in read_json(folder / MANIFEST)["seeds"]}
+        return runs[runs["seed"].isin(finished)].reset_index(drop=True)
+    return pd.read_csv(folder / RUNS).sort_values(["seed", "run"]).reset_index(drop=True)
 
 
 def load_manifest(name: str, data_dir: Path | None = None) -> dict:
-    """The cached manifest of experiment ``name``."""
-    path = experiment_dir(name, data_dir) / "manifest.json"
+    """The manifest of experiment ``name``; a clear error names it if missing or unreadable."""
+    path = experiment_dir(name, data_dir) / MANIFEST
     if not path.exists():
-        raise FileNotFoundError(f"no manifest at {path}; make it with `hrl run {name}`")
-    return json.loads(path.read_text())
+        raise FileNotFoundError(f"no manifest at {path}; make it with "
+                                f"`{_command(name, data_dir)}`")
+    return read_json(path)
 
 
-def load_seed(name: str, seed: int, data_dir: Path | None = None) -> dict[str, np.ndarray]:
-    """The per-seed arrays (policy maps, trajectories) of experiment ``name``."""
-    path = experiment_dir(name, data_dir) / "seeds" / f"{seed:03d}.npz"
-    if not path.exists():
-        raise FileNotFoundError(f"no cached arrays at {path}; make them with "
-                                f"`hrl run {name} --seeds {seed}`")
-    with np.load(path) as f:
-        return dict(f)
+def load_seed(name, seed: int, data_dir: Path | None = None) -> dict[str, np.ndarray]:
+    """The per-seed arrays (policy maps, trajectories) of an experiment.
+
+    Checked against the manifest's checksum; a ``CacheError`` names the file if it is missing
+    or damaged.
+    """
+    experiment = _experiment(name)
+    folder = experiment_dir(experiment.name, data_dir)
+    path = seed_path(folder, seed)
+    rerun = _command(experiment.name, data_dir)
+    if not _archived(folder):
+        record = load_manifest(experiment.name, data_dir).get("seeds", {}).get(str(seed))
+        if record is None:
+            raise CacheError(f"{folder / MANIFEST} does not vouch for seed {seed}; "
+                             f"`{rerun}` runs it")
+        if not path.exists() or sha256_file(path) != record.get("npz_sha256"):
+            raise CacheError(f"{path} is {'damaged' if path.exists() else 'missing'}; the "
+                             f"runner repairs it: `{rerun}`")
+    try:
+        with np.load(path) as f:
+            return dict(f)
+    except FileNotFoundError:
+        raise CacheError(f"no cached arrays at {path}") from None
+    except Exception as err:  # a damaged zip or pickle: name the file
+        raise CacheError(f"{path} cannot be read ({type(err).__name__}: {err}); the runner "
+                         f"repairs it: `{rerun}`") from None

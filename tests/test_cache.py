@@ -1,0 +1,297 @@
+"""The cache checks itself: damaged, partial or stale results are repaired or refused."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hrl.cli import main
+from hrl.experiments import get, run, store
+from hrl.experiments.runner import Interrupted, parse_seeds, rows_equal
+
+SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
+
+
+@pytest.fixture
+def cache(tmp_path):
+    """A sound cache of SMALL (3 seeds x 5 runs) and a copy of its rows."""
+    run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
+    return tmp_path, store.load_runs(SMALL, tmp_path)
+
+
+def folder(out):
+    return out / SMALL.name
+
+
+def rerun(out, capsys=None):
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    return capsys.readouterr().err if capsys else ""
+
+
+def assert_repaired(out, rows):
+    assert store.verify(SMALL, out) == []
+    assert rows_equal(store.load_runs(SMALL, out), rows)
+
+
+def test_a_sound_cache_verifies_and_loads(cache):
+    out, rows = cache
+    assert store.verify(SMALL, out) == [] and len(rows) == 15
+    manifest = store.load_manifest(SMALL.name, out)
+    assert manifest["seeds"]["1"]["runs"] == 5 and len(manifest["seeds"]["1"]["npz_sha256"]) == 64
+    assert manifest["columns"] == list(rows.columns)
+
+
+def cut_runs(out, keep_lines):
+    path = folder(out) / "runs.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines[:keep_lines]))
+
+
+def test_runs_cut_at_a_row_boundary(cache, capsys):
+    out, rows = cache
+    cut_runs(out, 1 + 5 + 5 + 2)   # seed 2 keeps 2 of its 5 runs
+    problems = store.verify(SMALL, out)
+    assert any("seed 2: runs.csv holds 2 of its 5 runs" in p for p in problems)
+    with pytest.raises(store.CacheError, match="seed 2: runs.csv holds 2 of its 5 runs"):
+        store.load_runs(SMALL, out)
+    assert "seed 2 of small is damaged (runs.csv holds 2 of its 5 runs)" in rerun(out, capsys)
+    assert_repaired(out, rows)
+
+
+def test_runs_cut_mid_line(cache, capsys):
+    out, rows = cache
+    path = folder(out) / "runs.csv"
+    text = path.read_text()
+    path.write_text(text[: len(text) - 20])  # the last row loses its end
+    assert any("1 lines are not whole rows" in p for p in store.verify(SMALL, out))
+    err = rerun(out, capsys)
+    assert "dropping 1 lines that are not whole rows" in err and "seed 2 of small is damaged" in err
+    assert_repaired(out, rows)
+    assert "2013.0" not in path.read_text() and pd.read_csv(path).samples.dtype == np.int64
+
+
+def test_duplicated_rows(cache, capsys):
+    out, rows = cache
+    path = folder(out) / "runs.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines + lines[1:3]))   # seed 0's first two runs again
+    assert any("seed 0: runs.csv holds 7 rows for its 5 runs" in p
+               for p in store.verify(SMALL, out))
+    assert "seed 0 of small is damaged" in rerun(out, capsys)
+    assert_repaired(out, rows)
+
+
+def test_empty_runs_and_edited_rows(cache, capsys):
+    out, rows = cache
+    path = folder(out) / "runs.csv"
+    path.write_text("")
+    assert len([p for p in store.verify(SMALL, out) if "holds 0 of its 5 runs" in p]) == 3
+    rerun(out, capsys)
+    assert_repaired(out, rows)
+    lines = path.read_text().splitlines(keepends=True)
+    lines[3] = lines[3].replace(",False,", ",True,") if ",False," in lines[3] else \
+        lines[3].replace(",True,", ",False,")
+    path.write_text("".join(lines))
+    assert any("seed 0: its rows in runs.csv differ" in p for p in store.verify(SMALL, out))
+    rerun(out, capsys)
+    assert_repaired(out, rows)
+
+
+@pytest.mark.parametrize("damage", ["missing", "truncated", "garbage"])
+def test_seed_files_missing_or_damaged(cache, capsys, damage):
+    out, rows = cache
+    path = store.seed_path(folder(out), 1)
+    before = path.read_bytes()
+    if damage == "missing":
+        path.unlink()
+    else:
+        path.write_bytes(before[:100] if damage == "truncated" else b"not a zip file")
+    word = "missing" if damage == "missing" else "damaged"
+    assert any(f"seed 1: seeds/001.npz is {word}" in p for p in store.verify(SMALL, out))
+    with pytest.raises(store.CacheError, match=f"001.npz is {word}; the runner repairs it"):
+        store.load_seed(SMALL, 1, out)
+    assert "seed 1 of small is damaged" in rerun(out, capsys)
+    assert path.read_bytes() == before
+    assert_repaired(out, rows)
+
+
+def test_invalid_manifest_is_named_and_repaired(cache, capsys):
+    out, rows = cache
+    path = folder(out) / "manifest.json"
+    path.write_text('{"seeds": {"0": \x01}')
+    with pytest.raises(store.CacheError, match="manifest.json cannot be read as JSON"):
+        store.load_runs(SMALL, out)
+    assert "nothing in" in rerun(out, capsys)
+    assert_repaired(out, rows)
+
+
+def test_edited_config_is_refused_until_fresh(cache):
+    out, rows = cache
+    path = folder(out) / "manifest.json"
+    manifest = json.loads(path.read_text())
+    manifest["config"]["hedger"]["alpha"] = 0.5
+    path.write_text(json.dumps(manifest))
+    with pytest.raises(store.CacheError, match="another configuration of small"):
+        store.load_runs(SMALL, out)
+    with pytest.raises(store.CacheError, match="discard them with --fresh"):
+        rerun(out)
+    run(SMALL, [0, 1, 2], out=out, progress=False, fresh=True)
+    assert_repaired(out, rows)
+
+
+def test_mixed_code_is_refused(cache):
+    out, _ = cache
+    path = folder(out) / "manifest.json"
+    manifest = json.loads(path.read_text())
+    manifest["seeds"]["2"]["code"]["source_sha256"] = "0" * 64
+    path.write_text(json.dumps(manifest))
+    with pytest.raises(store.CacheError, match="seeds made by other code \\(source 000000000000"):
+        store.load_runs(SMALL, out)
+    with pytest.raises(store.CacheError, match="one folder never mixes them"):
+        rerun(out)
+    assert main(["verify", "2d-flat-wa", "--out", str(out)]) == 1  # not cached there at all
+
+
+def test_missing_and_foreign_seeds(cache, capsys):
+    out, rows = cache
+    path = folder(out) / "manifest.json"
+    manifest = json.loads(path.read_text())
+    del manifest["seeds"]["1"]
+    path.write_text(json.dumps(manifest))
+    problems = store.verify(SMALL, out)
+    assert any("seeds 1 are not finished" in p for p in problems)
+    assert any("rows of seeds the manifest does not vouch for (1)" in p for p in problems)
+    assert "dropping the rows of seed 1" in rerun(out, capsys)
+    assert_repaired(out, rows)
+
+
+def test_stray_temporary_files_are_removed(cache, capsys):
+    out, _ = cache
+    stray = folder(out) / ".runs.csv.abc.tmp"
+    stray.write_text("half")
+    assert "left by an interrupted write" in rerun(out, capsys)
+    assert not stray.exists()
+
+
+def test_a_folder_removed_while_writing_stops_the_run(tmp_path, monkeypatch):
+    import hrl.experiments.runner as runner
+    real = runner._Writer.add
+    calls = []
+
+    def add(self, *result):
+        calls.append(result[0])
+        if len(calls) == 2:  # someone removes the folder after the first seed
+            import shutil
+            shutil.rmtree(self.folder)
+            self.folder.mkdir()
+        return real(self, *result)
+    monkeypatch.setattr(runner._Writer, "add", add)
+    with pytest.raises(store.CacheError, match="was removed while this run wrote to it"):
+        run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "no seeds given"), ("  ", "no seeds given"), ("0-9999999999", "too many seeds"),
+    ("5-2", "bad seed range"),
+])
+def test_bad_seed_lists(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_seeds(text)
+
+
+def test_bad_input_on_the_command_line(tmp_path, capsys):
+    def fails(*argv):
+        assert main(list(argv)) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("hrl: error:") and len(err.strip().splitlines()) == 1, err
+        return err
+    assert "too many seeds" in fails("run", "2d-flat-wa", "--seeds", "0-100000")
+    assert "30-31 lie beyond 2d-flat-wa's declared 0-29" in fails(
+        "run", "2d-flat-wa", "--seeds", "0-31", "--out", str(tmp_path))
+    assert "no seeds given" in fails("run", "2d-flat-wa", "--seeds", "")
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert f"--out {afile} is a file" in fails("run", "2d-flat-wa", "--out", str(afile))
+    assert "--out is empty" in fails("run", "2d-flat-wa", "--out", "")
+    assert "cannot be created" in fails("run", "2d-flat-wa", "--out", "/proc/hrl-no/such")
+    assert "--out is empty" in fails("verify", "--out", "")
+    with pytest.raises(ValueError, match="beyond small's declared"):
+        run(SMALL, [3], out=tmp_path, progress=False)
+    run(SMALL, [3], out=tmp_path, progress=False, beyond_declared=True)
+    assert any("beyond the declared 0-2 (3)" in p for p in store.verify(SMALL, tmp_path))
+
+
+def _children(pid):
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    stat = Path(f"/proc/{pid}/stat")
+    return stat.exists() and stat.read_text().split()[2] != "Z"
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
+    cmd = [sys.executable, "-m", "hrl.cli", "run", "2d-flat-wa", "--seeds", "0-11",
+           "--jobs", "2", "--quiet", "--out", str(tmp_path)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    manifest = tmp_path / "2d-flat-wa" / "manifest.json"
+    deadline = time.time() + 120
+    while time.time() < deadline:   # until a seed is written and workers run
+        if manifest.exists() and json.loads(manifest.read_text())["seeds"] and \
+                len(_children(proc.pid)) >= 2:
+            break
+        time.sleep(0.2)
+    workers = _children(proc.pid)
+    assert workers, "no workers started"
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == code, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "interrupted by" in lines[0] and "Traceback" not in err, err
+    time.sleep(2)
+    assert not [w for w in workers if _alive(w)]
+    assert not list((tmp_path / "2d-flat-wa").rglob(".*.tmp"))
+    kept = set(json.loads(manifest.read_text())["seeds"])
+    assert 0 < len(kept) < 12
+    # the resume equals an uninterrupted run: the committed cache's rows for these seeds
+    assert main(["run", "2d-flat-wa", "--seeds", "0-11", "--jobs", "2", "--quiet",
+                 "--out", str(tmp_path)]) == 0
+    resumed = pd.read_csv(tmp_path / "2d-flat-wa" / "runs.csv")
+    cached = store.load_runs("2d-flat-wa")
+    assert rows_equal(resumed, cached[cached.seed < 12])
+
+
+def test_workers_die_with_their_parent(tmp_path):
+    cmd = [sys.executable, "-m", "hrl.cli", "run", "2d-flat-wa", "--seeds", "0-11",
+           "--jobs", "2", "--quiet", "--out", str(tmp_path)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(_children(proc.pid)) < 2:
+        time.sleep(0.2)
+    workers = _children(proc.pid)
+    assert workers
+    proc.kill()
+    proc.wait()
+    time.sleep(2)
+    assert not [w for w in workers if _alive(w)]
+
+
+def test_interrupted_says_what_was_kept():
+    stop = Interrupted(signal.SIGTERM, Path("data/x"), "x", [0, 1, 2, 5], [3, 4])
+    assert stop.exit_code == 143
+    assert stop.message() == ("interrupted by SIGTERM: x kept seeds 0-2, 5 in data/x; 2 left, "
+                              "resume with the same `hrl run` command")
