@@ -191,7 +191,7 @@ class Agent:
         """The options whose initiation set holds ``state`` (None: all, as with primitives)."""
         if self._always:
             return None
-        key = tuple(o.available(state) for o in self._conditional)
+        key = tuple([o.available(state) for o in self._conditional])
         mask = self._masks.get(key)
         if mask is None:  # one read-only array per combination, shared by the experiences
             it = iter(key)
@@ -221,12 +221,15 @@ class Execution(NamedTuple):
     """The k states it visited after the one it started in."""
 
 
-def execute(env: dm_env.Environment, option, state: np.ndarray, rng: np.random.Generator,
-            gamma: float) -> Execution:
+def execute(env: dm_env.Environment, option, state: np.ndarray, rng: np.random.Generator
+            ) -> Execution:
     """Runs ``option`` from ``state`` until it terminates (β) or the run ends.
 
     After each primitive step the option terminates with probability β(s′) (``rng`` is drawn
-    from only where 0 < β < 1); a learning option learns from each step of its own sub-task.
+    from only where 0 < β < 1), whatever the environment did; a learning option learns from
+    each step of its own sub-task. The execution ends when the option terminates or the run
+    ends (at the goal, or cut): then the sub-task's run ends too, rewarded only if the option
+    terminated.
     """
     rewards, states = [], []
     while True:
@@ -235,8 +238,8 @@ def execute(env: dm_env.Environment, option, state: np.ndarray, rng: np.random.G
         next_state = ts.observation
         rewards.append(float(ts.reward))
         states.append(next_state)
-        terminated = not ts.last() and option.terminates(next_state, rng)
-        option.observe(state, action, next_state, terminated, gamma)
+        terminated = option.terminates(next_state, rng)
+        option.observe(state, action, next_state, terminated)
         state = next_state
         if terminated or ts.last():
             option.end_execution()
@@ -277,7 +280,7 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
     while True:
         choice = agent.top.act(state, available)
         option = agent.options[choice]
-        run = execute(env, option, state, agent.rng, gamma)
+        run = execute(env, option, state, agent.rng)
         reward, discount = smdp_return(run.rewards, gamma)
         terminal = run.timestep.last() and run.timestep.discount == 0.0
         next_state = run.states[-1]

@@ -33,6 +33,7 @@ LABELS = {
     "2d-option-init": "Pre-initialised option",
     "2d-option-uninit": "Uninitialised option",
     "2d-option-init-greedy": "Pre-initialised option, acting greedily",
+    "2d-option-uninit-reward-gauss": "Uninitialised option, paid r_term·gauss at termination",
 }
 
 

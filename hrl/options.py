@@ -21,6 +21,9 @@ import numpy as np
 from hrl.agent import AgentParams, Experience, Learner, execute
 from hrl.hedger import HedgerParams
 
+#: How a sub-goal option's sub-task pays at termination (``SubgoalOption.reward``).
+REWARDS = ("termination", "gauss")
+
 Bound = tuple[float | None, float | None]
 """(low, high) of one state coordinate: low <= s_i < high; None is unbounded."""
 
@@ -38,7 +41,11 @@ class SubgoalOption:
     h: float = 10.0
     """Width of the Gaussian (Table 2.1's h)."""
     r_term: float = 1000.0
-    """The option's reward for terminating at its sub-goal (§3.2.4; not given, the ledger's)."""
+    """The option's reward for terminating (§3.2.4; its value is not given, the ledger's)."""
+    reward: str = "termination"
+    """How the sub-task pays: ``"termination"``, r_term whenever the option terminates, so
+    that the expected reward of a step is β(s′)·r_term as §3.2.4 defines it; or ``"gauss"``,
+    r_term·gauss(s′, c, h) at termination (an ablation: the Gaussian then counts twice)."""
     pretrain_runs: int = 0
     """0: the policy is learned during the task (uninitialised). Otherwise it is learned first
     on the sub-task alone for this many runs, then frozen (pre-initialised)."""
@@ -58,6 +65,9 @@ class SubgoalOption:
         if self.pretrain_runs < 0:
             raise ValueError(f"option {self.name!r}: pretrain_runs must be >= 0, got "
                              f"{self.pretrain_runs}")
+        if self.reward not in REWARDS:
+            raise ValueError(f"option {self.name!r}: reward must be one of {REWARDS}, got "
+                             f"{self.reward!r}")
         if self.greedy and not self.pretrain_runs:
             raise ValueError(f"option {self.name!r}: greedy applies to a pre-initialised "
                              "(frozen) policy; set pretrain_runs")
@@ -102,7 +112,7 @@ class Primitive:
         """π: its action."""
         return self.action
 
-    def observe(self, state, action, next_state, terminated, gamma) -> None:
+    def observe(self, state, action, next_state, terminated) -> None:
         """Nothing to learn."""
 
     def end_execution(self) -> None:
@@ -146,20 +156,24 @@ class Subgoal:
         return beta >= 1.0 or (beta > 0.0 and rng.random() < beta)
 
     def reward(self, state: np.ndarray) -> float:
-        """The sub-task's reward for terminating in ``state``: r_term·gauss(s, c, h)."""
-        return self.spec.r_term * gauss(state, self.spec.centre, self.spec.h)
+        """The sub-task's reward for terminating in ``state``: r_term, or r_term·gauss(s, c, h)
+        with ``reward="gauss"``."""
+        if self.spec.reward == "gauss":
+            return self.spec.r_term * gauss(state, self.spec.centre, self.spec.h)
+        return self.spec.r_term
 
     def act(self, state: np.ndarray) -> int:
         """π: its learner's ε-greedy (or, frozen greedy, greedy) action."""
         return self.learner.act(state)
 
-    def observe(self, state, action, next_state, terminated: bool, gamma: float) -> None:
-        """Learns from one step of its sub-task: r_term·gauss at termination, else 0."""
+    def observe(self, state, action, next_state, terminated: bool) -> None:
+        """Learns from one step of its sub-task: the termination reward, else 0 and γ."""
         if terminated:
             self.learner.observe(Experience(state, action, self.reward(next_state), next_state,
                                             0.0))
         else:
-            self.learner.observe(Experience(state, action, 0.0, next_state, gamma))
+            self.learner.observe(Experience(state, action, 0.0, next_state,
+                                            self.learner.q.params.gamma))
 
     def end_execution(self) -> None:
         """An execution ended: the sub-task's run ends with it."""
@@ -179,8 +193,7 @@ def primitives(action_names) -> list[Primitive]:
     return [Primitive(a, name) for a, name in enumerate(action_names)]
 
 
-def pretrain(option: Subgoal, env, runs: int, rng: np.random.Generator, gamma: float
-             ) -> np.ndarray:
+def pretrain(option: Subgoal, env, runs: int, rng: np.random.Generator) -> np.ndarray:
     """Learns ``option``'s policy on its sub-task alone, then freezes it (pre-initialised).
 
     Each of the ``runs`` runs starts where ``env`` starts a run and executes the option until it
@@ -195,7 +208,7 @@ def pretrain(option: Subgoal, env, runs: int, rng: np.random.Generator, gamma: f
         if not option.available(state):
             raise ValueError(f"option {option.name!r} cannot be pre-trained from {state}: the "
                              "environment's starts must lie in its initiation set")
-        steps[r] = len(execute(env, option, state, rng, gamma).states)
+        steps[r] = len(execute(env, option, state, rng).states)
     option.learner.rng = task_rng
     option.freeze()
     return steps

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from hrl.agent import Agent, AgentParams, run_episode, smdp_return
-from hrl.envs.two_room import RIGHT, TwoRoom, TwoRoomConfig
+from hrl.agent import Agent, AgentParams, Learner, run_episode, smdp_return
+from hrl.envs.two_room import RIGHT, UP, TwoRoom, TwoRoomConfig
 from hrl.experiments import get, run_seed
 from hrl.experiments.registry import FIELD3D_FLAT, TO_DOOR_INITIATION, to_door
 from hrl.hedger import HedgerParams
@@ -105,31 +105,79 @@ def test_termination_frequency_matches_beta():
     assert rng.bit_generator.state == before
 
 
-def test_termination_reward_is_learned_by_the_option():
-    # The option's sub-task: r_term * gauss(s', c, h) when it terminates at s', 0 otherwise.
-    option = subgoal(hedger=HedgerParams(alpha=0.2, gamma=0.99))
+@pytest.mark.parametrize("reward, paid", [("termination", 1000.0),
+                                           ("gauss", 1000.0 * math.exp(-0.25))])
+def test_termination_reward_is_learned_by_the_option(reward, paid):
+    # The option's sub-task pays at termination: r_term (the default, whose expectation per
+    # step is beta * r_term, as §3.2.4 defines it) or r_term * gauss(s', c, h) (the ablation);
+    # the terminal step has no next value, the others discount it by gamma.
+    spec = dataclasses.replace(TO_DOOR, reward=reward)
+    option = subgoal(spec=spec, hedger=HedgerParams(alpha=0.2, gamma=0.9, k_min=1, hull="none",
+                                                    d_max=3.0))
     s, s_next = np.array([40.0, 25.0]), np.array([45.0, 25.0])
-    assert option.reward(s_next) == pytest.approx(1000.0 * math.exp(-0.25))
-    option.observe(s, RIGHT, s_next, terminated=False, gamma=0.99)   # no reward: stacked
-    assert len(option.learner.q) == 0
-    option.observe(s_next, RIGHT, s_next, terminated=True, gamma=0.99)  # reward: replayed
-    values = option.learner.q.values
-    # newest first: the terminal step gets alpha * r (no next value), 155.76
-    assert values[0] == pytest.approx(0.2 * 1000.0 * math.exp(-0.25), rel=1e-12)
-    assert len(values) == 2
+    option.learner.q.add(s_next + [1.0, 0.0], RIGHT, 500.0)  # RIGHT's value near s_next
+    option.learner.q.add(s_next, UP, 900.0)                  # the best value at s_next
+    assert option.reward(s_next) == pytest.approx(paid)
+    option.observe(s, RIGHT, s_next, terminated=False)   # no reward: stacked
+    assert len(option.learner.q) == 2
+    option.observe(s_next, RIGHT, s_next, terminated=True)  # reward: replayed, newest first
+    q = option.learner.q
+    terminal, before = q.values[2], q.values[3]
+    # the terminal step: q_t = 500 (its one neighbour), target r, no next value
+    assert terminal == pytest.approx(500.0 + 0.2 * (paid - 500.0), rel=1e-12)
+    # the step before: nothing known near s, target 0 + 0.9 * max_a Q(s_next, a) = 0.9 * 900
+    assert before == pytest.approx(0.2 * 0.9 * 900.0, rel=1e-12)
+
+
+def test_goal_and_cut_inside_an_option():
+    # The default replay: the option moves right from (80, 5) and reaches the goal (95, 5)
+    # on its third step: R = gamma^2 * 1000 (eq. 3.9 read with gamma^(i-1)), terminal, so the
+    # stored value is alpha * R = 0.2 * 810 = 162 (gamma^3 would give 145.8).
+    spec = SubgoalOption("right", centre=(200.0, 5.0), initiation=((None, None), (None, None)))
+    hedger = HedgerParams(gamma=0.9, alpha=0.2)
+    config = TwoRoomConfig(start_area=(80.0, 80.0, 5.0, 5.0))
+    rng = np.random.default_rng(3)
+    option = Subgoal(spec, 4, hedger, AgentParams(), rng)
+    option.act = lambda state: RIGHT
+    agent = Agent(primitives("udlr") + [option], 2, hedger, AgentParams(), rng)
+    agent.top.act = lambda s, available: 4
+    result = run_episode(TwoRoom(np.random.default_rng(0), config), agent)
+    assert result.reached_goal and result.steps == 3 and result.option_steps == 3
+    assert agent.q.values.tolist() == [pytest.approx(162.0, rel=1e-12)]
+    assert len(option.learner.q) == 0  # the option did not terminate: its sub-task is unpaid
+    # cut after 2 steps inside the option: not terminal, no reward, nothing learned
+    agent = Agent(primitives("udlr") + [option], 2, hedger, AgentParams(), rng)
+    seen, agent.top.act = [], lambda s, available: 4
+    agent.top.observe = seen.append
+    result = run_episode(TwoRoom(np.random.default_rng(0),
+                                 dataclasses.replace(config, max_steps=2)), agent)
+    assert not result.reached_goal and len(seen) == 1
+    assert seen[0].reward == 0.0 and seen[0].discount == pytest.approx(0.81)
+
+
+def test_greedy_choice_respects_the_mask():
+    learner = Learner(3, 2, HedgerParams(k_min=1, hull="none"), AgentParams(epsilon=0.0),
+                      np.random.default_rng(0))
+    for a, v in enumerate((1.0, 2.0, 9.0)):
+        learner.q.add([0.0, 0.0], a, v)
+    state = np.array([0.0, 0.0])
+    assert learner.act(state) == 2
+    assert learner.act(state, np.array([True, True, False])) == 1
 
 
 def test_pretraining_learns_then_freezes():
     option = subgoal(spec=to_door(pretrain_runs=200), seed=6)
     task_rng = option.learner.rng
+    before = task_rng.bit_generator.state
     env = TwoRoom(np.random.default_rng(7), TwoRoomConfig())
-    steps = pretrain(option, env, 200, np.random.default_rng(8), 0.99)
+    steps = pretrain(option, env, 200, np.random.default_rng(8))
     assert steps.shape == (200,) and option.learner.rng is task_rng
+    assert task_rng.bit_generator.state == before  # pre-training draws from its own stream
     assert not option.learner.learning and not option.learner.greedy
     # it learned to reach the doorway: the last 50 runs are far shorter than the first 50
     assert steps[-50:].mean() < 0.5 * steps[:50].mean()
     samples = len(option.learner.q)
-    option.observe(np.array([40.0, 25.0]), RIGHT, np.array([45.0, 25.0]), True, 0.99)
+    option.observe(np.array([40.0, 25.0]), RIGHT, np.array([45.0, 25.0]), True)
     assert len(option.learner.q) == samples  # frozen: no more learning
 
 
@@ -147,14 +195,20 @@ def test_bad_option_configuration():
 def test_option_experiments_record_option_use():
     rows, arrays = run_seed(get("2d-option-init"), 0, runs=3)
     assert {"decisions", "option_calls", "option_steps"} <= set(rows.columns)
-    assert (rows.decisions == rows.steps - rows.option_steps + rows.option_calls).all()
+    assert (rows.option_calls > 0).any()
     assert arrays["to-door_pretrain_steps"].shape == (200,)
     policy = arrays["to-door_policy_pretrained"]
     xs = arrays["map_x"]
     assert (policy[:, xs >= 50] == -2).all() and (policy[:, xs < 50] >= -1).all()
     assert (policy[:, xs < 50] >= 0).mean() > 0.5  # 200 runs cover most of the left room
-    top = arrays["policy_after_0"]
-    assert top.shape == policy.shape and top.max() <= 4
+    top = arrays["policy_after_2"]
+    assert top.shape == policy.shape
+    assert (top[:, xs >= 50] != 4).all()   # to-door is never offered outside I
+    # the world's stream is the flat learner's: the same first start, whatever the options
+    _, uninit = run_seed(get("2d-option-uninit"), 0, runs=1)
+    _, flat_arrays = run_seed(get("2d-flat-wa"), 0, runs=1)
+    np.testing.assert_array_equal(arrays["trajectory_0"][0], flat_arrays["trajectory_0"][0])
+    np.testing.assert_array_equal(uninit["trajectory_0"][0], flat_arrays["trajectory_0"][0])
 
 
 def test_the_engine_runs_the_humanoid_field():

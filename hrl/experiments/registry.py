@@ -117,7 +117,8 @@ TO_DOOR_INITIATION = ((None, 50.0), (None, None))
 TO_DOOR_PRETRAIN_RUNS = 200
 
 
-def to_door(pretrain_runs: int = 0, greedy: bool = False) -> SubgoalOption:
+def to_door(pretrain_runs: int = 0, greedy: bool = False, reward: str = "termination"
+            ) -> SubgoalOption:
     """The 2D to-door option of Table 3.1, centred on the doorway's entrance (50, 25).
 
     Table 3.1 prints the centre (50, 50), a point on the field's top edge; §3.3.1 says the option
@@ -125,7 +126,7 @@ def to_door(pretrain_runs: int = 0, greedy: bool = False) -> SubgoalOption:
     """
     return SubgoalOption(name="to-door", centre=TwoRoomConfig().doorway,
                          initiation=TO_DOOR_INITIATION, h=HedgerParams().h, r_term=1000.0,
-                         pretrain_runs=pretrain_runs, greedy=greedy)
+                         pretrain_runs=pretrain_runs, greedy=greedy, reward=reward)
 
 
 def _options(name: str, option: SubgoalOption, what: str) -> Experiment:
@@ -165,6 +166,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                      "pre-initialised"),
             description="Ablation of 2d-option-init: the frozen to-door acts purely greedily.",
             ablation_of="2d-option-init"),
+        dataclasses.replace(
+            _options("uninit-reward-gauss", to_door(reward="gauss"), "the uninitialised"),
+            description="Ablation of 2d-option-uninit: to-door is paid r_term·gauss(s', c, h) "
+                        "at termination instead of r_term.",
+            ablation_of="2d-option-uninit"),
     )
 }
 

@@ -92,8 +92,7 @@ def build(experiment: Experiment, seed: int) -> tuple[dm_env.Environment, Agent,
                              f"in a {dim}-dimensional state space")
         if spec.pretrain_runs:
             arrays[f"{spec.name}_pretrain_steps"] = pretrain(
-                option, experiment.env.make(pre_env_rng), spec.pretrain_runs, pre_agent_rng,
-                experiment.hedger.gamma)
+                option, experiment.env.make(pre_env_rng), spec.pretrain_runs, pre_agent_rng)
         options.append(option)
     return env, Agent(options, dim, experiment.hedger, experiment.agent, agent_rng), arrays
 

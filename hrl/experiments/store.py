@@ -36,7 +36,7 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 #: The 2D caches made by the numpy implementation before the compiled core (commit 7d0067d),
 #: kept so that the chapters can show that the compiled core did not move the results.
 PREVIOUS_CORE_DIR = DATA_DIR / "previous-core"
-PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "joblib", "mujoco",
+PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "mujoco",
             "dm-control")
 #: The columns every experiment records per run; an environment may add its own after them
 #: (the humanoid field: simulated seconds, falls, stand-ups).
