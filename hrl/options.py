@@ -156,8 +156,10 @@ class Subgoal:
         return beta >= 1.0 or (beta > 0.0 and rng.random() < beta)
 
     def reward(self, state: np.ndarray) -> float:
-        """The sub-task's reward for terminating in ``state``: r_term, or r_term·gauss(s, c, h)
-        with ``reward="gauss"``."""
+        """The sub-task's reward for terminating in ``state``.
+
+        r_term, or r_term·gauss(s, c, h) with ``reward="gauss"``.
+        """
         if self.spec.reward == "gauss":
             return self.spec.r_term * gauss(state, self.spec.centre, self.spec.h)
         return self.spec.r_term
