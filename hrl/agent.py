@@ -175,6 +175,7 @@ class Agent:
         self.rng = rng
         self._always = all(o.everywhere for o in self.options)
         self._conditional = [o for o in self.options if not o.everywhere]
+        self.n_primitive = sum(o.primitive for o in self.options)
         self._masks: dict[tuple[bool, ...], np.ndarray] = {}
 
     @property
@@ -262,6 +263,10 @@ class RunResult(NamedTuple):
     """How often a non-primitive option was chosen."""
     option_steps: int
     """Primitive steps taken inside non-primitive options."""
+    option_offered: int
+    """Decisions at which a non-primitive option was available."""
+    unmoved_steps: int
+    """Primitive steps after which the state was the same as before (a blocked move)."""
 
 
 def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
@@ -276,10 +281,12 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
     state = env.reset().observation
     available = agent.available(state)
     trajectory = [state]
-    decisions = option_calls = option_steps = 0
+    decisions = option_calls = option_steps = offered = 0
     while True:
         choice = agent.top.act(state, available)
         option = agent.options[choice]
+        if available is not None and available.sum() > agent.n_primitive:
+            offered += 1
         run = execute(env, option, state, agent.rng)
         reward, discount = smdp_return(run.rewards, gamma)
         terminal = run.timestep.last() and run.timestep.discount == 0.0
@@ -296,6 +303,8 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
         if run.timestep.last():
             break
     agent.end_run()
-    return RunResult(len(trajectory) - 1, terminal, time.perf_counter() - start,
-                     time.process_time() - cpu_start, np.array(trajectory), decisions,
-                     option_calls, option_steps)
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    states = np.array(trajectory)
+    unmoved = int(np.all(states[1:] == states[:-1], axis=1).sum())
+    return RunResult(len(trajectory) - 1, terminal, seconds, cpu, states, decisions,
+                     option_calls, option_steps, offered, unmoved)

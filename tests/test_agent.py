@@ -126,3 +126,13 @@ def test_run_episode_discounts():
     agent = recording_agent(RIGHT)
     result = run_episode(env, agent)
     assert not result.reached_goal and [e.discount for e in agent.seen] == [0.9] * 4
+    assert result.option_offered == 0
+
+
+def test_run_episode_counts_blocked_moves():
+    # from the left wall, moving left never moves: every step is unmoved
+    env = TwoRoom(seed=0, config=TwoRoomConfig(start_area=(0.0, 0.0, 10.0, 10.0), max_steps=6))
+    result = run_episode(env, recording_agent(2))
+    assert result.steps == 6 and result.unmoved_steps == 6
+    env = TwoRoom(seed=0, config=TwoRoomConfig(start_area=(80.0, 80.0, 5.0, 5.0)))
+    assert run_episode(env, recording_agent(RIGHT)).unmoved_steps == 0

@@ -195,7 +195,8 @@ def test_bad_option_configuration():
 def test_option_experiments_record_option_use():
     rows, arrays = run_seed(get("2d-option-init"), 0, runs=3)
     assert {"decisions", "option_calls", "option_steps"} <= set(rows.columns)
-    assert (rows.option_calls > 0).any()
+    assert (rows.option_calls > 0).any() and (rows.option_offered >= rows.option_calls).all()
+    assert (rows.option_offered <= rows.decisions).all()
     assert arrays["to-door_pretrain_steps"].shape == (200,)
     policy = arrays["to-door_policy_pretrained"]
     xs = arrays["map_x"]

@@ -146,6 +146,8 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
                      "cpu_seconds": result.cpu_seconds, "reached_goal": result.reached_goal,
                      "samples": len(agent.q), "decisions": result.decisions,
                      "option_calls": result.option_calls, "option_steps": result.option_steps,
+                     "option_offered": result.option_offered,
+                     "unmoved_steps": result.unmoved_steps,
                      **(record() if record else {})})
         if r in TRAJECTORY_RUNS:
             arrays[f"trajectory_{r}"] = result.trajectory.astype(np.float32)

@@ -41,7 +41,7 @@ PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "mujoco",
 #: The columns every experiment records per run; an environment may add its own after them
 #: (the humanoid field: simulated seconds, falls, stand-ups).
 RUN_COLUMNS = ("seed", "run", "steps", "seconds", "cpu_seconds", "reached_goal", "samples",
-               "decisions", "option_calls", "option_steps")
+               "decisions", "option_calls", "option_steps", "option_offered", "unmoved_steps")
 #: The columns that measure time: they differ between reruns; everything else must not.
 TIME_COLUMNS = ("seconds", "cpu_seconds")
 
