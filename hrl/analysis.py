@@ -33,7 +33,7 @@ LABELS = {
     "2d-option-init": "Pre-initialised option",
     "2d-option-uninit": "Uninitialised option",
     "2d-option-init-greedy": "Pre-initialised option, acting greedily",
-    "2d-option-uninit-reward-gauss": "Uninitialised option, paid r_term·gauss at termination",
+    "2d-option-uninit-reward-gauss": "Uninitialised option, Gaussian termination reward",
 }
 
 
@@ -470,7 +470,7 @@ def benchmark_table(bench: pd.DataFrame) -> pd.DataFrame:
 
 #: Chapter 3's learners, in the order of Table 3.3: the thesis's three, then our ablation.
 LEARNERS_3 = {"flat": "2d-flat-wa", "init": "2d-option-init", "uninit": "2d-option-uninit",
-              "greedy": "2d-option-init-greedy"}
+              "greedy": "2d-option-init-greedy", "gauss": "2d-option-uninit-reward-gauss"}
 SIDES = {"greater": ">", "less": "<", "two-sided": "≠"}
 
 
@@ -543,6 +543,21 @@ def welch_table_3_5(tests: pd.DataFrame) -> pd.DataFrame:
         "p, decisions (ours)": [p_value(p) for p in tests.p_decisions],
         "p, thesis (§3.5)": [p_value(p) for p in tests.p_thesis],
     })
+
+
+def chosen_when_offered(runs: pd.DataFrame) -> float:
+    """The share of the decisions at which an option was offered that chose it."""
+    return float(runs.option_calls.sum() / runs.option_offered.sum())
+
+
+def unmoved_share(runs: pd.DataFrame, cut_only: bool = True) -> float:
+    """The share of primitive steps that did not move (blocked moves).
+
+    In the runs cut at the step limit (``cut_only``), or in all runs.
+    """
+    if cut_only:
+        runs = runs[~runs.reached_goal.astype(bool)]
+    return float(runs.unmoved_steps.sum() / runs.steps.sum())
 
 
 def option_use(per: pd.DataFrame, runs: int) -> tuple[float, float]:

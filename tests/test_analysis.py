@@ -338,3 +338,12 @@ def test_pretraining_runs_table():
     table = analysis.pretraining_runs({1: np.array([7, 3]), 0: np.array([9, 5])})
     assert table.values.tolist() == [[0, 0, 9], [0, 1, 5], [1, 0, 7], [1, 1, 3]]
     assert stats.curve(table)["mean"].tolist() == [8.0, 4.0]
+
+
+def test_chosen_when_offered_and_unmoved_share():
+    runs = pd.DataFrame({"option_calls": [1, 3], "option_offered": [4, 4],
+                         "steps": [1000, 20], "unmoved_steps": [600, 2],
+                         "reached_goal": [False, True]})
+    assert analysis.chosen_when_offered(runs) == 0.5
+    assert analysis.unmoved_share(runs) == 0.6
+    assert analysis.unmoved_share(runs, cut_only=False) == pytest.approx(602 / 1020)
