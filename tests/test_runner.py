@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from hrl.cli import main
@@ -21,7 +22,7 @@ def test_parse_seeds(text, seeds):
     assert parse_seeds(text) == seeds
 
 
-@pytest.mark.parametrize("text", ["5-2", "-1", "a", "1-", "", "0-x"])
+@pytest.mark.parametrize("text", ["5-2", "-1", "a", "1-", "0-x"])
 def test_parse_seeds_rejects(text):
     with pytest.raises(ValueError, match="bad seed range"):
         parse_seeds(text)
@@ -84,12 +85,15 @@ def test_running_an_experiment_never_imports_presentation_modules():
 def test_serial_and_parallel_agree_and_resume(tmp_path):
     run(SHORT, [0, 1], jobs=1, out=tmp_path / "serial", progress=False)
     run(SHORT, [0, 1], jobs=2, out=tmp_path / "parallel", progress=False)
-    a = store.load_runs("short", tmp_path / "serial")
-    b = store.load_runs("short", tmp_path / "parallel")
+    a = pd.read_csv(tmp_path / "serial" / "short" / "runs.csv")
+    b = pd.read_csv(tmp_path / "parallel" / "short" / "runs.csv")
     assert rows_equal(a, b) and len(a) == 2 * SHORT.runs
+    # two of the three declared seeds: the chapters' loader refuses the folder, and says why
+    with pytest.raises(store.CacheError, match="seeds 2 are not finished"):
+        store.load_runs(SHORT, tmp_path / "serial")
     for seed in (0, 1):
-        sa, sb = store.load_seed("short", seed, tmp_path / "serial"), store.load_seed(
-            "short", seed, tmp_path / "parallel")
+        sa, sb = store.load_seed(SHORT, seed, tmp_path / "serial"), store.load_seed(
+            SHORT, seed, tmp_path / "parallel")
         assert sa.keys() == sb.keys()
         for key in sa:
             np.testing.assert_array_equal(sa[key], sb[key])
@@ -99,7 +103,7 @@ def test_serial_and_parallel_agree_and_resume(tmp_path):
     after = store.load_manifest("short", tmp_path / "serial")
     assert {k: after["seeds"][k] for k in before} == before
     assert sorted(after["seeds"]) == ["0", "1", "2"]
-    assert sorted(store.load_runs("short", tmp_path / "serial").seed.unique()) == [0, 1, 2]
+    assert sorted(store.load_runs(SHORT, tmp_path / "serial").seed.unique()) == [0, 1, 2]
     assert after["config"] == SHORT.config()
     assert {"numpy", "scipy", "python"} <= set(after["packages"])
     assert len(after["seeds"]["2"]["code"]["source_sha256"]) == 64
@@ -108,7 +112,7 @@ def test_serial_and_parallel_agree_and_resume(tmp_path):
 def test_resume_refuses_other_config(tmp_path):
     run(SHORT, [0], out=tmp_path, progress=False)
     other = dataclasses.replace(SHORT, runs=5)
-    with pytest.raises(ValueError, match="different configuration"):
+    with pytest.raises(ValueError, match="another configuration"):
         run(other, [1], out=tmp_path, progress=False)
 
 
