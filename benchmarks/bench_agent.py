@@ -20,6 +20,7 @@ import datetime
 import json
 import os
 import platform
+import subprocess
 import sys
 from pathlib import Path
 
@@ -29,28 +30,49 @@ from hrl.experiments import get, run_seed, store
 from hrl.hedger import warm_up
 
 DEFAULT = ("2d-flat-wa", "2d-option-init", "2d-option-uninit")
-COLUMNS = ("experiment", "seeds", "steps", "decisions", "cpu_seconds", "median_us_per_step",
-           "pooled_us_per_step", "ratio_to_first")
+COLUMNS = ("library", "experiment", "seeds", "steps", "decisions", "cpu_seconds",
+           "median_us_per_step", "pooled_us_per_step", "ratio_to_first")
 
 
-def measure(names: list[str], seeds: list[int]) -> list[dict]:
-    """Runs every seed of every experiment, interleaved; one summary row per experiment."""
-    per = {n: [] for n in names}
+#: Runs one seed of one experiment in a fresh process of the library found at sys.argv[1].
+CHILD = ("import sys; sys.path.insert(0, sys.argv[1]); "
+         "from hrl.experiments import get, run_seed; from hrl.hedger import warm_up; warm_up(); "
+         "rows, _ = run_seed(get(sys.argv[2]), int(sys.argv[3])); "
+         "print(rows.cpu_seconds.sum(), rows.steps.sum(), rows.decisions.sum())")
+
+
+def one_seed(name: str, seed: int, library: Path | None) -> tuple[float, int, int]:
+    """CPU seconds, steps and decisions of one seed: here, or with the library at ``library``."""
+    if library is None:
+        rows, _ = run_seed(get(name), seed)
+        return float(rows.cpu_seconds.sum()), int(rows.steps.sum()), int(rows.decisions.sum())
+    out = subprocess.run([sys.executable, "-c", CHILD, str(library), name, str(seed)],
+                         capture_output=True, text=True, check=True).stdout.split()
+    return float(out[0]), int(out[1]), int(out[2])
+
+
+def measure(names: list[str], seeds: list[int], libraries: dict) -> list[dict]:
+    """Runs every seed of every experiment with every library, interleaved seed by seed; one
+    summary row per (library, experiment). ``libraries``: label → checkout (None: this one)."""
+    per = {(lib, n): [] for lib in libraries for n in names}
     for seed in seeds:
         for name in names:
-            rows, _ = run_seed(get(name), seed)
-            per[name].append((rows.cpu_seconds.sum(), rows.steps.sum(), rows.decisions.sum()))
-            print(f"  seed {seed:>3} {name:<22} {1e6 * per[name][-1][0] / per[name][-1][1]:7.1f}"
-                  " us per step", flush=True)
+            for lib, path in libraries.items():
+                per[lib, name].append(one_seed(name, seed, path))
+                cpu, steps, _ = per[lib, name][-1]
+                print(f"  seed {seed:>3} {lib:<8} {name:<22} {1e6 * cpu / steps:7.1f} us per "
+                      "step", flush=True)
     out = []
-    for name in names:
-        cpu, steps, decisions = (np.array(c, dtype=float) for c in zip(*per[name], strict=True))
-        out.append({"experiment": name, "seeds": len(seeds), "steps": int(steps.sum()),
-                    "decisions": int(decisions.sum()), "cpu_seconds": float(cpu.sum()),
+    for (lib, name), values in per.items():
+        cpu, steps, decisions = (np.array(c, dtype=float) for c in zip(*values, strict=True))
+        out.append({"library": lib, "experiment": name, "seeds": len(seeds),
+                    "steps": int(steps.sum()), "decisions": int(decisions.sum()),
+                    "cpu_seconds": float(cpu.sum()),
                     "median_us_per_step": float(np.median(1e6 * cpu / steps)),
                     "pooled_us_per_step": float(1e6 * cpu.sum() / steps.sum())})
     for row in out:
-        row["ratio_to_first"] = row["pooled_us_per_step"] / out[0]["pooled_us_per_step"]
+        first = next(r for r in out if r["library"] == row["library"])
+        row["ratio_to_first"] = row["pooled_us_per_step"] / first["pooled_us_per_step"]
     return out
 
 
@@ -61,6 +83,10 @@ def main(argv=None) -> None:
                     help="experiments to compare; the first is the baseline "
                          "(default: %(default)s)")
     ap.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 (default %(default)s)")
+    ap.add_argument("--against", default=None, metavar="DIR",
+                    help="also time the library of another checkout (e.g. a `git worktree` of "
+                         "the commit before an optimisation), interleaved seed by seed; both "
+                         "then run in fresh processes")
     ap.add_argument("--out", default="data/benchmarks/agent.csv",
                     help="CSV output; a JSON manifest is written beside it (default: %(default)s)")
     args = ap.parse_args(argv)
@@ -69,13 +95,22 @@ def main(argv=None) -> None:
     for name in args.experiments:
         get(name)  # a clear error for an unknown name, before anything runs
     warm_up()
-    rows = measure(args.experiments, list(range(args.seeds)))
-    print(f"\n{'experiment':<24}{'steps':>9}{'decisions':>11}{'median us/step':>16}"
-          f"{'pooled us/step':>16}{'ratio':>8}")
+    here = Path(__file__).resolve().parents[1]
+    libraries = {"this": None} if args.against is None else {
+        "this": here, "against": Path(args.against).resolve()}
+    rows = measure(args.experiments, list(range(args.seeds)), libraries)
+    print(f"\n{'library':<9}{'experiment':<24}{'steps':>9}{'decisions':>11}"
+          f"{'median us/step':>16}{'pooled us/step':>16}{'ratio':>8}")
     for r in rows:
-        print(f"{r['experiment']:<24}{r['steps']:>9}{r['decisions']:>11}"
+        print(f"{r['library']:<9}{r['experiment']:<24}{r['steps']:>9}{r['decisions']:>11}"
               f"{r['median_us_per_step']:>16.1f}{r['pooled_us_per_step']:>16.1f}"
               f"{r['ratio_to_first']:>7.2f}x")
+    if args.against is not None:
+        for name in args.experiments:
+            a, b = (next(r for r in rows if (r["library"], r["experiment"]) == (lib, name))
+                    for lib in ("against", "this"))
+            print(f"{name}: against / this = "
+                  f"{a['pooled_us_per_step'] / b['pooled_us_per_step']:.2f}x per step")
     out = Path(args.out)
     lines = [",".join(COLUMNS)] + [",".join(f"{r[c]:.4f}" if isinstance(r[c], float)
                                             else str(r[c]) for c in COLUMNS) for r in rows]
