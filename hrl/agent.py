@@ -150,6 +150,14 @@ class Learner:
                            [e.reward for e in batch], np.array([e.next_state for e in batch]),
                            [e.discount for e in batch], available)
 
+    def learn(self, experiences: list[Experience]) -> None:
+        """Replays ``experiences`` (given oldest first) newest first.
+
+        As the reverse experience cache does at a reward; what the stack held is replayed too.
+        """
+        self._stack.extend(experiences)
+        self.replay()
+
     def _train(self, e: Experience) -> None:
         self.q.train(e.state, e.action, e.reward, e.next_state, e.discount, e.next_available)
 
@@ -177,6 +185,16 @@ class Agent:
         self._conditional = [o for o in self.options if not o.everywhere]
         self.n_primitive = sum(o.primitive for o in self.options)
         self._masks: dict[tuple[bool, ...], np.ndarray] = {}
+
+    def add_option(self, option) -> int:
+        """Offers a new option from now on (sub-goal discovery); returns its index."""
+        option.learner.rng = self.rng
+        self.options.append(option)
+        index = self.top.q.add_action()
+        self._always = False
+        self._conditional.append(option)
+        self._masks.clear()
+        return index
 
     @property
     def q(self) -> QFunction:
@@ -220,6 +238,8 @@ class Execution(NamedTuple):
     """The environment's reward of each of its k primitive steps."""
     states: list[np.ndarray]
     """The k states it visited after the one it started in."""
+    actions: list[int]
+    """The k primitive actions it took."""
 
 
 def execute(env: dm_env.Environment, option, state: np.ndarray, rng: np.random.Generator
@@ -232,19 +252,20 @@ def execute(env: dm_env.Environment, option, state: np.ndarray, rng: np.random.G
     ends (at the goal, or cut): then the sub-task's run ends too, rewarded only if the option
     terminated.
     """
-    rewards, states = [], []
+    rewards, states, actions = [], [], []
     while True:
         action = option.act(state)
         ts = env.step(action)
         next_state = ts.observation
         rewards.append(float(ts.reward))
         states.append(next_state)
+        actions.append(action)
         terminated = option.terminates(next_state, rng)
         option.observe(state, action, next_state, terminated)
         state = next_state
         if terminated or ts.last():
             option.end_execution()
-            return Execution(ts, rewards, states)
+            return Execution(ts, rewards, states, actions)
 
 
 class RunResult(NamedTuple):
@@ -267,6 +288,10 @@ class RunResult(NamedTuple):
     """Decisions at which a non-primitive option was available."""
     unmoved_steps: int
     """Primitive steps after which the state was the same as before (a blocked move)."""
+    actions: np.ndarray
+    """(steps,) the primitive actions taken."""
+    rewards: np.ndarray
+    """(steps,) the environment's reward of each primitive step."""
 
 
 def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
@@ -280,7 +305,7 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
     gamma = agent.gamma
     state = env.reset().observation
     available = agent.available(state)
-    trajectory = [state]
+    trajectory, actions, rewards = [state], [], []
     decisions = option_calls = option_steps = offered = 0
     while True:
         choice = agent.top.act(state, available)
@@ -299,6 +324,8 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
             option_calls += 1
             option_steps += len(run.states)
         trajectory.extend(run.states)
+        actions.extend(run.actions)
+        rewards.extend(run.rewards)
         state, available = next_state, next_available
         if run.timestep.last():
             break
@@ -307,4 +334,5 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
     states = np.array(trajectory)
     unmoved = int(np.all(states[1:] == states[:-1], axis=1).sum())
     return RunResult(len(trajectory) - 1, terminal, seconds, cpu, states, decisions,
-                     option_calls, option_steps, offered, unmoved)
+                     option_calls, option_steps, offered, unmoved, np.array(actions, dtype=int),
+                     np.array(rewards))

@@ -17,6 +17,7 @@ import dm_env
 import numpy as np
 
 from hrl.agent import AgentParams
+from hrl.discovery import DiscoveryParams
 from hrl.envs.field3d.env import HumanoidFieldConfig
 from hrl.envs.two_room import TwoRoomConfig
 from hrl.hedger import HedgerParams
@@ -46,6 +47,8 @@ class Experiment:
     """The learning loop's parameters (of the top level and of every learning option)."""
     options: tuple[SubgoalOption, ...] = ()
     """Options offered beside the primitive ones (none: the flat agent of chapter 2)."""
+    discovery: DiscoveryParams | None = None
+    """Sub-goal discovery after every run, handing new options to the agent (chapter 4)."""
     runs: int = 100
     """Runs per experiment (§2.3.1)."""
     seeds: int = 30
@@ -72,6 +75,7 @@ class Experiment:
             "hedger": dataclasses.asdict(self.hedger),
             "agent": dataclasses.asdict(self.agent),
             "options": [dataclasses.asdict(o) for o in self.options],
+            "discovery": None if self.discovery is None else dataclasses.asdict(self.discovery),
             "runs": self.runs,
         }))
 
@@ -138,6 +142,14 @@ def _options(name: str, option: SubgoalOption, what: str) -> Experiment:
     )
 
 
+def _discovery(name: str, what: str, **params) -> Experiment:
+    return Experiment(
+        name=f"2d-discovery-{name}",
+        description=f"WA with sub-goal discovery, {what} (§4.3.1; Figs. 4.1-4.6, Table 4.2).",
+        discovery=DiscoveryParams(**params), chapter=4,
+    )
+
+
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
     for e in (
@@ -171,6 +183,10 @@ EXPERIMENTS: dict[str, Experiment] = {
             description="Ablation of 2d-option-uninit: to-door is paid r_term·gauss(s', c, h) "
                         "at termination instead of r_term.",
             ablation_of="2d-option-uninit"),
+        _discovery("filter", "the premature sub-goal filter on (Algorithm 4)"),
+        _discovery("nofilter", "the premature sub-goal filter off", zeta_filter=False),
+        _discovery("mcgovern", "McGovern's binary method with a static filter (beyond the "
+                   "thesis)", method="mcgovern"),
     )
 }
 

@@ -26,6 +26,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from hrl.agent import Agent, run_episode
+from hrl.discovery import Discovery
 from hrl.experiments import store
 from hrl.experiments.registry import Experiment
 from hrl.hedger import QFunction, warm_up
@@ -139,21 +140,35 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
                                                                         states).reshape(shape)
     map_runs = {r % runs for r in MAP_AFTER_RUNS}
     record = getattr(env, "run_record", None)
-    rows = []
+    finder = None if experiment.discovery is None else Discovery(
+        experiment.discovery, experiment.env.goal, env.action_spec().num_values,
+        experiment.hedger, experiment.agent)
+    rows, subgoals = [], []
     for r in range(runs):
         result = run_episode(env, agent)
+        found = {}
+        if finder is not None:  # the end-of-run hook: discovery hands new options over
+            start = time.process_time()
+            for g in finder.after_run(result.trajectory, result.actions, result.rewards,
+                                      result.reached_goal, experiment.hedger.gamma):
+                subgoals.append([r, *g])
+            for option in finder.new_options:
+                agent.add_option(option)
+            found = {**finder.record(), "discovery_cpu_seconds": time.process_time() - start}
         rows.append({"seed": seed, "run": r, "steps": result.steps, "seconds": result.seconds,
                      "cpu_seconds": result.cpu_seconds, "reached_goal": result.reached_goal,
                      "samples": len(agent.q), "decisions": result.decisions,
                      "option_calls": result.option_calls, "option_steps": result.option_steps,
                      "option_offered": result.option_offered,
                      "unmoved_steps": result.unmoved_steps,
-                     **(record() if record else {})})
+                     **(record() if record else {}), **found})
         if r in TRAJECTORY_RUNS:
             arrays[f"trajectory_{r}"] = result.trajectory.astype(np.float32)
         if r in map_runs and grid is not None:
             arrays.update({k: v.reshape(shape)
                            for k, v in policy_maps(agent, states, f"after_{r}").items()})
+    if finder is not None:
+        arrays["subgoals"] = np.array(subgoals, dtype=float).reshape(-1, 1 + len(finder.goal))
     return pd.DataFrame(rows), arrays
 
 
@@ -270,7 +285,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
         _say(f"removed {p}, left by an interrupted write")
     manifest_path, runs_path = folder / store.MANIFEST, folder / store.RUNS
     if fresh:
-        for p in [manifest_path, runs_path, *sorted((folder / store.SEEDS).glob("*.npz"))]:
+        for p in [manifest_path, runs_path, *(folder / n for n in store.DERIVED),
+                  *sorted((folder / store.SEEDS).glob("*.npz"))]:
             p.unlink(missing_ok=True)
     config = experiment.config()
     code = {"source_sha256": store.source_hash(), **store.git_version()}
@@ -323,6 +339,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
     if state.table_text() != text:  # drop what is not vouched for, before anything else
         state.write_table()
     state.write_manifest()
+    state.write_derived()
     if not todo:
         return folder
     bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
@@ -437,6 +454,15 @@ class _Writer:
         text = self.table_text()
         store.atomic_write(self.folder / store.RUNS, lambda p: p.write_text(text))
 
+    def write_derived(self) -> None:
+        """Writes the tables derived from the finished seeds' files (subgoals.csv)."""
+        self._check_folder()
+        seeds = [int(s) for s in self.manifest["seeds"]]
+        for name, text in store.derived_tables(self.folder, seeds).items():
+            path = self.folder / name
+            if not path.exists() or path.read_text() != text:
+                store.atomic_write(path, lambda p, text=text: p.write_text(text))
+
     def write_manifest(self) -> None:
         self._check_folder()
         m = self.manifest
@@ -461,6 +487,7 @@ class _Writer:
         self.manifest.update(packages=store.package_versions(), machine=store.machine(),
                              jobs=self.jobs)
         self.write_manifest()
+        self.write_derived()
 
 
 def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:

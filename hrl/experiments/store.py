@@ -43,7 +43,7 @@ PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "mujoco",
 RUN_COLUMNS = ("seed", "run", "steps", "seconds", "cpu_seconds", "reached_goal", "samples",
                "decisions", "option_calls", "option_steps", "option_offered", "unmoved_steps")
 #: The columns that measure time: they differ between reruns; everything else must not.
-TIME_COLUMNS = ("seconds", "cpu_seconds")
+TIME_COLUMNS = ("seconds", "cpu_seconds", "discovery_cpu_seconds")
 
 
 def atomic_write(path: Path, write) -> None:
@@ -267,6 +267,35 @@ def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
     return None
 
 
+#: Tables derived from the seed files, for reading: file name → (array key, the columns after
+#: ``seed``). ``subgoals.csv``: every sub-goal discovery made (chapter 4), by seed and run.
+DERIVED = {"subgoals.csv": ("subgoals", ("run", "x", "y"))}
+
+
+def derived_tables(folder: Path, seeds) -> dict[str, str]:
+    """The text of each derived table of the seed files of ``seeds``.
+
+    One row per array row, prefixed by the seed; tables that no seed has are left out.
+    """
+    out = {}
+    for name, (key, columns) in DERIVED.items():
+        rows, found = [], False
+        for seed in sorted(seeds):
+            path = seed_path(folder, seed)
+            if not path.exists():
+                continue
+            with np.load(path) as f:
+                if key not in f:
+                    continue
+                found = True
+                for row in f[key]:
+                    rows.append(",".join([str(seed), str(int(row[0])),
+                                          *(repr(float(v)) for v in row[1:])]) + "\n")
+        if found:
+            out[name] = ",".join(("seed", *columns)) + "\n" + "".join(rows)
+    return out
+
+
 def _command(name: str, data_dir: Path | None, *flags: str) -> str:
     out = f" --out {data_dir}" if data_dir is not None and Path(data_dir) != DATA_DIR else ""
     return " ".join([f"hrl run {name}{out}", *flags])
@@ -330,6 +359,12 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
                                experiment.runs)
         if problem:
             problems.append(f"{folder}: seed {seed}: {problem}; the runner repairs it: `{rerun}`")
+    if not problems:
+        for name, text in derived_tables(folder, listed).items():
+            path = folder / name
+            if not path.exists() or path.read_text() != text:
+                problems.append(f"{path} differs from the seed files it is made from; the "
+                                f"runner rewrites it: `{rerun}`")
     return problems
 
 
