@@ -15,6 +15,7 @@ parts:
       - file: book/ch1_environments
       - file: book/ch2_rl
       - file: book/ch3_options
+      - file: book/ch4_discovery
   # The thesis's appendices, lettered as the thesis letters them. Not numbered: numbering
   # continues across parts (use_multitoc_numbering), which would give them chapter numbers.
   - caption: Appendices

@@ -34,6 +34,10 @@ LABELS = {
     "2d-option-uninit": "Uninitialised option",
     "2d-option-init-greedy": "Pre-initialised option, acting greedily",
     "2d-option-uninit-reward-gauss": "Uninitialised option, Gaussian termination reward",
+    "2d-discovery-filter": "Discovery, filter",
+    "2d-discovery-nofilter": "Discovery, no filter",
+    "2d-discovery-mcgovern": "Discovery, McGovern's method",
+    "2d-discovery-filter-log10": "Discovery, filter, ζ in base 10",
 }
 
 
@@ -488,7 +492,7 @@ def cumulative(runs: pd.DataFrame) -> pd.DataFrame:
     return per
 
 
-def table_3_3_values(per: dict) -> pd.DataFrame:
+def table_3_3_values(per: dict, printed: dict | None = None) -> pd.DataFrame:
     """Table 3.3's numbers: mean and variance of cumulative steps and of decisions.
 
     One row per learner, beside the thesis's (NaN where the thesis has none). ``per``: key →
@@ -498,7 +502,8 @@ def table_3_3_values(per: dict) -> pd.DataFrame:
     for key, p in per.items():
         s_mean, s_var = stats.mean_variance(p.steps)
         d_mean, d_var = stats.mean_variance(p.decisions)
-        t_mean, t_var = thesis.TABLE_3_3.get(key, (float("nan"), float("nan")))
+        t_mean, t_var = (thesis.TABLE_3_3 if printed is None else printed).get(
+            key, (float("nan"), float("nan")))
         rows[key] = (s_mean, s_var, d_mean, d_var, t_mean, t_var)
     return pd.DataFrame.from_dict(rows, orient="index", columns=[
         "steps_mean", "steps_var", "decisions_mean", "decisions_var", "thesis_mean",
@@ -518,14 +523,14 @@ def table_3_3(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
     })
 
 
-def welch_tests_3_5(per: dict) -> pd.DataFrame:
+def welch_tests_3_5(per: dict, printed=None) -> pd.DataFrame:
     """§3.5's three Welch tests on Table 3.3's distributions, in steps and in decisions.
 
     With the thesis's sidedness and p-values. Columns: ``a``, ``b``, ``alternative`` (for μ_a
     against μ_b), ``p_steps``, ``p_decisions``, ``p_thesis``.
     """
     rows = []
-    for a, b, alternative, p_thesis in thesis.WELCH_3_5:
+    for a, b, alternative, p_thesis in (thesis.WELCH_3_5 if printed is None else printed):
         rows.append((a, b, alternative,
                      stats.welch(per[a].steps, per[b].steps, alternative),
                      stats.welch(per[a].decisions, per[b].decisions, alternative), p_thesis))
@@ -533,7 +538,7 @@ def welch_tests_3_5(per: dict) -> pd.DataFrame:
                                        "p_thesis"])
 
 
-def welch_table_3_5(tests: pd.DataFrame) -> pd.DataFrame:
+def welch_table_3_5(tests: pd.DataFrame, section: str = "§3.5") -> pd.DataFrame:
     """The tests of §3.5 for reading: H₁ and the p-values, ours in both units and the thesis's."""
     return pd.DataFrame({
         "H₁ (H₀: equal means)": [f"μ_{a} {SIDES[alt]} μ_{b}"
@@ -541,7 +546,7 @@ def welch_table_3_5(tests: pd.DataFrame) -> pd.DataFrame:
                                                       strict=True)],
         "p, primitive steps (ours)": [p_value(p) for p in tests.p_steps],
         "p, decisions (ours)": [p_value(p) for p in tests.p_decisions],
-        "p, thesis (§3.5)": [p_value(p) for p in tests.p_thesis],
+        f"p, thesis ({section})": [p_value(p) for p in tests.p_thesis],
     })
 
 
@@ -573,3 +578,50 @@ def pretraining_runs(steps: dict) -> pd.DataFrame:
     """A runs table (seed, run, steps) from each experiment's pre-training steps per run."""
     return pd.concat([pd.DataFrame({"seed": seed, "run": np.arange(len(s)), "steps": s})
                       for seed, s in sorted(steps.items())], ignore_index=True)
+
+
+# -- chapter 4: sub-goal discovery -------------------------------------------------------------
+
+#: Chapter 4's learners, in the order of Table 4.2, then McGovern's method (ours).
+LEARNERS_4 = {"flat": "2d-flat-wa", "filter": "2d-discovery-filter",
+              "nofilter": "2d-discovery-nofilter", "mcgovern": "2d-discovery-mcgovern"}
+
+
+def near_share(subgoals: pd.DataFrame, centre, radius: float) -> float:
+    """The share of sub-goals within ``radius`` of ``centre`` (NaN if there are none)."""
+    if subgoals.empty:
+        return float("nan")
+    d = np.hypot(subgoals.x - centre[0], subgoals.y - centre[1])
+    return float((d <= radius).mean())
+
+
+def subgoal_counts(subgoals: pd.DataFrame, seeds) -> pd.Series:
+    """How many sub-goals each experiment made (0 for those that made none)."""
+    return subgoals.groupby("seed").size().reindex(sorted(seeds), fill_value=0)
+
+
+def first_subgoal_runs(subgoals: pd.DataFrame) -> pd.Series:
+    """The run at which each experiment made its first sub-goal."""
+    return subgoals.groupby("seed").run.min()
+
+
+def load_subgoals(name: str) -> pd.DataFrame:
+    """The checked ``subgoals.csv`` of a discovery experiment (seed, run, x, y)."""
+    from hrl.experiments import store
+    folder = store.checked(name)
+    path = folder / "subgoals.csv"
+    if not path.exists():  # no experiment made a sub-goal
+        return pd.DataFrame(columns=["seed", "run", "x", "y"])
+    return pd.read_csv(path)
+
+
+def discovery_cost(runs: pd.DataFrame, from_run: int = 90) -> tuple[float, float]:
+    """Discovery's CPU milliseconds after a run, as medians.
+
+    Over the runs from ``from_run`` on that made no sub-goal, and over all runs that made one
+    (and taught its option).
+    """
+    runs = runs.sort_values(["seed", "run"])
+    made = runs.groupby("seed").subgoals.diff().fillna(runs.subgoals) > 0
+    ms = 1e3 * runs.discovery_cpu_seconds
+    return float(ms[~made & (runs.run >= from_run)].median()), float(ms[made].median())

@@ -58,6 +58,9 @@ class DiscoveryParams:
     new_concepts: str = "history"
     """How a new concept's DD′ starts: ``"history"`` (the filter and every bag so far, §4.2.5)
     or ``"prior_only"`` (the filter alone, Algorithm 4 line 12)."""
+    zeta_base: float = math.e
+    """The logarithm's base in which ζ is measured against θ_ζ (the thesis does not say; the
+    natural logarithm by default, 10 as an ablation)."""
     static_radius: float = 20.0
     """McGovern's static filter: no sub-goal within this many metres of the goal or of a
     sub-goal already made (a designer's choice: twice h)."""
@@ -70,6 +73,8 @@ class DiscoveryParams:
                              f"{self.new_concepts!r}")
         if not 0.0 < self.lam < 1.0:
             raise ValueError(f"lam must be in (0, 1), got {self.lam}")
+        if not self.zeta_base > 1.0:
+            raise ValueError(f"zeta_base must be > 1, got {self.zeta_base}")
         if not (self.h > 0 and self.r_term > 0 and self.static_radius >= 0):
             raise ValueError(f"h and r_term must be > 0 and static_radius >= 0, got {self.h}, "
                              f"{self.r_term}, {self.static_radius}")
@@ -101,12 +106,15 @@ def log_not_any(bag: np.ndarray, concepts: np.ndarray, h: float) -> np.ndarray:
         return np.log1p(-gauss_matrix(concepts, bag, h)).sum(axis=1)
 
 
-def zeta(log_dd: np.ndarray, runs: int) -> float:
-    """ζ = (max log DD′ − min log DD′) / |T| over the finite values (eq. 4.27, natural log)."""
+def zeta(log_dd: np.ndarray, runs: int, base: float = math.e) -> float:
+    """ζ = (max log DD′ − min log DD′) / |T| over the finite values (eq. 4.27).
+
+    ``log_dd`` holds natural logarithms; ζ is given in the logarithm of ``base``.
+    """
     finite = log_dd[np.isfinite(log_dd)]
     if runs < 1 or finite.size == 0:
         return 0.0
-    return float((finite.max() - finite.min()) / runs)
+    return float((finite.max() - finite.min()) / runs / math.log(base))
 
 
 def discounted_return(rewards, gamma: float) -> float:
@@ -277,7 +285,7 @@ class Discovery:
             self.concepts = np.vstack([self.concepts, new])
             self.log_dd = np.concatenate([self.log_dd, start])
             self.rho = np.concatenate([self.rho, np.zeros(len(new))])
-        self.zeta = zeta(self.log_dd, self.runs)
+        self.zeta = zeta(self.log_dd, self.runs, p.zeta_base)
         made = []
         eligible = self._eligible()
         finite = np.where(eligible & np.isfinite(self.log_dd), self.log_dd, -np.inf)

@@ -134,6 +134,79 @@ def policy_map(policy: np.ndarray, xs: np.ndarray, ys: np.ndarray, config: TwoRo
     return ax.figure
 
 
+def dd_history(rows, subgoals, ax=None, label_first: int = 2):
+    """Fig. 4.1: the smallest and largest log DD′ per run of one experiment.
+
+    The runs at which sub-goals were made are marked; the first ``label_first`` are labelled
+    with their coordinates.
+
+    Args:
+        rows: one experiment's runs (columns run, log_dd_min, log_dd_max).
+        subgoals: its sub-goals (columns run, x, y).
+        ax: where to draw (a new figure by default).
+        label_first: how many sub-goals get their coordinates written.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8, 4.2))
+    ax.plot(rows.run, rows.log_dd_max, label="largest log DD′", lw=1.6)
+    ax.plot(rows.run, rows.log_dd_min, label="smallest log DD′", lw=1.6)
+    for k, g in enumerate(subgoals.itertuples()):
+        y = float(rows.loc[rows.run == g.run, "log_dd_max"].iloc[0])
+        ax.plot(g.run, y, "kv", ms=6, label="a sub-goal made" if k == 0 else None)
+        if k < label_first:
+            ax.annotate(f"({g.x:.0f}, {g.y:.0f})", (g.run, y), textcoords="offset points",
+                        xytext=(4, 8 + 10 * k), fontsize=8)
+    ax.set_xlabel("run")
+    ax.set_ylabel("log DD′ (natural logarithm)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    return ax.figure
+
+
+def zeta_history(curves: dict, theta: float, ax=None):
+    """Fig. 4.2: ζ per run for some experiments, with the threshold θ_ζ.
+
+    Args:
+        curves: label → (rows with columns run and zeta, sub-goals with columns run, x, y).
+        theta: θ_ζ, drawn dashed.
+        ax: where to draw (a new figure by default).
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8, 4.2))
+    for label, (rows, subgoals) in curves.items():
+        line, = ax.plot(rows.run, rows.zeta, label=label, lw=1.6)
+        for g in subgoals.itertuples():
+            y = float(rows.loc[rows.run == g.run, "zeta"].iloc[0])
+            ax.plot(g.run, y, "v", color=line.get_color(), ms=6)
+    ax.axhline(theta, color="black", ls="--", lw=1, label=f"θ_ζ = {theta:g}")
+    ax.set_xlabel("run")
+    ax.set_ylabel("ζ")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax.figure
+
+
+def subgoal_map(config: TwoRoomConfig, panels: dict, centre=None, radius: float | None = None):
+    """Figs. 4.5 and 4.6: where the sub-goals lie, one panel per condition.
+
+    Args:
+        config: the world, drawn under the points.
+        panels: title → sub-goals (columns x, y).
+        centre: the centre of a dashed circle to draw (the doorway's), if any.
+        radius: its radius (what counts as near).
+    """
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 3.9 * len(panels)), squeeze=False)
+    for ax, (title, points) in zip(axes[:, 0], panels.items(), strict=True):
+        draw_world(ax, config)
+        ax.plot(points.x, points.y, "o", ms=4, mfc="none", mec="#4477aa", mew=1.2)
+        if centre is not None and radius is not None:
+            ax.add_patch(Circle(centre, radius, fill=False, ec="black", ls="--", lw=1))
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
 # ----------------------------------------------------------------------------------------------
 # Appendix A: sines, distances and kernels (Figs. A.1–A.4). The curves come from hrl.functions.
 

@@ -80,3 +80,25 @@ BAYES_B_2 = {"prior": 1e-6, "p_positive_infected": 0.99, "p_positive_healthy": 0
 
 #: §2.3.2: a primitive option (2 s of one gait) moves the robot about half a metre.
 OPTION_DISTANCE_ABOUT = 0.5
+
+#: Table 4.1 (titled 3D, used in 2D, §4.3.1): the sub-goal discovery parameters.
+TABLE_4_1 = {"lam": 0.7, "theta_rho": 2.0, "theta_zeta": 2.0}
+
+#: Table 4.2: cumulative steps to goal after 100 runs over 30 experiments (the text of §4.4 and
+#: §4.5 calls it Table 3.4).
+TABLE_4_2 = {
+    "flat": (4160.0, 8.91e6),
+    "filter": (3860.0, 5.98e6),
+    "nofilter": (5480.0, 1.75e7),
+}
+
+#: §4.5: Welch's t-tests on Table 4.2's distributions: (a, b, alternative for a against b, p).
+WELCH_4_5 = (
+    ("flat", "filter", "greater", 0.33),
+    ("flat", "nofilter", "less", 0.082),
+    ("filter", "nofilter", "less", 0.036),
+)
+
+#: §4.5, read from Fig. 4.6: without the filter, a sub-goal in the upper left corner was made
+#: twice; Fig. 4.2: ζ's threshold 2 and a good sub-goal found at run 16 in one experiment.
+ZETA_GOOD_SUBGOAL_RUN = 16

@@ -347,3 +347,23 @@ def test_chosen_when_offered_and_unmoved_share():
     assert analysis.chosen_when_offered(runs) == 0.5
     assert analysis.unmoved_share(runs) == 0.6
     assert analysis.unmoved_share(runs, cut_only=False) == pytest.approx(602 / 1020)
+
+
+def test_subgoal_summaries_hand_worked():
+    goals = pd.DataFrame({"seed": [0, 0, 2], "run": [5, 9, 3], "x": [50.0, 20.0, 55.0],
+                          "y": [25.0, 40.0, 30.0]})
+    # distances to (50, 25): 0, 33.5, 7.07: two of three within 10 m
+    assert analysis.near_share(goals, (50.0, 25.0), 10.0) == pytest.approx(2 / 3)
+    assert analysis.subgoal_counts(goals, range(3)).tolist() == [2, 0, 1]
+    assert analysis.first_subgoal_runs(goals).to_dict() == {0: 5, 2: 3}
+    assert np.isnan(analysis.near_share(goals.iloc[:0], (0.0, 0.0), 1.0))
+
+
+def test_discovery_cost_separates_runs_that_made_a_subgoal():
+    runs = pd.DataFrame({"seed": [0] * 4 + [1] * 4, "run": [88, 89, 90, 91] * 2,
+                         "subgoals": [0, 1, 1, 1, 0, 0, 1, 1],
+                         "discovery_cpu_seconds": [0.001, 0.1, 0.003, 0.005,
+                                                   0.002, 0.002, 0.2, 0.004]})
+    bookkeeping, teaching = analysis.discovery_cost(runs)
+    # runs >= 90 without a new sub-goal: 3, 5 and 4 ms; runs that made one: 100 and 200 ms
+    assert bookkeeping == pytest.approx(4.0) and teaching == pytest.approx(150.0)

@@ -82,6 +82,8 @@ def test_noisy_or_is_stable_for_tiny_and_near_one_probabilities():
 def test_zeta_hand_worked():
     assert zeta(np.array([-10.0, 2.0, -np.inf, 4.0]), 7) == 2.0   # (4 - (-10)) / 7
     assert zeta(np.array([-np.inf]), 3) == 0.0 and zeta(np.array([1.0]), 0) == 0.0
+    # in base 10: the same spread of natural logarithms, divided by ln 10
+    assert zeta(np.array([0.0, math.log(100.0)]), 1, 10.0) == pytest.approx(2.0)
 
 
 def test_running_average_passes_theta_on_the_third_consecutive_peak():

@@ -187,6 +187,10 @@ EXPERIMENTS: dict[str, Experiment] = {
         _discovery("nofilter", "the premature sub-goal filter off", zeta_filter=False),
         _discovery("mcgovern", "McGovern's binary method with a static filter (beyond the "
                    "thesis)", method="mcgovern"),
+        dataclasses.replace(
+            _discovery("filter-log10", "zeta in base-10 logarithms", zeta_base=10.0),
+            description="Ablation of 2d-discovery-filter: zeta measured in base-10 logarithms "
+                        "against its threshold 2.", ablation_of="2d-discovery-filter"),
     )
 }
 
