@@ -625,3 +625,11 @@ def discovery_cost(runs: pd.DataFrame, from_run: int = 90) -> tuple[float, float
     made = runs.groupby("seed").subgoals.diff().fillna(runs.subgoals) > 0
     ms = 1e3 * runs.discovery_cpu_seconds
     return float(ms[~made & (runs.run >= from_run)].median()), float(ms[made].median())
+
+
+def identical_experiments(a: pd.DataFrame, b: pd.DataFrame) -> int:
+    """How many experiments (seeds) took exactly the same steps in every run in ``a`` and ``b``."""
+    sa = a.sort_values(["seed", "run"]).groupby("seed").steps.apply(tuple)
+    sb = b.sort_values(["seed", "run"]).groupby("seed").steps.apply(tuple)
+    common = sa.index.intersection(sb.index)
+    return int((sa[common] == sb[common]).sum())

@@ -155,7 +155,8 @@ def dd_history(rows, subgoals, ax=None, label_first: int = 2):
         ax.plot(g.run, y, "kv", ms=6, label="a sub-goal made" if k == 0 else None)
         if k < label_first:
             ax.annotate(f"({g.x:.0f}, {g.y:.0f})", (g.run, y), textcoords="offset points",
-                        xytext=(4, 8 + 10 * k), fontsize=8)
+                        xytext=(-8, 14 + 14 * k), fontsize=8, ha="right",
+                        arrowprops={"arrowstyle": "-", "lw": 0.6})
     ax.set_xlabel("run")
     ax.set_ylabel("log DD′ (natural logarithm)")
     ax.grid(alpha=0.3)

@@ -367,3 +367,10 @@ def test_discovery_cost_separates_runs_that_made_a_subgoal():
     bookkeeping, teaching = analysis.discovery_cost(runs)
     # runs >= 90 without a new sub-goal: 3, 5 and 4 ms; runs that made one: 100 and 200 ms
     assert bookkeeping == pytest.approx(4.0) and teaching == pytest.approx(150.0)
+
+
+def test_identical_experiments():
+    a = pd.DataFrame({"seed": [0, 0, 1, 1], "run": [0, 1, 0, 1], "steps": [5, 3, 4, 4]})
+    b = a.copy()
+    b.loc[3, "steps"] = 9
+    assert analysis.identical_experiments(a, b) == 1 and analysis.identical_experiments(a, a) == 2
