@@ -33,7 +33,8 @@ def test_unknown_experiment_names_the_known_ones():
         get("2d-flat-xx")
 
 
-@pytest.mark.parametrize("name", ["2d-flat-wa", "2d-flat-lwr"])
+@pytest.mark.parametrize("name", ["2d-flat-wa", "2d-flat-lwr", "2d-option-init",
+                                  "2d-discovery-filter", "2d-discovery-mcgovern"])
 def test_rerun_reproduces_cached_rows(name):
     # The committed cache must be what the committed code produces: rerun the first runs of
     # seed 0 (a shorter run gives exactly the first rows of the full one).
@@ -153,3 +154,12 @@ def test_cli(capsys, tmp_path):
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     assert "resumes" in capsys.readouterr().out
+
+
+def test_rows_equal_compares_floats_exactly():
+    a = pd.DataFrame({"seed": [0, 0], "run": [0, 1], "steps": [3, 4], "zeta": [0.25, np.nan],
+                      "seconds": [1.0, 2.0]})
+    b = a.assign(seconds=[5.0, 6.0])
+    assert rows_equal(a, b)                                  # times differ: still equal
+    assert not rows_equal(a, b.assign(zeta=[0.2500001, np.nan]))  # int casting would pass it
+    assert not rows_equal(a, b.assign(steps=[3, 5])) and not rows_equal(a, b.iloc[:1])

@@ -491,11 +491,20 @@ class _Writer:
 
 
 def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:
-    """Whether two tables of runs agree in every column they share but the time measurements."""
+    """Whether two tables of runs agree exactly in every column they share.
+
+    Time measurements are left out; not-a-number equals itself.
+    """
     cols = [c for c in a.columns if c in b.columns and c not in store.TIME_COLUMNS]
     a = a[cols].sort_values(["seed", "run"]).reset_index(drop=True)
     b = b[cols].sort_values(["seed", "run"]).reset_index(drop=True)
-    return a.astype("int64").equals(b.astype("int64"))
-
-
-
+    if len(a) != len(b):
+        return False
+    for c in cols:
+        x, y = a[c].to_numpy(), b[c].to_numpy()
+        if x.dtype.kind in "fc" or y.dtype.kind in "fc":
+            if not np.array_equal(x.astype(float), y.astype(float), equal_nan=True):
+                return False
+        elif not np.array_equal(x.astype("int64"), y.astype("int64")):
+            return False
+    return True
