@@ -62,6 +62,8 @@ def smdp_return(rewards, gamma: float) -> tuple[float, float]:
     R = Σ_{i=1..k} γ^{i−1} r_{t+i} (eq. 3.9 as the ledger reads it); γ^k discounts the value of
     the state the option ended in. For k = 1 this is (r, γ): the one-step update of chapter 2.
     """
+    if len(rewards) == 1:  # a primitive step: (r, γ) exactly as the loop below gives it
+        return 0.0 + float(rewards[0]), gamma
     total, discount = 0.0, 1.0
     for r in rewards:
         total += discount * float(r)
@@ -183,8 +185,7 @@ class Agent:
         self.rng = rng
         self._always = all(o.everywhere for o in self.options)
         self._conditional = [o for o in self.options if not o.everywhere]
-        self.n_primitive = sum(o.primitive for o in self.options)
-        self._masks: dict[tuple[bool, ...], np.ndarray] = {}
+        self._masks: dict[tuple[bool, ...], tuple[np.ndarray, bool]] = {}
 
     def add_option(self, option) -> int:
         """Offers a new option from now on (sub-goal discovery); returns its index."""
@@ -208,19 +209,23 @@ class Agent:
 
     def available(self, state: np.ndarray) -> np.ndarray | None:
         """The options whose initiation set holds ``state`` (None: all, as with primitives)."""
+        return self.choices(state)[0]
+
+    def choices(self, state: np.ndarray) -> tuple[np.ndarray | None, bool]:
+        """``available(state)``, and whether a non-primitive option is among them."""
         if self._always:
-            return None
+            return None, False
         key = tuple([o.available(state) for o in self._conditional])
-        mask = self._masks.get(key)
-        if mask is None:  # one read-only array per combination, shared by the experiences
+        found = self._masks.get(key)
+        if found is None:  # one read-only array per combination, shared by the experiences
             it = iter(key)
             mask = np.array([True if o.everywhere else next(it) for o in self.options])
             if not mask.any():
                 raise ValueError(f"no option is available in state {state}: every agent needs "
                                  "options whose initiation sets cover the state space")
             mask.flags.writeable = False
-            self._masks[key] = mask
-        return mask
+            found = self._masks[key] = (mask, any(key))
+        return found
 
     def end_run(self) -> None:
         """Ends a run for the top level and every learning option."""
@@ -304,19 +309,18 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
     start, cpu_start = time.perf_counter(), time.process_time()
     gamma = agent.gamma
     state = env.reset().observation
-    available = agent.available(state)
+    available, offered_here = agent.choices(state)
     trajectory, actions, rewards = [state], [], []
     decisions = option_calls = option_steps = offered = 0
     while True:
         choice = agent.top.act(state, available)
         option = agent.options[choice]
-        if available is not None and available.sum() > agent.n_primitive:
-            offered += 1
+        offered += offered_here
         run = execute(env, option, state, agent.rng)
         reward, discount = smdp_return(run.rewards, gamma)
         terminal = run.timestep.last() and run.timestep.discount == 0.0
         next_state = run.states[-1]
-        next_available = agent.available(next_state)
+        next_available, next_offered = agent.choices(next_state)
         agent.top.observe(Experience(state, choice, reward, next_state,
                                      0.0 if terminal else discount, next_available))
         decisions += 1
@@ -326,7 +330,7 @@ def run_episode(env: dm_env.Environment, agent: Agent) -> RunResult:
         trajectory.extend(run.states)
         actions.extend(run.actions)
         rewards.extend(run.rewards)
-        state, available = next_state, next_available
+        state, available, offered_here = next_state, next_available, next_offered
         if run.timestep.last():
             break
     agent.end_run()

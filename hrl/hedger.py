@@ -291,6 +291,7 @@ class QFunction:
         self._counts = np.zeros(3, dtype=np.int64)
         self._tree = ()
         self._all = np.ones(0, dtype=bool)
+        self._trusted: list[np.ndarray] = []
         for _ in range(n_actions):
             self.add_action()
 
@@ -348,6 +349,7 @@ class QFunction:
         self._reserve(0)
         self._roots = np.append(self._roots, kernels.new_node(self._tree))
         self._all = np.ones(self.n_actions, dtype=bool)
+        self._trusted = []  # masks of the old length no longer fit
         self._tree = ()  # rebuilt with the new roots
         self._reserve(0)
         return self.n_actions - 1
@@ -462,10 +464,15 @@ class QFunction:
     def _available(self, available) -> np.ndarray:
         if available is None:
             return self._all
+        for trusted in self._trusted:  # read-only masks checked before (the agent's)
+            if available is trusted:
+                return trusted
         mask = np.asarray(available, dtype=bool)
         if mask.shape != (self.n_actions,) or not mask.any():
             raise ValueError(f"available must be {self.n_actions} booleans with at least one "
                              f"True, got {available!r}")
+        if mask is available and not mask.flags.writeable and len(self._trusted) < 8:
+            self._trusted.append(mask)  # it cannot change: no need to check it again
         return mask
 
     # -- Algorithm 2 ---------------------------------------------------------------------------

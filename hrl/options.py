@@ -73,17 +73,21 @@ class SubgoalOption:
                              "(frozen) policy; set pretrain_runs")
 
 
-def inside(state: np.ndarray, bounds: tuple[Bound, ...]) -> bool:
-    """Whether ``state`` lies in the box: low <= s_i < high for every coordinate."""
-    for s, (low, high) in zip(state.tolist(), bounds, strict=True):
+def _values(state) -> list[float]:
+    return state.tolist() if isinstance(state, np.ndarray) else state
+
+
+def inside(state, bounds: tuple[Bound, ...]) -> bool:
+    """Whether ``state`` (an array or a list) lies in the box: low <= s_i < high for all i."""
+    for s, (low, high) in zip(_values(state), bounds, strict=True):
         if (low is not None and s < low) or (high is not None and s >= high):
             return False
     return True
 
 
-def gauss(state: np.ndarray, centre, h: float) -> float:
+def gauss(state, centre, h: float) -> float:
     """The Gaussian kernel of eq. 2.24 at ``state`` around ``centre``: exp(−(|s − c| / h)²)."""
-    d2 = sum((s - c) ** 2 for s, c in zip(state.tolist(), centre, strict=True))
+    d2 = sum((s - c) ** 2 for s, c in zip(_values(state), centre, strict=True))
     return math.exp(-d2 / (h * h))
 
 
@@ -146,9 +150,10 @@ class Subgoal:
 
     def termination(self, state: np.ndarray) -> float:
         """β(s): gauss(s, c, h) inside I, 1 outside."""
-        if not self.available(state):
+        xs = state.tolist()  # once, for both tests
+        if not inside(xs, self.spec.initiation):
             return 1.0
-        return gauss(state, self.spec.centre, self.spec.h)
+        return gauss(xs, self.spec.centre, self.spec.h)
 
     def terminates(self, state: np.ndarray, rng: np.random.Generator) -> bool:
         """Draws whether the option ends in ``state`` (no draw where β is 0 or 1)."""
