@@ -21,12 +21,12 @@ def _run(args) -> int:
     seeds = parse_seeds(args.seeds) if args.seeds is not None else list(range(experiment.seeds))
     folder = run(experiment, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet,
                  fresh=args.fresh, beyond_declared=args.beyond_declared)
-    print(f"{experiment.name}: seeds {store._ranges(seeds)} in {folder}")
+    print(f"{experiment.name}: seeds {store.seed_ranges(seeds)} in {folder}")
     return 0
 
 
 def _verify(args) -> int:
-    out = check_out(args.out)
+    out = check_out(args.out, create=False)
     names = args.names or list(EXPERIMENTS)
     failed = 0
     for name in names:

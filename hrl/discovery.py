@@ -29,9 +29,9 @@ import math
 import numba
 import numpy as np
 
-from hrl.agent import AgentParams, Experience
+from hrl.agent import AgentParams, Experience, smdp_return
 from hrl.hedger import HedgerParams
-from hrl.options import Subgoal, SubgoalOption
+from hrl.options import Subgoal, SubgoalOption, gauss
 
 METHODS = ("thesis", "mcgovern")
 NEW_CONCEPTS = ("history", "prior_only")
@@ -117,15 +117,6 @@ def zeta(log_dd: np.ndarray, runs: int, base: float = math.e) -> float:
     return float((finite.max() - finite.min()) / runs / math.log(base))
 
 
-def discounted_return(rewards, gamma: float) -> float:
-    """R = Σ_j γ^(j−1) r_j of a run (eq. 4.14's R_i; the power only scales every DD′ alike)."""
-    total, discount = 0.0, 1.0
-    for r in rewards:
-        total += discount * float(r)
-        discount *= gamma
-    return total
-
-
 @numba.njit(cache=True)
 def _log_noisy_or_kernel(bag, concepts, h, negative):
     """Compiled ``log_noisy_or`` (``negative``: ``log_not_any``) for many concepts."""
@@ -180,7 +171,7 @@ def cut_trajectories(trajectories, goal: np.ndarray, h: float, r_term: float):
         if i == 0:
             continue
         rewards = np.zeros(i)
-        rewards[-1] = r_term * math.exp(-((states[i] - goal) ** 2).sum() / (h * h))
+        rewards[-1] = r_term * gauss(states[i], goal.tolist(), h)
         out.append((states[: i + 1], actions[:i], rewards))
     return out
 
@@ -265,7 +256,7 @@ class Discovery:
         self.new_options: list[Subgoal] = []
         self.trajectories.append((states, np.asarray(actions)))
         bag = np.unique(states, axis=0)
-        R = discounted_return(rewards, gamma)
+        R = smdp_return(rewards, gamma)[0]  # eq. 4.14's R_i; its power scales all DD′ alike
         evidence = self._evidence(bag, R, reached, self.concepts)
         if evidence is None:
             self.skipped += 1

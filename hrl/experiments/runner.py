@@ -98,21 +98,26 @@ def build(experiment: Experiment, seed: int) -> tuple[dm_env.Environment, Agent,
     return env, Agent(options, dim, experiment.hedger, experiment.agent, agent_rng), arrays
 
 
-def option_map(option: Subgoal, states: np.ndarray) -> np.ndarray:
-    """A sub-goal option's greedy action on ``states``; ``UNDEFINED`` outside its I."""
-    inside = np.array([option.available(s) for s in states])
+def option_map(option: Subgoal, states: np.ndarray, inside: np.ndarray | None = None
+               ) -> np.ndarray:
+    """A sub-goal option's greedy action on ``states``; ``UNDEFINED`` outside its I.
+
+    ``inside``: whether each state lies in I, if already known.
+    """
+    if inside is None:
+        inside = np.array([option.available(s) for s in states])
     return greedy_map(option.learner.q, states,
                       np.repeat(inside[:, None], option.learner.q.n_actions, axis=1))
 
 
 def policy_maps(agent: Agent, states: np.ndarray, label: str) -> dict[str, np.ndarray]:
     """The top level's greedy option and each sub-goal option's greedy action on ``states``."""
-    available = None if all(o.everywhere for o in agent.options) else np.array(
-        [[o.available(s) for o in agent.options] for s in states])
+    masks = [agent.available(s) for s in states]
+    available = None if masks[0] is None else np.array(masks)
     maps = {f"policy_{label}": greedy_map(agent.q, states, available)}
-    for option in agent.options:
+    for i, option in enumerate(agent.options):
         if not option.primitive:
-            maps[f"{option.name}_policy_{label}"] = option_map(option, states)
+            maps[f"{option.name}_policy_{label}"] = option_map(option, states, available[:, i])
     return maps
 
 
@@ -208,7 +213,7 @@ class Interrupted(Exception):
     def message(self) -> str:
         """One line: what stopped the run, what was kept, how to resume."""
         what = signal.Signals(self.signum).name
-        kept = f"seeds {store._ranges(self.kept)}" if self.kept else "no new seed"
+        kept = f"seeds {store.seed_ranges(self.kept)}" if self.kept else "no new seed"
         return (f"interrupted by {what}: {self.name} kept {kept} in {self.folder}; "
                 f"{len(self.todo)} left, resume with the same `hrl run` command")
 
@@ -231,8 +236,11 @@ def _worker_start(parent: int) -> None:
         os._exit(1)
 
 
-def check_out(out) -> Path | None:
-    """``--out`` as a folder the results can be written under; a clear error otherwise."""
+def check_out(out, create: bool = True) -> Path | None:
+    """``--out`` as a folder to write results under, or to read them from; else a clear error.
+
+    With ``create`` the folder is made if missing and checked writable.
+    """
     if out is None:
         return None
     if str(out).strip() == "":
@@ -241,6 +249,8 @@ def check_out(out) -> Path | None:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} is a file, not a folder")
+    if not create:
+        return out
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -268,7 +278,7 @@ def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | Non
         raise ValueError("no seeds to run")
     beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
     if beyond and not beyond_declared:
-        raise ValueError(f"seeds {store._ranges(beyond)} lie beyond {experiment.name}'s "
+        raise ValueError(f"seeds {store.seed_ranges(beyond)} lie beyond {experiment.name}'s "
                          f"declared 0-{experiment.seeds - 1}; the chapters use only those")
     folder = store.experiment_dir(experiment.name, check_out(out))
     folder.mkdir(parents=True, exist_ok=True)
@@ -304,8 +314,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
         manifest = {"seeds": {}}
     manifest.update(experiment=experiment.name, description=experiment.description,
                     config=config)
-    other = sorted({r.get("code", {}).get("source_sha256", "?")[:12]
-                    for r in manifest["seeds"].values()} - {code["source_sha256"][:12]})
+    other = store.other_sources(manifest, code["source_sha256"])
     if other:
         raise store.CacheError(f"{folder} holds seeds made by other code (source "
                                f"{', '.join(other)}, now {code['source_sha256'][:12]}); one "

@@ -323,8 +323,7 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
                 f"registry's; remake it with `{fresh}`"]
     problems = []
     code = source_hash()
-    other = sorted({rec.get("code", {}).get("source_sha256", "?")[:12]
-                    for rec in manifest.get("seeds", {}).values()} - {code[:12]})
+    other = other_sources(manifest, code)
     if other:
         problems.append(f"{folder}: seeds made by other code (source {', '.join(other)}, now "
                         f"{code[:12]}); remake them with `{fresh}`")
@@ -332,9 +331,9 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
     listed = {int(s) for s in manifest.get("seeds", {})}
     if listed - declared:
         problems.append(f"{folder}: seeds beyond the declared 0-{experiment.seeds - 1} "
-                        f"({_ranges(listed - declared)}); remake it with `{fresh}`")
+                        f"({seed_ranges(listed - declared)}); remake it with `{fresh}`")
     if declared - listed:
-        problems.append(f"{folder}: seeds {_ranges(declared - listed)} are not finished; "
+        problems.append(f"{folder}: seeds {seed_ranges(declared - listed)} are not finished; "
                         f"`{rerun}` runs them")
     try:
         text = (folder / RUNS).read_text()
@@ -353,7 +352,8 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
                         f"it: `{rerun}`")
     if set(rows) - listed:
         problems.append(f"{folder / RUNS}: rows of seeds the manifest does not vouch for "
-                        f"({_ranges(set(rows) - listed)}); the runner drops them: `{rerun}`")
+                        f"({seed_ranges(set(rows) - listed)}); the runner drops them: "
+                        f"`{rerun}`")
     for seed in sorted(listed):
         problem = seed_problem(folder, seed, manifest["seeds"][str(seed)], rows.get(seed),
                                experiment.runs)
@@ -368,7 +368,13 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
     return problems
 
 
-def _ranges(seeds) -> str:
+def other_sources(manifest: dict, code: str) -> list[str]:
+    """The short source hashes, other than ``code``'s, that made seeds the manifest lists."""
+    return sorted({rec.get("code", {}).get("source_sha256", "?")[:12]
+                   for rec in manifest.get("seeds", {}).values()} - {code[:12]})
+
+
+def seed_ranges(seeds) -> str:
     """Seeds as short ranges: 0-4, 7."""
     seeds, parts = sorted(seeds), []
     for s in seeds:
