@@ -492,8 +492,8 @@ def cumulative(runs: pd.DataFrame) -> pd.DataFrame:
     return per
 
 
-def table_3_3_values(per: dict, printed: dict | None = None) -> pd.DataFrame:
-    """Table 3.3's numbers: mean and variance of cumulative steps and of decisions.
+def learner_table_values(per: dict, printed: dict) -> pd.DataFrame:
+    """Tables 3.3 and 4.2's numbers: mean and variance of cumulative steps and of decisions.
 
     One row per learner, beside the thesis's (NaN where the thesis has none). ``per``: key →
     :func:`cumulative`.
@@ -502,16 +502,15 @@ def table_3_3_values(per: dict, printed: dict | None = None) -> pd.DataFrame:
     for key, p in per.items():
         s_mean, s_var = stats.mean_variance(p.steps)
         d_mean, d_var = stats.mean_variance(p.decisions)
-        t_mean, t_var = (thesis.TABLE_3_3 if printed is None else printed).get(
-            key, (float("nan"), float("nan")))
+        t_mean, t_var = printed.get(key, (float("nan"), float("nan")))
         rows[key] = (s_mean, s_var, d_mean, d_var, t_mean, t_var)
     return pd.DataFrame.from_dict(rows, orient="index", columns=[
         "steps_mean", "steps_var", "decisions_mean", "decisions_var", "thesis_mean",
         "thesis_var"])
 
 
-def table_3_3(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """Table 3.3 for reading: means as whole numbers (1280), variances to three figures."""
+def learner_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
+    """Table 3.3 or 4.2 for reading: means as whole numbers (1280), variances to 3 figures."""
     return pd.DataFrame({
         "Learner": [labels[k] for k in values.index],
         "X̄, primitive steps": [whole(v) for v in values.steps_mean],
@@ -523,14 +522,14 @@ def table_3_3(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
     })
 
 
-def welch_tests_3_5(per: dict, printed=None) -> pd.DataFrame:
-    """§3.5's three Welch tests on Table 3.3's distributions, in steps and in decisions.
+def learner_welch_tests(per: dict, printed) -> pd.DataFrame:
+    """§3.5's or §4.5's Welch tests on Table 3.3's or 4.2's distributions, in both units.
 
     With the thesis's sidedness and p-values. Columns: ``a``, ``b``, ``alternative`` (for μ_a
     against μ_b), ``p_steps``, ``p_decisions``, ``p_thesis``.
     """
     rows = []
-    for a, b, alternative, p_thesis in (thesis.WELCH_3_5 if printed is None else printed):
+    for a, b, alternative, p_thesis in printed:
         rows.append((a, b, alternative,
                      stats.welch(per[a].steps, per[b].steps, alternative),
                      stats.welch(per[a].decisions, per[b].decisions, alternative), p_thesis))
@@ -538,8 +537,8 @@ def welch_tests_3_5(per: dict, printed=None) -> pd.DataFrame:
                                        "p_thesis"])
 
 
-def welch_table_3_5(tests: pd.DataFrame, section: str = "§3.5") -> pd.DataFrame:
-    """The tests of §3.5 for reading: H₁ and the p-values, ours in both units and the thesis's."""
+def learner_welch_table(tests: pd.DataFrame, section: str) -> pd.DataFrame:
+    """The tests for reading: H₁ and the p-values, ours in both units and the thesis's."""
     return pd.DataFrame({
         "H₁ (H₀: equal means)": [f"μ_{a} {SIDES[alt]} μ_{b}"
                                  for a, b, alt in zip(tests.a, tests.b, tests.alternative,

@@ -315,21 +315,21 @@ def test_table_3_3_and_welch_3_5_hand_worked():
                                                     [2, 2, 1, 1], [42, 42, 51, 51])),
            "uninit": analysis.cumulative(_option_runs([300, 300, 300, 500], [200, 200, 250, 350],
                                                       [1, 1, 1, 1], [101, 101, 51, 151]))}
-    values = analysis.table_3_3_values(per)
+    values = analysis.learner_table_values(per, thesis.TABLE_3_3)
     # init: cumulative steps 200 and 400: mean 300, variance 20000; decisions 120, 300
     assert values.loc["init"].tolist()[:4] == [300.0, 20000.0, 210.0, 16200.0]
     assert values.loc["init", "thesis_mean"] == 1280.0
-    table = analysis.table_3_3(values, {"flat": "Flat", "init": "Init", "uninit": "Uninit"})
+    table = analysis.learner_table(values, {"flat": "Flat", "init": "Init", "uninit": "Uninit"})
     assert table.iloc[1].tolist() == ["Init", "300", "2.00·10⁴", "210", "1.62·10⁴", "1280",
                                       "5.21·10⁵"]
-    tests = analysis.welch_tests_3_5(per)
+    tests = analysis.learner_welch_tests(per, thesis.WELCH_3_5)
     assert tests[["a", "b", "alternative"]].values.tolist() == [
         ["flat", "init", "greater"], ["flat", "uninit", "greater"], ["init", "uninit", "less"]]
     expected = sps.ttest_ind([1000, 1400], [200, 400], equal_var=False,
                              alternative="greater").pvalue
     assert tests.p_steps[0] == pytest.approx(expected, rel=1e-12)
     assert tests.p_thesis.tolist() == [6.5e-6, 0.020, 1.1e-6]
-    assert analysis.welch_table_3_5(tests).iloc[0, 0] == "μ_flat > μ_init"
+    assert analysis.learner_welch_table(tests, "§3.5").iloc[0, 0] == "μ_flat > μ_init"
     # init calls: 4 + 2 = 6 over 2 experiments x 2 runs; 84 + 102 = 186 steps in 6 calls
     assert analysis.option_use(per["init"], 2) == (1.5, 31.0)
 
