@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -64,6 +66,10 @@ class DiscoveryParams:
     static_radius: float = 20.0
     """McGovern's static filter: no sub-goal within this many metres of the goal or of a
     sub-goal already made (a designer's choice: twice h)."""
+    space: str = "state"
+    """Where the concepts live: the states themselves, or a space the environment maps them
+    into (the humanoid field's ``"pose"``: position and heading); the options made live there
+    too, and their policies learn over the states."""
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -157,42 +163,55 @@ def bag_evidence(bag: np.ndarray, concepts: np.ndarray, h: float, negative: bool
 
 # -- teaching a new option (§4.2.5) -----------------------------------------------------------
 
-def cut_trajectories(trajectories, goal: np.ndarray, h: float, r_term: float):
+class Cut(NamedTuple):
+    """A stored trajectory cut after its state closest to a sub-goal (§4.2.5)."""
+
+    states: np.ndarray
+    """The states up to and including the closest one."""
+    actions: np.ndarray
+    """The actions between them."""
+    rewards: np.ndarray
+    """Eq. 4.21's rewards: r_term·gauss on the step into the closest state, 0 before it."""
+    points: np.ndarray
+    """The states in discovery's space (the states themselves unless it maps them)."""
+
+
+def cut_trajectories(trajectories, goal: np.ndarray, h: float, r_term: float) -> list[Cut]:
     """Each stored trajectory cut after its state closest to ``goal``, with eq. 4.21's reward.
 
-    ``trajectories``: (states (k+1, dim), actions (k,)) pairs. Returns, per trajectory with at
-    least one step before its closest state, (states, actions, rewards): the states up to and
-    including the closest one, the actions between them, and the rewards, r_term·gauss(s, g, h)
-    on the step into the closest state and 0 before it.
+    ``trajectories``: (states (k+1, dim), actions (k,)) pairs, or (states, actions, points)
+    with the states mapped into discovery's space, where ``goal`` and the distances live.
+    Trajectories whose closest state is their first give no cut.
     """
     out = []
-    for states, actions in trajectories:
-        i = int(np.argmin(((states - goal) ** 2).sum(axis=1)))
+    for states, actions, *rest in trajectories:
+        points = rest[0] if rest else states
+        i = int(np.argmin(((points - goal) ** 2).sum(axis=1)))
         if i == 0:
             continue
         rewards = np.zeros(i)
-        rewards[-1] = r_term * gauss(states[i], goal.tolist(), h)
-        out.append((states[: i + 1], actions[:i], rewards))
+        rewards[-1] = r_term * gauss(points[i], goal.tolist(), h)
+        out.append(Cut(states[: i + 1], actions[:i], rewards, points[: i + 1]))
     return out
 
 
-def bounding_box(cut) -> tuple[tuple[float, float], ...]:
-    """The initiation set: the bounding rectangle of every cut trajectory's states but its last.
+def bounding_box(cut: list[Cut]) -> tuple[tuple[float, float], ...]:
+    """The initiation set: the bounding box of every cut trajectory's points but its last.
 
     As (low, high) bounds with ``low <= s < high``: high is the next float above the maximum.
     """
-    states = np.concatenate([s[:-1] for s, _, _ in cut])
-    lo, hi = states.min(axis=0), states.max(axis=0)
+    points = np.concatenate([c.points[:-1] for c in cut])
+    lo, hi = points.min(axis=0), points.max(axis=0)
     return tuple((float(a), float(np.nextafter(b, np.inf))) for a, b in zip(lo, hi, strict=True))
 
 
-def teach(option: Subgoal, cut, gamma: float) -> None:
+def teach(option: Subgoal, cut: list[Cut], gamma: float) -> None:
     """Replays the cut trajectories into the option's learner.
 
     Newest trajectory first, each newest step first (the reverse experience cache); the last
     step of each is terminal.
     """
-    for states, actions, rewards in reversed(cut):
+    for states, actions, rewards, _ in reversed(cut):
         k = len(actions)
         option.learner.learn([Experience(states[t], int(actions[t]), float(rewards[t]),
                                          states[t + 1], 0.0 if t == k - 1 else gamma)
@@ -206,16 +225,23 @@ class Discovery:
 
     Args:
         params: discovery's parameters.
-        goal: the task's goal centre (the top level's terminal state, filtered like an option's).
-        goal_radius: McGovern's static filter is ``static_radius`` round the goal.
+        goal: the task's goal as a state (the top level's terminal state, filtered like an
+            option's; McGovern's static filter is ``static_radius`` round it).
         n_actions, hedger, agent_params: for the options it makes (the top level's, as the
             uninitialised to-door's).
+        project: maps states into ``params.space`` (None: the states themselves).
     """
 
     def __init__(self, params: DiscoveryParams, goal, n_actions: int, hedger: HedgerParams,
-                 agent_params: AgentParams):
+                 agent_params: AgentParams,
+                 project: Callable[[np.ndarray], np.ndarray] | None = None):
+        if (project is None) != (params.space == "state"):
+            raise ValueError(f"discovery's concepts live in the space {params.space!r}: give "
+                             "the map into it as project (and none for 'state')")
         self.params = params
-        self.goal = np.asarray(goal, dtype=float)
+        self._project = project
+        self.state_dim = len(goal)
+        self.goal = self._points(np.asarray(goal, dtype=float)[None])[0]
         self.n_actions, self.hedger, self.agent_params = n_actions, hedger, agent_params
         dim = len(self.goal)
         self.concepts = np.zeros((0, dim))
@@ -223,11 +249,15 @@ class Discovery:
         self.rho = np.zeros(0)
         self._index: dict[tuple, int] = {}
         self.bags: list[tuple[np.ndarray, float, bool]] = []   # (bag, R, reached) per run
-        self.trajectories: list[tuple[np.ndarray, np.ndarray]] = []
+        self.trajectories: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.centres = [self.goal.copy()]
         self.subgoals: list[np.ndarray] = []
         self.skipped = 0
         self.runs = 0
+
+    def _points(self, states: np.ndarray) -> np.ndarray:
+        """States (n, state_dim) in discovery's space."""
+        return states if self._project is None else self._project(states)
 
     def _evidence(self, bag: np.ndarray, R: float, reached: bool, concepts: np.ndarray
                   ) -> np.ndarray | None:
@@ -254,8 +284,9 @@ class Discovery:
         p = self.params
         self.runs += 1
         self.new_options: list[Subgoal] = []
-        self.trajectories.append((states, np.asarray(actions)))
-        bag = np.unique(states, axis=0)
+        points = self._points(states)
+        self.trajectories.append((states, np.asarray(actions), points))
+        bag = np.unique(points, axis=0)
         R = smdp_return(rewards, gamma)[0]  # eq. 4.14's R_i; its power scales all DD′ alike
         evidence = self._evidence(bag, R, reached, self.concepts)
         if evidence is None:
@@ -310,8 +341,9 @@ class Discovery:
             return False
         spec = SubgoalOption(name=f"subgoal-{len(self.subgoals) + 1}",
                              centre=tuple(float(v) for v in g), initiation=bounding_box(cut),
-                             h=p.h, r_term=p.r_term)
-        option = Subgoal(spec, self.n_actions, self.hedger, self.agent_params, None)
+                             h=p.h, r_term=p.r_term, space=p.space)
+        option = Subgoal(spec, self.n_actions, self.hedger, self.agent_params, None,
+                         self.state_dim, self._project)
         teach(option, cut, gamma)
         self.subgoals.append(g)
         self.centres.append(g)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -51,6 +52,11 @@ class SubgoalOption:
     on the sub-task alone for this many runs, then frozen (pre-initialised)."""
     greedy: bool = False
     """Whether the frozen policy acts purely greedily (an ablation; ε-greedy by default)."""
+    space: str = "state"
+    """Where ``centre`` and ``initiation`` live: ``"state"``, the agent's state itself, or a
+    space the environment maps states into (the humanoid field's ``"field"`` position or
+    ``"pose"``, see its configuration's ``project``). The option's policy always learns over
+    the states."""
 
     def __post_init__(self):
         if len(self.initiation) != len(self.centre):
@@ -134,23 +140,35 @@ class Subgoal:
         n_actions: the primitive actions its policy chooses among.
         hedger, params: its learner's parameters (the top level's, by the ledger's reading).
         rng: the generator its learner explores with.
+        state_dim: the states' dimension (that of ``spec.centre`` by default).
+        project: maps a state into ``spec.space`` (None: the state itself).
     """
 
     primitive = False
     everywhere = False
 
     def __init__(self, spec: SubgoalOption, n_actions: int, hedger: HedgerParams,
-                 params: AgentParams, rng: np.random.Generator):
+                 params: AgentParams, rng: np.random.Generator, state_dim: int | None = None,
+                 project: Callable[[np.ndarray], np.ndarray] | None = None):
+        if (project is None) != (spec.space == "state"):
+            raise ValueError(f"option {spec.name!r} lives in the space {spec.space!r}: give "
+                             "the map into it as project (and none for 'state')")
         self.spec, self.name = spec, spec.name
-        self.learner = Learner(n_actions, len(spec.centre), hedger, params, rng)
+        self._project = project
+        dim = len(spec.centre) if state_dim is None else state_dim
+        self.learner = Learner(n_actions, dim, hedger, params, rng)
+
+    def point(self, state: np.ndarray) -> list[float]:
+        """Where ``state`` lies in the option's space, as a list."""
+        return _values(state if self._project is None else self._project(state))
 
     def available(self, state: np.ndarray) -> bool:
         """S ∈ I."""
-        return inside(state, self.spec.initiation)
+        return inside(self.point(state), self.spec.initiation)
 
     def termination(self, state: np.ndarray) -> float:
         """β(s): gauss(s, c, h) inside I, 1 outside."""
-        xs = state.tolist()  # once, for both tests
+        xs = self.point(state)  # once, for both tests
         if not inside(xs, self.spec.initiation):
             return 1.0
         return gauss(xs, self.spec.centre, self.spec.h)
@@ -166,7 +184,7 @@ class Subgoal:
         r_term, or r_term·gauss(s, c, h) with ``reward="gauss"``.
         """
         if self.spec.reward == "gauss":
-            return self.spec.r_term * gauss(state, self.spec.centre, self.spec.h)
+            return self.spec.r_term * gauss(self.point(state), self.spec.centre, self.spec.h)
         return self.spec.r_term
 
     def act(self, state: np.ndarray) -> int:

@@ -107,7 +107,8 @@ def test_option_creation_on_hand_made_trajectories():
     t3 = (np.array([[10.0, 0.0], [30.0, 0.0]]), np.array([3]))  # closest state first: no steps
     cut = cut_trajectories([t1, t2, t3], goal, 10.0, 1000.0)
     assert len(cut) == 2
-    states, actions, rewards = cut[0]
+    states, actions, rewards, points = cut[0]
+    np.testing.assert_array_equal(points, states)         # no map: the states themselves
     np.testing.assert_array_equal(states, t1[0][:3])      # cut after (11, 0)
     np.testing.assert_array_equal(actions, [3, 3])
     assert rewards.tolist() == [0.0, pytest.approx(1000.0 * math.exp(-0.01))]

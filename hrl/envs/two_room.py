@@ -67,6 +67,18 @@ class TwoRoomConfig:
         """The world, drawing its starts from ``rng``."""
         return TwoRoom(rng, self)
 
+    def project(self, space: str) -> None:
+        """The map from states into ``space``: the 2D world has only its states, ``"state"``."""
+        if space != "state":
+            raise ValueError(f"unknown space {space!r}; the 2D world has only 'state'")
+        return None
+
+    def describe(self, space: str, points: np.ndarray) -> dict[str, np.ndarray]:
+        """Columns for a table of points (positions): x and y."""
+        self.project(space)
+        p = np.asarray(points, dtype=float).reshape(len(points), 2)
+        return {"x": p[:, 0], "y": p[:, 1]}
+
     def map_states(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cell centres of a grid over the field: xs, ys and the (len(ys)·len(xs), 2) states."""
         xs = np.arange(0.0, self.width, resolution) + resolution / 2

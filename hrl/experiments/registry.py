@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Callable
 from typing import Protocol
 
 import dm_env
@@ -27,8 +28,20 @@ from hrl.options import SubgoalOption
 class EnvConfig(Protocol):
     """What an experiment's world must offer: a frozen dataclass that builds its environment."""
 
+    goal: tuple[float, ...]
+    """The goal as a state (sub-goal discovery filters round it)."""
+
     def make(self, rng: np.random.Generator) -> dm_env.Environment:
         """The environment, drawing its starts from ``rng``."""
+
+    def project(self, space: str) -> Callable[[np.ndarray], np.ndarray] | None:
+        """The map from states into a named space (None for ``"state"``).
+
+        An unknown space raises a ValueError naming the spaces it has.
+        """
+
+    def describe(self, space: str, points: np.ndarray) -> dict[str, np.ndarray]:
+        """Columns for a table of points of a space (where discovery's sub-goals are)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,6 +79,11 @@ class Experiment:
         if not callable(getattr(self.env, "make", None)):
             raise TypeError(f"env must be an environment configuration with make(rng), got "
                             f"{type(self.env).__name__}")
+        spaces = [o.space for o in self.options]
+        if self.discovery is not None:
+            spaces.append(self.discovery.space)
+        for space in spaces:
+            self.env.project(space)  # a clear error if the world has no such space
 
     def config(self) -> dict:
         """Everything that determines the results, as plain JSON data (for the manifest)."""
@@ -106,14 +124,34 @@ def _ablation(name: str, what: str, base: str = "wa", **changes) -> Experiment:
 #: HEDGER's parameters in the humanoid field (Table 2.2): as in 2D but for the neighbourhood,
 #: d_max = 5 and h = 2.5, in metres of the corner coordinates.
 FIELD3D_HEDGER = HedgerParams(d_max=5.0, h=2.5)
-#: The flat learner in the humanoid field (§2.3.2, Table 2.2): the configuration of the 3D
-#: experiments, whose runs are not cached yet.
+#: The flat learner in the humanoid field (§2.3.2, Table 2.2): 100 runs of at most 3600
+#: simulated seconds, the state of the two corners in the torso's frame.
 FIELD3D_FLAT = Experiment(
-    name="3d-flat-wa",
+    name="3d-flat",
     description="Flat HEDGER with WA predictions walking the humanoid through the doorway "
-                "(§2.3.2; Fig. 2.7).",
+                "(§2.3.2; Figs. 2.7, 3.7-3.8, 4.7-4.8).",
     env=HumanoidFieldConfig(), hedger=FIELD3D_HEDGER,
 )
+
+
+def to_door_3d() -> SubgoalOption:
+    """The humanoid's to-door option of Table 3.2, learned during the task.
+
+    I = {s : |f1| < |f2|}: nearer the upper-left corner than the upper-right one, which on
+    the field is the left half, x < 2.5 m. β = gauss(p(s), field centre, h) with p(s) the
+    field position the state maps to, and Table 2.2's h = 2.5; the field's centre is the
+    doorway's. Both are read in the field's ``"field"`` space.
+    """
+    field = HumanoidFieldConfig().field
+    half = field.size / 2
+    return SubgoalOption(name="to-door", centre=(half, half), initiation=((None, half),
+                         (None, None)), h=FIELD3D_HEDGER.h, r_term=1000.0, space="field")
+
+
+def _field3d(name: str, description: str, chapter: int, **changes) -> Experiment:
+    return dataclasses.replace(FIELD3D_FLAT, name=f"3d-{name}", description=description,
+                               chapter=chapter, **changes)
+
 
 #: to-door's initiation set (Table 3.1): the left room, s_x < 50.
 TO_DOOR_INITIATION = ((None, 50.0), (None, None))
@@ -191,6 +229,15 @@ EXPERIMENTS: dict[str, Experiment] = {
             _discovery("filter-log10", "zeta in base-10 logarithms", zeta_base=10.0),
             description="Ablation of 2d-discovery-filter: zeta measured in base-10 logarithms "
                         "against its threshold 2.", ablation_of="2d-discovery-filter"),
+        FIELD3D_FLAT,
+        _field3d("option-uninit", "WA with the uninitialised to-door option walking the "
+                 "humanoid (§3.3.2, Table 3.2; Figs. 3.7-3.8).", 3, options=(to_door_3d(),)),
+        _field3d("discovery-filter", "WA with sub-goal discovery, the premature sub-goal "
+                 "filter on, concepts in the 4D state (§4.3.2, Table 4.1; Figs. 4.7-4.9).", 4,
+                 discovery=DiscoveryParams(h=FIELD3D_HEDGER.h)),
+        _field3d("discovery-pose", "WA with sub-goal discovery whose concepts are field "
+                 "position and heading (beyond the thesis: its §6 proposal).", 4,
+                 discovery=DiscoveryParams(h=FIELD3D_HEDGER.h, space="pose")),
     )
 }
 

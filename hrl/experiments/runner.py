@@ -87,10 +87,11 @@ def build(experiment: Experiment, seed: int) -> tuple[dm_env.Environment, Agent,
     options = primitives(env.action_names)
     arrays = {}
     for spec in experiment.options:
-        option = Subgoal(spec, n_actions, experiment.hedger, experiment.agent, agent_rng)
-        if len(spec.centre) != dim:
+        if spec.space == "state" and len(spec.centre) != dim:
             raise ValueError(f"option {spec.name!r} has a {len(spec.centre)}-dimensional centre "
                              f"in a {dim}-dimensional state space")
+        option = Subgoal(spec, n_actions, experiment.hedger, experiment.agent, agent_rng, dim,
+                         experiment.env.project(spec.space))
         if spec.pretrain_runs:
             arrays[f"{spec.name}_pretrain_steps"] = pretrain(
                 option, experiment.env.make(pre_env_rng), spec.pretrain_runs, pre_agent_rng)
@@ -147,7 +148,7 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
     record = getattr(env, "run_record", None)
     finder = None if experiment.discovery is None else Discovery(
         experiment.discovery, experiment.env.goal, env.action_spec().num_values,
-        experiment.hedger, experiment.agent)
+        experiment.hedger, experiment.agent, experiment.env.project(experiment.discovery.space))
     rows, subgoals = [], []
     for r in range(runs):
         result = run_episode(env, agent)
@@ -173,7 +174,10 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
             arrays.update({k: v.reshape(shape)
                            for k, v in policy_maps(agent, states, f"after_{r}").items()})
     if finder is not None:
-        arrays["subgoals"] = np.array(subgoals, dtype=float).reshape(-1, 1 + len(finder.goal))
+        found = np.array(subgoals, dtype=float).reshape(-1, 1 + len(finder.goal))
+        columns = experiment.env.describe(experiment.discovery.space, found[:, 1:])
+        arrays["subgoals"] = np.column_stack([found[:, 0], *columns.values()])
+        arrays["subgoals_columns"] = np.array(list(columns))
     return pd.DataFrame(rows), arrays
 
 

@@ -267,9 +267,10 @@ def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
     return None
 
 
-#: Tables derived from the seed files, for reading: file name → (array key, the columns after
-#: ``seed``). ``subgoals.csv``: every sub-goal discovery made (chapter 4), by seed and run.
-DERIVED = {"subgoals.csv": ("subgoals", ("run", "x", "y"))}
+#: Tables derived from the seed files, for reading: file name → the array key; the array's
+#: columns after ``run`` are named in the array ``KEY_columns``. ``subgoals.csv``: every
+#: sub-goal discovery made (chapters 4), by seed and run, and where it is.
+DERIVED = {"subgoals.csv": "subgoals"}
 
 
 def derived_tables(folder: Path, seeds) -> dict[str, str]:
@@ -278,8 +279,8 @@ def derived_tables(folder: Path, seeds) -> dict[str, str]:
     One row per array row, prefixed by the seed; tables that no seed has are left out.
     """
     out = {}
-    for name, (key, columns) in DERIVED.items():
-        rows, found = [], False
+    for name, key in DERIVED.items():
+        rows, found, columns = [], False, ()
         for seed in sorted(seeds):
             path = seed_path(folder, seed)
             if not path.exists():
@@ -288,6 +289,7 @@ def derived_tables(folder: Path, seeds) -> dict[str, str]:
                 if key not in f:
                     continue
                 found = True
+                columns = ("run", *(str(c) for c in f[f"{key}_columns"]))
                 for row in f[key]:
                     rows.append(",".join([str(seed), str(int(row[0])),
                                           *(repr(float(v)) for v in row[1:])]) + "\n")

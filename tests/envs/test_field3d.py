@@ -14,6 +14,7 @@ from dm_env import test_utils  # noqa: E402
 
 from hrl.envs import HumanoidField  # noqa: E402
 from hrl.envs.field3d import arena, gait, measure, sim, standup, task, walker  # noqa: E402
+from hrl.envs.field3d.body import SETTLE_TIME, Body  # noqa: E402
 from hrl.envs.field3d.env import HumanoidFieldConfig  # noqa: E402
 
 
@@ -222,11 +223,13 @@ def test_roll_parameters_are_the_searched_ones():
 
 @pytest.mark.parametrize("side", ["back", "front"])
 def test_physical_standup_gets_up(side):
-    w = measure.Walker(walker.walker_config("calibrated"), gait.gait_parameters("calibrated"))
+    w = Body.variant("calibrated")
     stance = gait.stance_deg(w.gait_params)
     standup.drop_lying(w.model, w.data, np.random.default_rng(0), side, stance)
     assert not standup.is_upright(w.model, w.data)
-    result = standup.get_up(w.model, w.data, stance)
+    before = w.sim_time
+    result = w.get_up()
+    assert w.sim_time == pytest.approx(before + result.seconds)
     assert result.side == side and result.success
     assert standup.is_upright(w.model, w.data)
     assert result.turns == (1 if side == "back" else 0)
@@ -235,9 +238,39 @@ def test_physical_standup_gets_up(side):
         + standup.MOTION_DURATION + standup.BLEND_DURATION + standup.HOLD_DURATION, abs=0.02)
 
 
+def test_recover_falls_back_to_an_assisted_standup_after_every_attempt_fails(monkeypatch):
+    w = Body.variant("calibrated")
+    standup.drop_lying(w.model, w.data, np.random.default_rng(0), "back", w.stance_deg)
+    failed = standup.StandupResult("back", False, 3.0, 0)
+    monkeypatch.setattr(standup, "get_up", lambda *args, **kwargs: failed)
+    before = w.sim_time
+    recovery = w.recover()
+    assert recovery.assisted and recovery.standups == 0
+    assert len(recovery.attempts) == standup.MAX_ATTEMPTS
+    assert standup.is_upright(w.model, w.data)  # put on its feet where it lay
+    expected = standup.MAX_ATTEMPTS * 3.0 + SETTLE_TIME
+    assert recovery.seconds == pytest.approx(expected)
+    assert w.sim_time == pytest.approx(before + expected)
+
+
+def test_an_option_stops_at_the_fall():
+    w = Body.variant("calibrated")
+    w.stand((0.0, 0.0), 0.0)
+    # Pushed hard sideways, the robot passes the fall threshold within the option.
+    free = int(np.flatnonzero(w.model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0])
+    w.data.qvel[w.model.jnt_dofadr[free]] = 3.0
+    move = w.option("forward")
+    assert move.fell and 0 < move.seconds < gait.OPTION_DURATION
+    assert sim.first_fall(w.model, sim.get_state(w.model, w.data)[None]) == 0
+    upright = Body.variant("calibrated")
+    upright.stand((0.0, 0.0), 0.0)
+    walked = upright.option("forward")
+    assert not walked.fell and walked.seconds == pytest.approx(gait.OPTION_DURATION)
+
+
 # ------------------------------------------------------------------------------ walking
 def test_forward_options_move_the_robot_forward():
-    w = measure.Walker(walker.walker_config("calibrated"), gait.gait_parameters("calibrated"))
+    w = Body.variant("calibrated")
     records = measure.chained_options(w, ["forward"] * 3)
     assert not any(r.fell for r in records)
     assert sum(r.along for r in records) > 0.4

@@ -3,23 +3,26 @@
 Each action is one primitive option (0 forward, 1 backward, 2 left, 3 right) that walks its gait
 for 2 s, open loop inside ``mujoco.rollout``. If the torso tilts past the fall threshold the
 option stops there and a physically simulated stand-up runs, its seconds counting toward the
-run's 3600 s (:func:`hrl.envs.field3d.standup.get_up`: lying still for a second, turning over
-face down if need be, the front motion, the blend into the stance and a hold). A stand-up
+run's 3600 s (:meth:`hrl.envs.field3d.body.Body.recover`: lying still for a second, turning
+over face down if need be, the front motion, the blend into the stance and a hold). A stand-up
 that leaves the robot lying is retried; after ``standup.MAX_ATTEMPTS`` failures the robot is put
 back on its feet where it lies (an *assisted* stand-up, a fallback counted separately; the gait
-report measures how often it is needed).
+report measures how often it is needed). The body's behaviours are :class:`Body`'s, shared
+with the gait's measurements.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+from collections.abc import Callable
 
 import dm_env
 import numpy as np
 from dm_env import specs
 
 from hrl.envs.field3d import arena, gait, sim, standup, task, walker
-from hrl.envs.field3d.measure import SETTLE_TIME
+from hrl.envs.field3d.body import Body
 
 #: The actions' gaits, in the order of the action indices.
 ACTION_GAITS = gait.GAIT_NAMES
@@ -51,6 +54,23 @@ class HumanoidFieldConfig:
         """The field task, drawing its starts from ``rng``."""
         return HumanoidField(rng, self)
 
+    @property
+    def goal(self) -> tuple[float, ...]:
+        """The goal as a state: standing on the goal corner, facing +y as at the start."""
+        x, y = self.field.corner_f2
+        return tuple(float(v) for v in task.field_state(self.field, x, y, 0.0))
+
+    def project(self, space: str) -> Callable[[np.ndarray], np.ndarray] | None:
+        """The map from states into ``space`` (:data:`task.SPACES`); None for the state."""
+        if space not in task.SPACES:
+            raise ValueError(f"unknown space {space!r}; the field task's spaces: "
+                             f"{', '.join(task.SPACES)}")
+        return None if space == "state" else functools.partial(task.to_space, self.field, space)
+
+    def describe(self, space: str, points: np.ndarray) -> dict[str, np.ndarray]:
+        """Columns for a table of points of ``space``: their states and field poses."""
+        return task.describe(self.field, space, points)
+
 
 class HumanoidField(dm_env.Environment):
     """The humanoid walking to the goal corner of the 5 × 5 m field.
@@ -71,14 +91,8 @@ class HumanoidField(dm_env.Environment):
         self._physics = task.FieldPhysics.from_xml_string(root.to_xml_string(),
                                                           assets=root.get_assets())
         self._task = task.FieldTask(self._config.field, np.random.default_rng(seed))
-        self._model = self._physics.model.ptr
-        self._data = self._physics.data.ptr
-        self._actuators = walker.actuator_indices(self._model)
-        self._timestep = float(self._model.opt.timestep)
-        self._stance = gait.stance_deg(self._gait_params)
-        self._controls = [gait.option_controls(g, self._gait_params, self._timestep)
-                          for g in ACTION_GAITS]
-        self._time = 0.0
+        self._body = Body(self._physics.model.ptr, self._physics.data.ptr, self._gait_params,
+                          self._config.fall_tilt_deg, self._config.standup_motions)
         self._falls = self._standups = self._attempts = self._assisted = 0
         self._reset_next_step = True
 
@@ -94,9 +108,14 @@ class HumanoidField(dm_env.Environment):
         return self._physics
 
     @property
+    def body(self) -> Body:
+        """The humanoid's body (its pose, its clock; for measurements and renders)."""
+        return self._body
+
+    @property
     def sim_time(self) -> float:
         """Simulated seconds since the run's start, stand-ups included."""
-        return self._time
+        return self._body.sim_time
 
     @property
     def falls(self) -> int:
@@ -120,19 +139,18 @@ class HumanoidField(dm_env.Environment):
 
     def run_record(self) -> dict[str, float | int]:
         """What the experiments record of a run beside the steps: simulated time and falls."""
-        return {"sim_seconds": round(self._time, 6), "falls": self._falls,
+        return {"sim_seconds": round(self.sim_time, 6), "falls": self._falls,
                 "standups": self._standups, "assisted_standups": self._assisted}
 
     def pose(self) -> tuple[float, float, float]:
         """(x, y, heading) of the torso on the field; heading in rad, 0 facing +y, CCW."""
-        x, y, heading, _ = self._physics.torso_pose()
-        return x, y, heading
+        return self._body.pose()
 
     # ------------------------------------------------------------------ dm_env
     def reset(self) -> dm_env.TimeStep:
         """Starts a run standing still at a random point of the start area, facing +y."""
-        self._stand(self._task.sample_start(), 0.0)
-        self._time = 0.0
+        self._body.stand(self._task.sample_start(), 0.0)
+        self._body.sim_time = 0.0  # the run's clock starts standing at the start
         self._falls = self._standups = self._attempts = self._assisted = 0
         self._reset_next_step = False
         return dm_env.restart(self._task.get_observation(self._physics))
@@ -145,22 +163,18 @@ class HumanoidField(dm_env.Environment):
         if action_int != action or not 0 <= action_int < len(ACTION_GAITS):
             raise ValueError(f"action must be one of 0..3 (forward, backward, left, right), "
                              f"got {action!r}")
-        states = sim.run_controls(self._model, self._data, self._controls[action_int],
-                                  self._actuators)
-        fall = sim.first_fall(self._model, states, self._config.fall_tilt_deg)
-        if fall is None:
-            self._time += len(states) * self._timestep
-        else:
-            sim.set_state(self._model, self._data, states[fall])
-            self._time += (fall + 1) * self._timestep
+        if self._body.option(ACTION_GAITS[action_int]).fell:
             self._falls += 1
-            self._recover()
+            recovery = self._body.recover()
+            self._attempts += len(recovery.attempts)
+            self._standups += recovery.standups
+            self._assisted += recovery.assisted
         observation = self._task.get_observation(self._physics)
         reward = self._task.get_reward(self._physics)
         if reward > 0:
             self._reset_next_step = True
             return dm_env.termination(reward=reward, observation=observation)
-        if self._time >= self._config.time_limit:
+        if self.sim_time >= self._config.time_limit:
             self._reset_next_step = True
             return dm_env.truncation(reward=reward, observation=observation)
         return dm_env.transition(reward=reward, observation=observation)
@@ -172,25 +186,3 @@ class HumanoidField(dm_env.Environment):
     def action_spec(self) -> specs.DiscreteArray:
         """Four options: 0 forward, 1 backward, 2 left, 3 right."""
         return specs.DiscreteArray(num_values=len(ACTION_GAITS), dtype=int, name="option")
-
-    # ------------------------------------------------------------------ internals
-    def _stand(self, xy: tuple[float, float], heading: float) -> None:
-        walker.place_standing(self._model, self._data, np.deg2rad(self._stance), xy, heading)
-        n = int(round(SETTLE_TIME / self._timestep))
-        sim.run_controls(self._model, self._data, np.tile(np.deg2rad(self._stance), (n, 1)),
-                         self._actuators)
-
-    def _recover(self) -> None:
-        """Stand-up attempts until upright (at most MAX_ATTEMPTS), else an assisted stand-up."""
-        for _ in range(standup.MAX_ATTEMPTS):
-            result = standup.get_up(self._model, self._data, self._stance,
-                                    self._config.standup_motions)
-            self._time += result.seconds
-            self._attempts += 1
-            if result.success:
-                self._standups += 1
-                return
-        x, y, heading = self.pose()
-        self._stand((x, y), heading)
-        self._time += SETTLE_TIME
-        self._assisted += 1

@@ -1,27 +1,25 @@
 """Measuring the gait: displacement, heading change and falls per 2-s option.
 
-Used by the calibration search and the gait report (``report.py``); the maths of turning two
-poses into "along" and "across" distances is the pure function :func:`option_displacement`.
+Used by the calibration search and the gait report (``report.py``) on a :class:`Body`; the
+maths of turning two poses into "along" and "across" distances is the pure function
+:func:`option_displacement`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import time
+from collections.abc import Callable
 
-import mujoco
 import numpy as np
-from dm_control import mjcf
 
 from hrl.envs.field3d import gait as gait_lib
-from hrl.envs.field3d import sim, walker
+from hrl.envs.field3d import sim
+from hrl.envs.field3d.body import Body, Move
 
 #: Unit direction of each gait in the robot's frame (x right, y forward).
 GAIT_DIRECTIONS: dict[str, tuple[float, float]] = {
     "forward": (0.0, 1.0), "backward": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0),
 }
-#: Seconds the robot stands in its stance before the first option of a sequence.
-SETTLE_TIME = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,7 +35,7 @@ class OptionRecord:
     turn: float
     """Heading change (rad), counter-clockwise positive, wrapped to [−π, π)."""
     fell: bool
-    """Whether the torso tilted past the fall threshold during the option."""
+    """Whether the torso tilted past the fall threshold (the option stopped there)."""
 
 
 def option_displacement(start: tuple[float, float, float], end: tuple[float, float, float],
@@ -65,70 +63,25 @@ def option_displacement(start: tuple[float, float, float], end: tuple[float, flo
     return float(delta @ direction), float(delta @ left_of), float(sim.wrap_angle(h1 - h0))
 
 
-class Walker:
-    """The robot alone on an open floor, for measuring its gait.
+def record(move: Move) -> OptionRecord:
+    """The measurement of one option the body walked."""
+    return OptionRecord(move.gait, *option_displacement(move.start, move.end, move.gait),
+                        move.fell)
 
-    Args:
-        walker_config: the body.
-        gait_params: the gait's parameter set.
+
+def chained_options(body: Body, gaits: list[str], heading: float = 0.0,
+                    on_fall: Callable[[Body], object] | None = Body.stand) -> list[OptionRecord]:
+    """Runs ``gaits`` one after another from a fresh stance at the origin facing ``heading``.
+
+    After a fall ``on_fall(body)`` runs, if given: by default the robot is put back on its feet
+    where it lies (placed, not a stand-up motion); :meth:`Body.recover` gets it up physically.
     """
-
-    def __init__(self, walker_config: walker.WalkerConfig, gait_params: gait_lib.GaitParameters):
-        self.walker_config = walker_config
-        self.gait_params = gait_params
-        physics = mjcf.Physics.from_mjcf_model(walker.standalone(walker_config))
-        self.model: mujoco.MjModel = physics.model.ptr
-        self.data: mujoco.MjData = mujoco.MjData(self.model)
-        self.actuators = walker.actuator_indices(self.model)
-        self.root = walker.root_qpos_index(self.model)
-        self._controls = {g: gait_lib.option_controls(g, gait_params, self.model.opt.timestep)
-                          for g in gait_lib.GAIT_NAMES}
-        self._stance = np.deg2rad(gait_lib.stance_deg(gait_params))
-        self.sim_time = 0.0
-        self.wall_time = 0.0
-
-    def stand(self, xy: tuple[float, float] = (0.0, 0.0), heading: float = 0.0) -> None:
-        """Places the robot standing still in its stance and lets it settle."""
-        walker.place_standing(self.model, self.data, self._stance, xy, heading)
-        n = int(round(SETTLE_TIME / self.model.opt.timestep))
-        self._run(np.tile(self._stance, (n, 1)))
-
-    def pose(self) -> tuple[float, float, float]:
-        """(x, y, heading) of the torso."""
-        x, y, heading, _ = sim.torso_pose(self.data.qpos, self.root)
-        return x, y, heading
-
-    def _run(self, controls: np.ndarray) -> np.ndarray:
-        start = time.perf_counter()
-        states = sim.run_controls(self.model, self.data, controls, self.actuators)
-        self.wall_time += time.perf_counter() - start
-        self.sim_time += len(controls) * self.model.opt.timestep
-        return states
-
-    def option(self, gait: str) -> OptionRecord:
-        """Runs one 2-s option of ``gait`` and reports what it did."""
-        gait_lib.check_gait(gait)
-        start = self.pose()
-        states = self._run(self._controls[gait])
-        fell = sim.first_fall(self.model, states) is not None
-        return OptionRecord(gait, *option_displacement(start, self.pose(), gait), fell)
-
-
-def chained_options(walker_: Walker, gaits: list[str], restand_on_fall: bool = True
-                    ) -> list[OptionRecord]:
-    """Runs ``gaits`` one after another from a fresh stance.
-
-    After a fall the robot is stood up again in place (by placing it, not by a stand-up motion)
-    if ``restand_on_fall``.
-    """
-    walker_.stand()
+    body.stand((0.0, 0.0), heading)
     records = []
     for gait in gaits:
-        record = walker_.option(gait)
-        records.append(record)
-        if record.fell and restand_on_fall:
-            x, y, heading = walker_.pose()
-            walker_.stand((x, y), heading)
+        records.append(record(body.option(gait)))
+        if records[-1].fell and on_fall is not None:
+            on_fall(body)
     return records
 
 

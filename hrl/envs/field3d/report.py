@@ -38,6 +38,7 @@ import numpy as np
 
 from hrl.envs.field3d import gait as gait_lib
 from hrl.envs.field3d import measure, sim, standup, walker
+from hrl.envs.field3d.body import Body
 
 #: Where results go, relative to the repository root.
 DATA_DIR = Path(__file__).resolve().parents[3] / "data" / "field3d"
@@ -177,7 +178,7 @@ def evaluate_combined(setting: dict, seeds: Iterable[int],
     records = []
     for seed in seeds:
         sequence = measure.random_sequence(np.random.default_rng(seed), n_options)
-        records += measure.chained_options(measure.Walker(body, params), sequence)
+        records += measure.chained_options(Body.alone(body, params), sequence)
     summary = measure.summarise(records)
     return dict(setting, **summary, score=combined_score(summary))
 
@@ -218,7 +219,7 @@ def evaluate_setting(setting: dict, gaits: tuple[str, str], seed: int,
     body, params = split_setting(setting)
     rng = np.random.default_rng(seed)
     sequence = [gaits[i] for i in rng.integers(0, 2, size=n_options)]
-    records = measure.chained_options(measure.Walker(body, params), sequence)
+    records = measure.chained_options(Body.alone(body, params), sequence)
     summary = measure.summarise(records)
     keep = {k: v for k, v in summary.items() if k.split("_")[0] in gaits or k == "fall_rate"}
     return dict(setting, **keep, score=stage_score(summary, gaits))
@@ -327,17 +328,12 @@ def evaluate_long(setting: dict, seeds: Iterable[int], n_options: int = LONG_OPT
     After a fall the robot is placed on its feet where it lies.
     """
     body, params = split_setting(setting)
-    w = measure.Walker(body, params)
+    w = Body.alone(body, params)
     records = []
     for seed in seeds:
         rng = np.random.default_rng(seed)
-        w.stand((0.0, 0.0), float(rng.uniform(-np.pi, np.pi)))
-        for g in measure.random_sequence(rng, n_options):
-            record = w.option(g)
-            records.append(record)
-            if record.fell:
-                x, y, heading = w.pose()
-                w.stand((x, y), heading)
+        heading = float(rng.uniform(-np.pi, np.pi))
+        records += measure.chained_options(w, measure.random_sequence(rng, n_options), heading)
     summary = measure.summarise(records)
     return dict(setting, **summary, score=long_score(summary))
 
@@ -402,7 +398,7 @@ def roll_score(p: dict, form: str, threshold: float, n_poses: int, w) -> tuple[f
     motion = frames_to_motion(frames)
     dt = w.model.opt.timestep
     targets = np.deg2rad(standup.keyframe_angles_deg(np.arange(int(length / dt)) * dt, motion))
-    stance = gait_lib.stance_deg(w.gait_params)
+    stance = w.stance_deg
     rng = np.random.default_rng(STANDUP_POSE_SEED)
     qadr = walker.joint_qpos_indices(w.model)
     fz = []
@@ -458,7 +454,7 @@ def standup_search(args: argparse.Namespace) -> None:
         "timestep": SEARCH_TIMESTEP,
         "objective": standup_search.__doc__.split("\n\n")[1].strip()})
     body = dataclasses.replace(walker.walker_config("calibrated"), timestep=SEARCH_TIMESTEP)
-    w = measure.Walker(body, gait_lib.gait_parameters("calibrated"))
+    w = Body.alone(body, gait_lib.gait_parameters("calibrated"))
     path = DATA_DIR / "standup_search.csv"
     rows = read_csv(path)
     best = None
@@ -496,7 +492,7 @@ def standup_search(args: argparse.Namespace) -> None:
     # varied.
     path = DATA_DIR / "standup_front_grid.csv"
     grid_rows = []
-    stance = gait_lib.stance_deg(w.gait_params)
+    stance = w.stance_deg
     qadr = walker.joint_qpos_indices(w.model)
     for ankle, yaw_pitch in itertools.product((0.0, 35.0, 45.0, 55.0), (0.0, -89.0)):
         motion = dict(standup.FROM_FRONT)
@@ -555,29 +551,22 @@ def open_ground(variant: str, rng: np.random.Generator,
     After a fall the robot gets up physically where it lies (:func:`standup.get_up`, up to
     ``standup.MAX_ATTEMPTS`` attempts); only if every attempt fails is it placed on its feet.
     """
-    body, params = walker.walker_config(variant), gait_lib.gait_parameters(variant)
-    w = measure.Walker(body, params)
-    stance = gait_lib.stance_deg(params)
+    w = Body.variant(variant)
     records, standups = [], []
     for chain in range(chains or REPORT_CHAINS):
-        w.stand((0.0, 0.0), float(rng.uniform(-np.pi, np.pi)))
-        for g in measure.random_sequence(rng, options or REPORT_OPTIONS):
-            record = w.option(g)
-            records.append(record)
-            if not record.fell:
-                continue
-            for attempt in range(standup.MAX_ATTEMPTS):
-                result = standup.get_up(w.model, w.data, stance)
-                standups.append({"variant": variant, "motions": "adapted",
-                                 "start": "gait fall", "chain": chain,
-                                 "gait": g, "attempt": attempt, "side": result.side,
-                                 "turns": result.turns, "success": result.success,
-                                 "seconds": result.seconds})
-                if result.success:
-                    break
-            else:
-                x, y, heading = w.pose()
-                w.stand((x, y), heading)
+        heading = float(rng.uniform(-np.pi, np.pi))
+        gaits = measure.random_sequence(rng, options or REPORT_OPTIONS)
+        recoveries = []
+        chain_records = measure.chained_options(
+            w, gaits, heading, lambda body, _r=recoveries: _r.append(body.recover()))
+        fallen = [r for r in chain_records if r.fell]
+        for fell, recovery in zip(fallen, recoveries, strict=True):
+            for attempt, result in enumerate(recovery.attempts):
+                standups.append({"variant": variant, "motions": "adapted", "start": "gait fall",
+                                 "chain": chain, "gait": fell.gait, "attempt": attempt,
+                                 "side": result.side, "turns": result.turns,
+                                 "success": result.success, "seconds": result.seconds})
+        records += chain_records
     return records, standups
 
 
@@ -592,7 +581,7 @@ def into_wall(variant: str, rng: np.random.Generator) -> dict:
     for _ in range(WALL_TRIALS):
         env.reset()
         x = float(rng.uniform(0.5, 2.0))
-        env._stand((x, 4.4), 0.0)  # noqa: SLF001 - a report-only placement
+        env.body.stand((x, 4.4), 0.0)
         for _ in range(WALL_OPTIONS):
             before_falls, before_time = env.falls, env.sim_time
             env.step(0)
@@ -612,14 +601,12 @@ def into_wall(variant: str, rng: np.random.Generator) -> dict:
 def standup_trials(variant: str, rng: np.random.Generator, motion_set: str = "adapted",
                    trials: int = STANDUP_TRIALS) -> list[dict]:
     """Single stand-up attempts after dropping the robot on its back, front (or side) at random."""
-    body, params = walker.walker_config(variant), gait_lib.gait_parameters(variant)
-    w = measure.Walker(body, params)
-    stance = gait_lib.stance_deg(params)
+    w = Body.variant(variant, standup_motions=motion_set)
     rows = []
     for side in ("back", "front", "side") if motion_set == "adapted" else ("back", "front"):
         for trial in range(trials):
-            standup.drop_lying(w.model, w.data, rng, side, stance)
-            result = standup.get_up(w.model, w.data, stance, motion_set)
+            standup.drop_lying(w.model, w.data, rng, side, w.stance_deg)
+            result = w.get_up()
             rows.append({"variant": variant, "motions": motion_set,
                          "start": f"dropped on {side}", "chain": trial, "gait": "",
                          "attempt": 0, "side": result.side, "turns": result.turns,
@@ -642,9 +629,7 @@ def push_trials(variant: str, rng: np.random.Generator, falls: int = PUSH_FALLS)
     """
     import mujoco
 
-    body, params = walker.walker_config(variant), gait_lib.gait_parameters(variant)
-    w = measure.Walker(body, params)
-    stance = gait_lib.stance_deg(params)
+    w = Body.variant(variant)
     free = int(np.flatnonzero(w.model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0])
     dof = int(w.model.jnt_dofadr[free])
     rows = []
@@ -653,14 +638,12 @@ def push_trials(variant: str, rng: np.random.Generator, falls: int = PUSH_FALLS)
             break
         w.stand((0.0, 0.0), float(rng.uniform(-np.pi, np.pi)))
         g = gait_lib.GAIT_NAMES[int(rng.integers(len(gait_lib.GAIT_NAMES)))]
-        controls = gait_lib.option_controls(g, params, w.model.opt.timestep)
-        sim.run_controls(w.model, w.data, controls[:int(rng.uniform(0.25, 1.25) / body.timestep)],
-                         w.actuators)
+        w.run(w.controls(g)[:int(rng.uniform(0.25, 1.25) / w.timestep)])
         angle, speed = rng.uniform(-np.pi, np.pi), rng.uniform(0.8, 1.6)
         w.data.qvel[dof:dof + 2] += speed * np.array([np.cos(angle), np.sin(angle)])
         if not w.option(g).fell:
             continue
-        result = standup.get_up(w.model, w.data, stance)
+        result = w.get_up()
         rows.append({"variant": variant, "motions": "adapted", "start": "pushed while walking",
                      "chain": trial, "gait": g, "attempt": 0, "side": result.side,
                      "turns": result.turns, "success": result.success,
@@ -726,17 +709,13 @@ def speed_test(variant: str, options: int = SPEED_OPTIONS, timestep: float | Non
     """
     import time
 
-    body, params = walker.walker_config(variant), gait_lib.gait_parameters(variant)
-    if timestep is not None:
-        body = dataclasses.replace(body, timestep=timestep)
-    w = measure.Walker(body, params)
+    w = Body.variant(variant, timestep)
     w.stand()
     w.option("forward")
     load_before = os.getloadavg()
     wall, cpu = time.perf_counter(), time.process_time()
     for _ in range(options):
-        w.option("forward")
-        if sim.first_fall(w.model, sim.get_state(w.model, w.data)[None]) is not None:
+        if w.option("forward").fell:
             w.stand()
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     simulated = options * gait_lib.OPTION_DURATION
@@ -812,15 +791,13 @@ def timestep_check(args: argparse.Namespace) -> None:
         row = evaluate_long(setting, [CHECK_SEED + i for i in range(LONG_CHAINS)])
         cpu = time.process_time() - cpu
         n = sum(row[f"{g}_n"] for g in gait_lib.GAIT_NAMES)
-        body, params = split_setting(setting)
-        w = measure.Walker(body, params)
-        stance = gait_lib.stance_deg(params)
+        w = Body.alone(*split_setting(setting))
         rng = np.random.default_rng(CHECK_SEED)
         for side in ("back", "front"):
             ok = 0
             for _ in range(10):
-                standup.drop_lying(w.model, w.data, rng, side, stance)
-                ok += standup.get_up(w.model, w.data, stance).success
+                standup.drop_lying(w.model, w.data, rng, side, w.stance_deg)
+                ok += w.get_up().success
             row[f"standup_{side}_success"] = ok / 10
         row.update(sim_speed_cpu=n * gait_lib.OPTION_DURATION / cpu, load=os.getloadavg()[0])
         rows.append(row)
@@ -844,7 +821,7 @@ def render(args: argparse.Namespace) -> None:
     football_figure(DATA_DIR / "fig1_1_field.png")
     env = HumanoidField(seed=args.seed, config=HumanoidFieldConfig())
     env.reset()
-    env._stand((1.2, 2.2), -0.4)  # noqa: SLF001 - a fixed, pleasing pose for the figure
+    env.body.stand((1.2, 2.2), -0.4)  # a fixed, pleasing pose for the figure
     m, d = env.physics.model.ptr, env.physics.data.ptr
     with mujoco.Renderer(m, args.height, args.width) as r:
         cam = mujoco.MjvCamera()
@@ -860,10 +837,10 @@ def render(args: argparse.Namespace) -> None:
     # One gait cycle: commanded vs achieved hip, knee and ankle pitch, both variants.
     rows = []
     for variant in ("literal", "calibrated"):
-        w = measure.Walker(walker.walker_config(variant), gait_lib.gait_parameters(variant))
+        w = Body.variant(variant)
         w.stand()
-        controls = gait_lib.option_controls("forward", w.gait_params, w.model.opt.timestep)
-        states = sim.run_controls(w.model, w.data, controls, w.actuators)
+        controls = w.controls("forward")
+        states = w.run(controls)
         qadr = walker.joint_qpos_indices(w.model)
         q = states[:, sim.qpos_slice(w.model)][:, qadr]
         dt = w.model.opt.timestep
@@ -974,7 +951,7 @@ def robot_figure(path: Path) -> None:
     """
     import matplotlib.pyplot as plt
 
-    w = measure.Walker(walker.walker_config("calibrated"), gait_lib.gait_parameters("calibrated"))
+    w = Body.variant("calibrated")
     w.stand()
     height = 660
     widths = {"a": 330, "b": 320}  # image pixels of each view
@@ -1039,8 +1016,8 @@ def standup_grid(path: Path) -> None:
     import matplotlib.pyplot as plt
     import mujoco
 
-    w = measure.Walker(walker.walker_config("calibrated"), gait_lib.gait_parameters("calibrated"))
-    stance = gait_lib.stance_deg(w.gait_params)
+    w = Body.variant("calibrated")
+    stance = w.stance_deg
     m, d = w.model, w.data
     frames: dict[str, list] = {}
     seconds: dict[str, float] = {}
