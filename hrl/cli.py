@@ -1,4 +1,9 @@
-"""The command line: ``hrl list``, ``hrl run NAME`` and ``hrl verify [NAME ...]``."""
+"""The command line: ``hrl list``, ``hrl run NAME`` and ``hrl verify [NAME ...]``.
+
+NAME is an experiment (a learning run of chapters 2-4) or a measurement of the humanoid
+(chapter 1: its gait's calibration, its stand-ups, its speed, its renders); the engine runs,
+caches and checks both alike.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +11,23 @@ import argparse
 import sys
 
 from hrl.experiments import EXPERIMENTS, get, parse_seeds, run, store
+from hrl.experiments.registry import measurements
 from hrl.experiments.runner import Interrupted, check_out
 
 
+def _everything() -> dict:
+    return {**EXPERIMENTS, **measurements()}
+
+
+def _size(e) -> str:
+    return f"{e.seeds} units" if e.runs is None else f"{e.seeds} seeds x {e.runs} runs"
+
+
 def _list(args) -> int:
-    width = max(map(len, EXPERIMENTS))
-    for e in EXPERIMENTS.values():
-        print(f"{e.name:<{width}}  {e.seeds} seeds x {e.runs} runs  {e.description}")
+    named = _everything()
+    width, size = max(map(len, named)), max(len(_size(e)) for e in named.values())
+    for e in named.values():
+        print(f"{e.name:<{width}}  {_size(e):<{size}}  {e.description}")
     return 0
 
 
@@ -27,7 +42,7 @@ def _run(args) -> int:
 
 def _verify(args) -> int:
     out = check_out(args.out, create=False)
-    names = args.names or list(EXPERIMENTS)
+    names = args.names or list(_everything())
     failed = 0
     for name in names:
         experiment = get(name)
@@ -39,8 +54,7 @@ def _verify(args) -> int:
                 print(f"      {problem}")
         else:
             code = store.load_manifest(name, out)["seeds"]["0"]["code"]["source_sha256"][:12]
-            print(f"ok    {name}  ({experiment.seeds} seeds x {experiment.runs} runs, "
-                  f"source {code})")
+            print(f"ok    {name}  ({_size(experiment)}, source {code})")
     if failed:
         print(f"hrl verify: {failed} of {len(names)} experiments cannot be used as cached",
               file=sys.stderr)
@@ -52,7 +66,7 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="hrl", description="Run the experiments of the replication and cache their results.")
     sub = p.add_subparsers(dest="command", required=True)
-    ls = sub.add_parser("list", help="list the named experiments")
+    ls = sub.add_parser("list", help="list the named experiments and measurements")
     ls.set_defaults(func=_list)
     r = sub.add_parser(
         "run", help="run an experiment's seeds, resuming those already cached",
@@ -61,9 +75,9 @@ def parser() -> argparse.ArgumentParser:
                     "an interrupted run resumes; incomplete or damaged seeds are run again. "
                     "Serial and parallel runs give the same numbers. Ctrl-C or SIGTERM keeps "
                     "every finished seed.")
-    r.add_argument("name", help="experiment name (see `hrl list`)")
-    r.add_argument("--seeds", help="seeds to run, e.g. 0-29, 3 or 0,2,5-7 (default: all the "
-                                   "experiment's declared seeds)")
+    r.add_argument("name", help="experiment or measurement name (see `hrl list`)")
+    r.add_argument("--seeds", help="seeds (a measurement's units) to run, e.g. 0-29, 3 or "
+                                   "0,2,5-7 (default: all the declared ones)")
     r.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
     r.add_argument("--out", default=None,
                    help="parent folder of the results (default: the repository's data/)")

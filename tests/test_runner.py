@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from hrl.cli import main
-from hrl.experiments import get, parse_seeds, run, run_seed, store
+from hrl.experiments import EXPERIMENTS, get, parse_seeds, run, run_seed, store
+from hrl.experiments.registry import Measurement, measurements
 from hrl.experiments.runner import greedy_map, rows_equal
 from hrl.hedger import HedgerParams, QFunction
 
@@ -65,15 +66,52 @@ def test_source_hash_covers_every_library_file_but_presentation():
     every = {p.relative_to(store.PACKAGE_DIR).as_posix()
              for p in store.PACKAGE_DIR.rglob("*.py")}
     assert set(files) == every - set(store.PRESENTATION)
-    assert {"agent.py", "options.py", "experiments/runner.py", "envs/field3d/env.py"} <= set(files)
+    assert {"agent.py", "options.py", "experiments/runner.py", "envs/field3d/env.py",
+            "envs/field3d/body.py"} <= set(files)
     assert store.source_hash() == store.source_hash(files) != store.source_hash(files[1:])
+    # an experiment's code leaves out what only measurements run; a measurement's has it all
+    assert set(store.library_files(measurement=False)) == set(files) - set(store.MEASUREMENT_ONLY)
+    assert set(store.MEASUREMENT_ONLY) <= every
+    assert store.code_hash(get("2d-flat-wa")) == store.source_hash(
+        store.library_files(measurement=False))
+    assert store.code_hash(Measurement("m", "a measurement", CountTask(2))) == store.source_hash()
+    assert not set(measurements()) & set(EXPERIMENTS)
+
+
+@dataclasses.dataclass(frozen=True)
+class CountTask:
+    """A measurement's task: unit u gives u + 1 rows of squares."""
+
+    units: int
+
+    def run(self, unit):
+        return pd.DataFrame({"square": [k * k for k in range(unit + 1)]}), {"u": np.array([unit])}
+
+
+def test_the_engine_runs_measurements_unit_by_unit(tmp_path):
+    m = Measurement("count", "squares", CountTask(3))
+    folder = run(m, [0, 2], out=tmp_path, progress=False)
+    rows = pd.read_csv(folder / "runs.csv")
+    assert rows.to_dict("list") == {"seed": [0, 2, 2, 2], "run": [0, 0, 1, 2],
+                                    "square": [0, 0, 1, 4]}
+    assert store.verify(m, tmp_path) == [f"{folder}: seeds 1 are not finished; "
+                                         f"`hrl run count --out {tmp_path}` runs them"]
+    run(m, [0, 1, 2], out=tmp_path, progress=False)
+    assert store.verify(m, tmp_path) == []
+    manifest = store.read_json(folder / store.MANIFEST)
+    assert manifest["config"] == {"task_type": "CountTask", "task": {"units": 3}}
+    assert manifest["seeds"]["1"]["runs"] == 2
+    # a unit's rows altered on disk are caught, whatever their number
+    text = (folder / "runs.csv").read_text().replace("2,2,4", "2,2,5")
+    (folder / "runs.csv").write_text(text)
+    assert "seed 2: its rows" in " ".join(store.verify(m, tmp_path))
 
 
 def test_running_an_experiment_never_imports_presentation_modules():
     # What the source hash leaves out must not be able to change a result: a whole seed (and
     # the command line) runs without importing it.
     code = ("import sys; from hrl.cli import main; from hrl.experiments import get, run_seed; "
-            "run_seed(get('2d-option-init'), 0, runs=2); "
+            "run_seed(get('2d-option-init'), 0, runs=2); get('3d-flat'); "
             "print(','.join(sorted(m for m in sys.modules if m.startswith('hrl'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip().split(",")
@@ -81,6 +119,7 @@ def test_running_an_experiment_never_imports_presentation_modules():
     loaded = {m.removeprefix("hrl.").replace(".", "/") + ".py" for m in out}
     assert "envs/field3d/env.py" in loaded
     assert not loaded & set(store.PRESENTATION), loaded & set(store.PRESENTATION)
+    assert not loaded & set(store.MEASUREMENT_ONLY), loaded & set(store.MEASUREMENT_ONLY)
 
 
 def test_serial_and_parallel_agree_and_resume(tmp_path):

@@ -16,6 +16,7 @@ from typing import Protocol
 
 import dm_env
 import numpy as np
+import pandas as pd
 
 from hrl.agent import AgentParams
 from hrl.discovery import DiscoveryParams
@@ -242,16 +243,69 @@ EXPERIMENTS: dict[str, Experiment] = {
 }
 
 
+class Task(Protocol):
+    """What a measurement computes: a frozen dataclass of its settings, in independent units."""
+
+    units: int
+    """How many units (unit i is the measurement's 'seed' i)."""
+
+    def run(self, unit: int) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
+        """The rows and the arrays of one unit; the same on every call."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Measurement:
+    """A named measurement of the humanoid (its gait, its stand-ups, its speed, its renders).
+
+    The engine runs, caches, resumes and checks it like an experiment: its units are the
+    experiment's seeds, each unit's rows numbered from 0 in the ``run`` column, however many a
+    unit gives.
+    """
+
+    name: str
+    """Its name, which is also its folder under ``data/``."""
+    description: str
+    """One line on what it measures and what it serves (a figure, a table, a choice)."""
+    task: Task
+    """What to compute, in units."""
+    chapter: int = 1
+    """The chapter that shows it."""
+    ablation_of = None
+    runs = None
+    """Rows per unit: not fixed."""
+
+    @property
+    def seeds(self) -> int:
+        """Its units."""
+        return self.task.units
+
+    def config(self) -> dict:
+        """Everything that determines the results, as plain JSON data (for the manifest)."""
+        return json.loads(json.dumps({"task_type": type(self.task).__name__,
+                                      "task": dataclasses.asdict(self.task)}))
+
+
+def measurements() -> dict[str, Measurement]:
+    """The humanoid's named measurements.
+
+    Imported only when asked for: no experiment's result depends on their code.
+    """
+    from hrl.envs.field3d.measurements import MEASUREMENTS
+    return MEASUREMENTS
+
+
 def of_chapter(chapter: int) -> dict[str, Experiment]:
     """The experiments that chapter ``chapter`` shows, in the registry's order."""
     return {name: e for name, e in EXPERIMENTS.items() if e.chapter == chapter}
 
 
-def get(name: str) -> Experiment:
-    """The experiment called ``name``; a clear error lists the known ones."""
-    try:
+def get(name: str) -> Experiment | Measurement:
+    """The experiment or measurement called ``name``; a clear error lists the known ones."""
+    if name in EXPERIMENTS:
         return EXPERIMENTS[name]
-    except KeyError:
-        known = ", ".join(EXPERIMENTS)
-        raise ValueError(f"unknown experiment {name!r}; known experiments: {known} "
-                       "(see `hrl list`)") from None
+    found = measurements()
+    if name in found:
+        return found[name]
+    known = ", ".join([*EXPERIMENTS, *found])
+    raise ValueError(f"unknown experiment {name!r}; known experiments and measurements: "
+                     f"{known} (see `hrl list`)")

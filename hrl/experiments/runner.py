@@ -28,7 +28,7 @@ from tqdm.auto import tqdm
 from hrl.agent import Agent, run_episode
 from hrl.discovery import Discovery
 from hrl.experiments import store
-from hrl.experiments.registry import Experiment
+from hrl.experiments.registry import Experiment, Measurement
 from hrl.hedger import QFunction, warm_up
 from hrl.options import Subgoal, pretrain, primitives
 
@@ -132,6 +132,11 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
         runs: how many runs (the experiment's by default); a shorter run gives exactly the
             first rows of the full one.
     """
+    if isinstance(experiment, Measurement):
+        rows, arrays = experiment.task.run(seed)
+        rows.insert(0, "seed", seed)
+        rows.insert(1, "run", np.arange(len(rows)))
+        return rows, arrays
     runs = experiment.runs if runs is None else runs
     warm_up()  # so that no run's time includes loading the compiled kernels
     env, agent, arrays = build(experiment, seed)
@@ -303,7 +308,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
                   *sorted((folder / store.SEEDS).glob("*.npz"))]:
             p.unlink(missing_ok=True)
     config = experiment.config()
-    code = {"source_sha256": store.source_hash(), **store.git_version()}
+    code = {"source_sha256": store.code_hash(experiment), **store.git_version()}
     manifest = None
     if manifest_path.exists():
         try:

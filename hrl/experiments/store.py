@@ -81,23 +81,32 @@ def write_npz(path: Path, **arrays) -> None:
     atomic_write(path, write)
 
 
-#: The library's presentation modules: they draw, format and compare cached results (and make
-#: the humanoid's renders and calibration reports, which have manifests of their own), and the
-#: runner never imports them (a test checks), so they cannot change an experiment's result.
-#: Every other file of ``hrl/``, present or future, is in the source hash.
+#: The library's presentation modules: they draw, format and compare cached results, and the
+#: runner never imports them (a test checks), so they cannot change a result. Every other file
+#: of ``hrl/``, present or future, is in the source hash.
 PRESENTATION = ("analysis.py", "bayes.py", "figures.py", "functions.py", "tables.py",
-                "thesis.py", "envs/field3d/percept.py", "envs/field3d/report.py",
-                "envs/field3d/summary.py")
+                "thesis.py", "envs/field3d/percept.py", "envs/field3d/summary.py")
+#: The modules only the humanoid's measurements run (the registry imports them only when a
+#: measurement is asked for; a test checks that running an experiment does not): they are in
+#: the source hash of measurements, not of experiments.
+MEASUREMENT_ONLY = ("envs/field3d/measure.py", "envs/field3d/measurements.py")
 
 
-def library_files() -> list[str]:
+def library_files(measurement: bool = True) -> list[str]:
     """The library files that can change a result, as paths inside ``hrl/``.
 
-    Every ``.py`` of ``hrl/`` but ``PRESENTATION``.
+    Every ``.py`` of ``hrl/`` but ``PRESENTATION``; for an experiment (``measurement`` false),
+    not ``MEASUREMENT_ONLY`` either.
     """
+    skip = PRESENTATION if measurement else PRESENTATION + MEASUREMENT_ONLY
     return sorted(name for name in (p.relative_to(PACKAGE_DIR).as_posix()
                                     for p in PACKAGE_DIR.rglob("*.py"))
-                  if name not in PRESENTATION)
+                  if name not in skip)
+
+
+def code_hash(experiment) -> str:
+    """The source hash of the code that can change ``experiment``'s results."""
+    return source_hash(library_files(measurement=hasattr(experiment, "task")))
 
 
 def source_hash(files=None) -> str:
@@ -248,9 +257,14 @@ def remove_temporary(folder: Path) -> list[Path]:
 
 
 def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
-                 runs: int) -> str | None:
-    """What is wrong with a seed that the manifest lists, or None if it is whole."""
+                 runs: int | None) -> str | None:
+    """What is wrong with a seed that the manifest lists, or None if it is whole.
+
+    ``runs``: the rows a seed must have (None: as many as the manifest says it has).
+    """
     lines = lines or []
+    if runs is None:
+        runs = int(record.get("runs", -1))
     runs_of = sorted(int(line.split(",", 2)[1]) if line.split(",", 2)[1].isdigit() else -1
                      for line in lines)
     if len(lines) < runs:
@@ -324,7 +338,7 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
         return [f"{folder / MANIFEST}: made with another configuration of {name} than the "
                 f"registry's; remake it with `{fresh}`"]
     problems = []
-    code = source_hash()
+    code = code_hash(experiment)
     other = other_sources(manifest, code)
     if other:
         problems.append(f"{folder}: seeds made by other code (source {', '.join(other)}, now "
