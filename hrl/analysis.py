@@ -15,6 +15,7 @@ from operator import attrgetter
 
 import numpy as np
 import pandas as pd
+from scipy import stats as scipy_stats
 
 from hrl import stats, thesis
 from hrl.tables import MISSING, p_value, plain, sig, whole
@@ -38,6 +39,10 @@ LABELS = {
     "2d-discovery-nofilter": "Discovery, no filter",
     "2d-discovery-mcgovern": "Discovery, McGovern's method",
     "2d-discovery-filter-log10": "Discovery, filter, ζ in base 10",
+    "3d-flat": "Flat (3D)",
+    "3d-option-uninit": "Uninitialised to-door option (3D)",
+    "3d-discovery-filter": "Discovery, filter (3D)",
+    "3d-discovery-pose": "Discovery, filter, concepts in field pose (3D)",
 }
 
 
@@ -632,3 +637,91 @@ def identical_experiments(a: pd.DataFrame, b: pd.DataFrame) -> int:
     sb = b.sort_values(["seed", "run"]).groupby("seed").steps.apply(tuple)
     common = sa.index.intersection(sb.index)
     return int((sa[common] == sb[common]).sum())
+
+
+# -- the humanoid's learning runs (chapters 2-4 in 3D) ----------------------------------------
+
+def field_table_values(per: dict) -> pd.DataFrame:
+    """Cumulative simulated time after all runs (hours), decisions and falls, per learner.
+
+    ``per``: key → :func:`cumulative` of a 3D experiment. Columns: ``n`` (experiments),
+    ``hours_mean``, ``hours_var``, ``decisions_mean``, ``decisions_var``, ``falls_mean``.
+    """
+    rows = {}
+    for key, p in per.items():
+        h_mean, h_var = stats.mean_variance(p.sim_seconds / 3600.0)
+        d_mean, d_var = stats.mean_variance(p.decisions)
+        rows[key] = (len(p), h_mean, h_var, d_mean, d_var, float(p.falls.mean()))
+    return pd.DataFrame.from_dict(rows, orient="index", columns=[
+        "n", "hours_mean", "hours_var", "decisions_mean", "decisions_var", "falls_mean"])
+
+
+def field_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
+    """The 3D learners' cumulative time, decisions and falls for reading."""
+    return pd.DataFrame({
+        "Learner": [labels[k] for k in values.index],
+        "Experiments": [whole(v) for v in values.n],
+        "X̄, simulated hours": [sig(v) for v in values.hours_mean],
+        "s², simulated hours²": [sig(v) for v in values.hours_var],
+        "X̄, decisions": [whole(v) for v in values.decisions_mean],
+        "s², decisions": [sig(v) for v in values.decisions_var],
+        "Falls per experiment": [sig(v) for v in values.falls_mean],
+    })
+
+
+def time_saved(per_flat: pd.DataFrame, per_other: pd.DataFrame) -> dict:
+    """What a learner saves over the flat one in cumulative simulated time after all runs.
+
+    ``hours`` (the difference of the means, positive when the other is faster), ``share`` (of
+    the flat learner's mean), and ``hours_lo``/``hours_hi``, a 95% interval of the difference
+    by Welch's approximation.
+    """
+    a, b = per_flat.sim_seconds / 3600.0, per_other.sim_seconds / 3600.0
+    diff = float(a.mean() - b.mean())
+    _, r = stats.welch_statistic(a, b)
+    se = float(np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b)))
+    half = float(scipy_stats.t.ppf(0.975, r)) * se
+    return {"hours": diff, "share": diff / float(a.mean()), "hours_lo": diff - half,
+            "hours_hi": diff + half}
+
+
+def field_welch_tests(per: dict, tests) -> pd.DataFrame:
+    """Welch's tests on cumulative simulated time (and on decisions) after all runs.
+
+    ``tests``: (a, b, alternative for μ_a against μ_b, the thesis's statement) tuples.
+    """
+    rows = []
+    for a, b, alternative, statement in tests:
+        rows.append((a, b, alternative,
+                     stats.welch(per[a].sim_seconds, per[b].sim_seconds, alternative),
+                     stats.welch(per[a].decisions, per[b].decisions, alternative), statement))
+    return pd.DataFrame(rows, columns=["a", "b", "alternative", "p_time", "p_decisions",
+                                       "thesis"])
+
+
+def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
+    """The 3D tests for reading: H₁, our p-values in time and in decisions, the thesis's word."""
+    return pd.DataFrame({
+        "H₁ (H₀: equal means)": [f"μ({labels[a]}) {SIDES[alt]} μ({labels[b]})"
+                                 for a, b, alt in zip(tests.a, tests.b, tests.alternative,
+                                                      strict=True)],
+        "p, cumulative time (ours)": [p_value(p) for p in tests.p_time],
+        "p, decisions (ours)": [p_value(p) for p in tests.p_decisions],
+        "Thesis": list(tests.thesis),
+    })
+
+
+def real_time_factor(runs: pd.DataFrame) -> float:
+    """Simulated seconds per wall-clock second over all of an experiment's runs."""
+    return float(runs.sim_seconds.sum() / runs.seconds.sum())
+
+
+def headings_spread(subgoals: pd.DataFrame) -> float:
+    """The circular standard deviation of the sub-goals' headings (degrees).
+
+    sqrt(−2 ln R̄) for the mean resultant length R̄ of the unit heading vectors: 0 when every
+    sub-goal faces one way, large when they face every way.
+    """
+    theta = np.radians(subgoals.heading_deg.to_numpy(float))
+    r = float(np.hypot(np.cos(theta).mean(), np.sin(theta).mean()))
+    return float(np.degrees(np.sqrt(-2.0 * np.log(r)))) if r > 1e-12 else float("inf")

@@ -19,8 +19,11 @@ def _everything() -> dict:
     return {**EXPERIMENTS, **measurements()}
 
 
-def _size(e) -> str:
-    return f"{e.seeds} units" if e.runs is None else f"{e.seeds} seeds x {e.runs} runs"
+def _size(e, finished: int | None = None) -> str:
+    if e.runs is None:
+        return f"{e.seeds} units"
+    seeds = e.seeds if finished in (None, e.seeds) else f"{finished} of {e.seeds}"
+    return f"{seeds} seeds x {e.runs} runs"
 
 
 def _list(args) -> int:
@@ -53,8 +56,9 @@ def _verify(args) -> int:
             for problem in problems:
                 print(f"      {problem}")
         else:
-            code = store.load_manifest(name, out)["seeds"]["0"]["code"]["source_sha256"][:12]
-            print(f"ok    {name}  ({_size(experiment)}, source {code})")
+            seeds = store.load_manifest(name, out)["seeds"]
+            code = next(iter(seeds.values()))["code"]["source_sha256"][:12]
+            print(f"ok    {name}  ({_size(experiment, len(seeds))}, source {code})")
     if failed:
         print(f"hrl verify: {failed} of {len(names)} experiments cannot be used as cached",
               file=sys.stderr)

@@ -208,6 +208,47 @@ def subgoal_map(config: TwoRoomConfig, panels: dict, centre=None, radius: float 
     return fig
 
 
+def draw_field(ax, field) -> None:
+    """Draws the humanoid's 5 × 5 m field (Fig. 2.2 from above): walls, obstacles, start, goal.
+
+    ``field``: an :class:`hrl.envs.field3d.arena.FieldConfig`.
+    """
+    ax.add_patch(Rectangle((0, 0), field.size, field.size, fill=False, lw=2, ec="black"))
+    x0, x1, y0, y1 = field.start_area
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=START_COLOUR, zorder=0))
+    for bx0, bx1, by0, by1 in field.obstacles:
+        ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, color=OBSTACLE_COLOUR))
+    goal = field.corner_f2
+    ax.add_patch(Circle(goal, field.goal_radius, fill=False, ec=GOAL_COLOUR, lw=2))
+    ax.text(goal[0] - 0.45, goal[1] - 0.45, "G", ha="center", va="center", color=GOAL_COLOUR,
+            weight="bold")
+    ax.set_xlim(-0.3, field.size + 0.3)
+    ax.set_ylim(-0.3, field.size + 0.3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
+    """Fig. 4.9: where the humanoid's sub-goals lie on the field and which way they face.
+
+    Args:
+        field: the field's geometry (:class:`hrl.envs.field3d.arena.FieldConfig`).
+        panels: title → sub-goals (columns x, y, heading_deg: 0 facing +y, counter-clockwise).
+        arrow: the length (m) of the arrow drawn from each sub-goal along its heading.
+    """
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 5.4), squeeze=False)
+    for ax, (title, points) in zip(axes[0], panels.items(), strict=True):
+        draw_field(ax, field)
+        theta = np.radians(points.heading_deg.to_numpy(float))
+        ax.quiver(points.x, points.y, -np.sin(theta) * arrow, np.cos(theta) * arrow,
+                  angles="xy", scale_units="xy", scale=1, width=0.004, color="#4477aa")
+        ax.plot(points.x, points.y, "o", ms=3, color="#4477aa")
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
 # ----------------------------------------------------------------------------------------------
 # Appendix A: sines, distances and kernels (Figs. A.1–A.4). The curves come from hrl.functions.
 

@@ -102,3 +102,15 @@ WELCH_4_5 = (
 #: §4.5, read from Fig. 4.6: without the filter, a sub-goal in the upper left corner was made
 #: twice; Fig. 4.2: ζ's threshold 2 and a good sub-goal found at run 16 in one experiment.
 ZETA_GOOD_SUBGOAL_RUN = 16
+
+
+#: §3.5: with the to-door option the humanoid performs its 100 runs almost 3 hours faster
+#: than the flat learner, the total run time down by one sixth (no table or test is printed;
+#: the two imply about 18 hours for the flat learner and 15 with the option).
+SAVED_3D_HOURS_ABOUT = 3.0
+SAVED_3D_SHARE_ABOUT = 1 / 6
+
+#: §4.5, read from Figs. 4.7-4.8: with discovered sub-goals the humanoid does about as well as
+#: the flat learner until run 50, then worse; after 100 runs the difference in cumulative time
+#: is not significant (no p-value is printed).
+DISCOVERY_3D_LEVEL_UNTIL_RUN = 50

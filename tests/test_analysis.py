@@ -374,3 +374,60 @@ def test_identical_experiments():
     b = a.copy()
     b.loc[3, "steps"] = 9
     assert analysis.identical_experiments(a, b) == 1 and analysis.identical_experiments(a, a) == 2
+
+
+# -- the humanoid's learning runs --------------------------------------------------------------
+
+def _field_runs(hours_by_seed, decisions=10, falls=1, spread=0):
+    rows = []
+    for seed, hours in enumerate(hours_by_seed):
+        for run in range(2):  # two runs of half the time each
+            d = decisions + spread * seed
+            rows.append({"seed": seed, "run": run, "steps": d, "seconds": 1.0, "decisions": d,
+                         "sim_seconds": hours * 1800.0, "falls": falls})
+    return pd.DataFrame(rows)
+
+
+def test_field_table_values_by_hand():
+    per = {"flat": analysis.cumulative(_field_runs([1.0, 3.0])),
+           "to-door": analysis.cumulative(_field_runs([1.0, 1.0, 1.0], decisions=5))}
+    v = analysis.field_table_values(per)
+    assert v.loc["flat"].tolist() == [2, 2.0, 2.0, 20.0, 0.0, 2.0]
+    assert v.loc["to-door", "hours_var"] == 0.0 and v.loc["to-door", "decisions_mean"] == 10.0
+    table = analysis.field_table(v, {"flat": "Flat", "to-door": "To-door"})
+    assert table["X̄, simulated hours"].tolist() == ["2.00", "1.00"]
+
+
+def test_time_saved_against_scipy():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)
+    saved = analysis.time_saved(analysis.cumulative(_field_runs(a)),
+                                analysis.cumulative(_field_runs(b)))
+    assert saved["hours"] == pytest.approx(a.mean() - b.mean())
+    assert saved["share"] == pytest.approx((a.mean() - b.mean()) / a.mean())
+    ci = sps.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    assert (saved["hours_lo"], saved["hours_hi"]) == pytest.approx((ci.low, ci.high))
+
+
+def test_field_welch_tests_against_scipy():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)
+    per = {"flat": analysis.cumulative(_field_runs(a, spread=1)),
+           "opt": analysis.cumulative(_field_runs(b, spread=2))}
+    t = analysis.field_welch_tests(per, [("flat", "opt", "greater", "about 3 h faster")])
+    expected = sps.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue
+    assert t.p_time[0] == pytest.approx(expected)
+    table = analysis.field_welch_table(t, {"flat": "Flat", "opt": "To-door"})
+    assert table.iloc[0, 0] == "μ(Flat) > μ(To-door)" and table.iloc[0, 3] == "about 3 h faster"
+
+
+def test_real_time_factor_and_heading_spread():
+    runs = pd.DataFrame({"sim_seconds": [300.0, 900.0], "seconds": [1.0, 3.0]})
+    assert analysis.real_time_factor(runs) == 300.0
+    same = pd.DataFrame({"heading_deg": [30.0, 30.0, 30.0]})
+    assert analysis.headings_spread(same) == pytest.approx(0.0, abs=1e-6)
+    # two headings 90 degrees apart: R = cos 45 deg, spread = sqrt(-2 ln R) rad
+    pair = pd.DataFrame({"heading_deg": [-45.0, 45.0]})
+    assert analysis.headings_spread(pair) == pytest.approx(
+        np.degrees(np.sqrt(-2 * np.log(np.cos(np.pi / 4)))))
+    assert analysis.headings_spread(pd.DataFrame({"heading_deg": [0.0, 180.0]})) == np.inf

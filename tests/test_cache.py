@@ -295,3 +295,18 @@ def test_interrupted_says_what_was_kept():
     assert stop.exit_code == 143
     assert stop.message() == ("interrupted by SIGTERM: x kept seeds 0-2, 5 in data/x; 2 left, "
                               "resume with the same `hrl run` command")
+
+
+def test_an_experiment_with_required_seeds_may_be_used_partly_finished(tmp_path):
+    partial = dataclasses.replace(get("2d-flat-wa"), name="partial", runs=2, seeds=4,
+                                  required_seeds=2)
+    run(partial, [1], out=tmp_path, progress=False)
+    problems = store.verify(partial, tmp_path)
+    assert len(problems) == 1 and "seeds 0, 2-3 are not finished (at least 2 are needed)" in \
+        problems[0]
+    run(partial, [3], out=tmp_path, progress=False)
+    assert store.verify(partial, tmp_path) == []
+    assert sorted(store.load_runs(partial, tmp_path).seed.unique()) == [1, 3]
+    assert main(["verify", "2d-flat-wa", "--out", str(tmp_path)]) == 1  # not partial: refused
+    with pytest.raises(ValueError, match="required_seeds must be in 1..seeds"):
+        dataclasses.replace(partial, required_seeds=5)

@@ -67,6 +67,9 @@ class Experiment:
     """Runs per experiment (§2.3.1)."""
     seeds: int = 30
     """Number of experiments; experiment i uses seed i (§2.3.1: 30 experiments)."""
+    required_seeds: int | None = None
+    """If set, the chapters may use a cache of at least this many finished seeds (the humanoid's
+    slow experiments, extended over several sessions); otherwise every declared one."""
     ablation_of: str | None = None
     """The default experiment this one varies, if it is an ablation."""
     chapter: int = 2
@@ -77,6 +80,9 @@ class Experiment:
             raise ValueError(f"runs must be >= 1, got {self.runs}")
         if self.seeds < 1:
             raise ValueError(f"seeds must be >= 1, got {self.seeds}")
+        if self.required_seeds is not None and not 1 <= self.required_seeds <= self.seeds:
+            raise ValueError(f"required_seeds must be in 1..seeds ({self.seeds}), got "
+                             f"{self.required_seeds}")
         if not callable(getattr(self.env, "make", None)):
             raise TypeError(f"env must be an environment configuration with make(rng), got "
                             f"{type(self.env).__name__}")
@@ -131,7 +137,7 @@ FIELD3D_FLAT = Experiment(
     name="3d-flat",
     description="Flat HEDGER with WA predictions walking the humanoid through the doorway "
                 "(§2.3.2; Figs. 2.7, 3.7-3.8, 4.7-4.8).",
-    env=HumanoidFieldConfig(), hedger=FIELD3D_HEDGER,
+    env=HumanoidFieldConfig(), hedger=FIELD3D_HEDGER, required_seeds=10,
 )
 
 

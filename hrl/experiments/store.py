@@ -321,7 +321,8 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
     """Everything that keeps the cache of ``experiment`` from being used, each with its fix.
 
     Checked as the chapters need it: the manifest is readable and made with the registry's
-    configuration and the current code; it vouches for exactly the declared seeds, each whole
+    configuration and the current code; it vouches for the declared seeds (or, for an experiment
+    with ``required_seeds``, for at least that many of them), each whole
     (every run once, its rows and its seed file as the manifest's checksums say); runs.csv holds
     nothing else. An empty list means the cache is sound.
     """
@@ -348,8 +349,10 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
     if listed - declared:
         problems.append(f"{folder}: seeds beyond the declared 0-{experiment.seeds - 1} "
                         f"({seed_ranges(listed - declared)}); remake it with `{fresh}`")
-    if declared - listed:
-        problems.append(f"{folder}: seeds {seed_ranges(declared - listed)} are not finished; "
+    required = getattr(experiment, "required_seeds", None) or experiment.seeds
+    if declared - listed and len(listed & declared) < required:
+        problems.append(f"{folder}: seeds {seed_ranges(declared - listed)} are not finished "
+                        f"(at least {required} are needed); "
                         f"`{rerun}` runs them")
     try:
         text = (folder / RUNS).read_text()
@@ -427,7 +430,8 @@ def checked(name_or_experiment, data_dir: Path | None = None) -> Path:
 def load_runs(name, data_dir: Path | None = None) -> pd.DataFrame:
     """The checked ``runs.csv`` of an experiment (its name, or the experiment itself).
 
-    Every declared seed, whole, made by the current code with the registry's configuration; or
+    Every declared seed (or at least an experiment's ``required_seeds``: its finished ones),
+    whole, made by the current code with the registry's configuration; or
     a ``CacheError`` that names the file, what is wrong and the command that fixes it.
     """
     folder = checked(name, data_dir)
