@@ -84,8 +84,7 @@ def build_field(config: FieldConfig | None = None,
     walker_config = walker_config or walker_lib.WalkerConfig()
     root = mjcf.RootElement(model="field3d")
     root.compiler.angle = "radian"
-    root.option.timestep = walker_config.timestep
-    root.option.integrator = "implicitfast"
+    walker_lib.set_physics_options(root, walker_config)
     root.visual.headlight.ambient = [0.4, 0.4, 0.4]
     root.visual.__getattr__("global").offwidth = 1280
     root.visual.__getattr__("global").offheight = 960
@@ -106,13 +105,17 @@ def build_field(config: FieldConfig | None = None,
     _box(world, "wall_top", 0, s, s, s + t, 0, h, wall)
     for i, (x0, x1, y0, y1) in enumerate(config.obstacles):
         _box(world, f"obstacle{i}", x0, x1, y0, y1, 0, h, (0.55, 0.4, 0.3, 1))
+    # The drawn areas sit in a body of their own, fixed to the world: the collision search then
+    # runs over the world body's floor and walls only, not over 25 geoms that never collide.
+    markings = world.add("body", name="markings")
     x0, x1, y0, y1 = config.start_area
-    _box(world, "start_area", x0, x1, y0, y1, 0, 0.002, START_RGBA, collide=False)
+    _box(markings, "start_area", x0, x1, y0, y1, 0, 0.002, START_RGBA, collide=False)
     gx, gy = config.corner_f2
     edges = np.linspace(gx - config.goal_radius, gx, GOAL_STRIPS + 1)
     for i, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
         reach = np.sqrt(max(config.goal_radius**2 - (gx - (a + b) / 2) ** 2, 0.0))
-        _box(world, f"goal_area{i}", a, b, gy - reach, gy, 0, 0.003, GOAL_RGBA, collide=False)
+        _box(markings, f"goal_area{i}", a, b, gy - reach, gy, 0, 0.003, GOAL_RGBA,
+             collide=False)
     frame = root.attach(walker_lib.build_walker(walker_config))
     frame.add("freejoint")
     return root
@@ -218,8 +221,7 @@ def build_football_field(config: FootballConfig | None = None,
         raise ValueError(f"robots must be in 0..{len(TEAM_COLOURS)}, got {robots}")
     root = mjcf.RootElement(model="football")
     root.compiler.angle = "radian"
-    root.option.timestep = walker_config.timestep
-    root.option.integrator = "implicitfast"
+    walker_lib.set_physics_options(root, walker_config)
     root.visual.headlight.ambient = [0.35, 0.35, 0.35]
     root.visual.headlight.diffuse = [0.5, 0.5, 0.5]
     root.visual.__getattr__("global").offwidth = 1920

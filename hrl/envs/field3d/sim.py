@@ -96,12 +96,16 @@ def run_clamped(model: mujoco.MjModel, data: mujoco.MjData, targets: np.ndarray,
     """
     limit = velocity_limit / gamma
     every = max(1, int(round(cycle / model.opt.timestep)))
-    for k, target in enumerate(np.asarray(targets, float)):
-        if k % every == 0:
-            angle = data.qpos[qpos_indices]
-            data.ctrl[actuators] = angle + np.clip(target - angle, -limit, limit)
-        mujoco.mj_step(model, data)
-        if on_step is not None:
+    targets = np.asarray(targets, float)
+    for k in range(0, len(targets), every):
+        angle = data.qpos[qpos_indices]
+        data.ctrl[actuators] = angle + np.clip(targets[k] - angle, -limit, limit)
+        n = min(every, len(targets) - k)
+        if on_step is None:
+            mujoco.mj_step(model, data, n)  # the cycle's steps in one call
+            continue
+        for _ in range(n):
+            mujoco.mj_step(model, data)
             on_step()
 
 

@@ -399,8 +399,6 @@ def drop_lying(model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Genera
     data.ctrl[actuators] = pose
     mujoco.mj_forward(model, data)
     dt = model.opt.timestep
-    for _ in range(int(1.0 / dt)):
-        mujoco.mj_step(model, data)
+    mujoco.mj_step(model, data, int(1.0 / dt))
     data.ctrl[actuators] = rest_targets(dt, dt)[0]
-    for _ in range(int(0.5 / dt)):
-        mujoco.mj_step(model, data)
+    mujoco.mj_step(model, data, int(0.5 / dt))

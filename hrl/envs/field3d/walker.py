@@ -120,6 +120,26 @@ class WalkerConfig:
 #: at 1/150 s within their spread (and not at 8 or 10 ms), and it simulates a third faster.
 CALIBRATED_TIMESTEP = 1 / 150
 
+#: MuJoCo features every model with the walker switches off (``<option><flag .../>``): here they
+#: only cost time (``benchmarks/bench_field3d.py`` measures the gain and finds every state bit for
+#: bit the same). ``island``: the constraint islands; the walker is one tree against a static
+#: world, so there is never more than one island to find. ``midphase``: the bounding-volume tree
+#: over a body's geoms; the world body's tree holds the floor plane, whose infinite box keeps it
+#: from pruning, so walking it costs more than the bounding-sphere test that replaces it.
+DISABLED_FEATURES: tuple[str, ...] = ("island", "midphase")
+
+
+def set_physics_options(root: mjcf.RootElement, config: WalkerConfig) -> None:
+    """Sets the physics options of a model with the walker in it.
+
+    The step of ``config``, the implicit-fast integrator, :data:`DISABLED_FEATURES` switched off.
+    """
+    root.option.timestep = config.timestep
+    root.option.integrator = "implicitfast"
+    for feature in DISABLED_FEATURES:
+        setattr(root.option.flag, feature, "disable")
+
+
 #: Named body variants: the published body and the one the calibration chose (see gait.py).
 WALKER_PRESETS: dict[str, WalkerConfig] = {
     "literal": WalkerConfig(),
@@ -209,8 +229,7 @@ def build_walker(config: WalkerConfig | None = None) -> mjcf.RootElement:
     config = config or WalkerConfig()
     root = mjcf.RootElement(model="nao")
     root.compiler.angle = "radian"
-    root.option.timestep = config.timestep
-    root.option.integrator = "implicitfast"
+    set_physics_options(root, config)
     root.default.joint.armature = config.armature
     root.default.joint.damping = 0.0
     root.default.geom.contype = ROBOT_CONTYPE
@@ -245,8 +264,7 @@ def standalone(config: WalkerConfig | None = None) -> mjcf.RootElement:
     arena = mjcf.RootElement(model="standalone")
     arena.compiler.angle = "radian"
     cfg = config or WalkerConfig()
-    arena.option.timestep = cfg.timestep
-    arena.option.integrator = "implicitfast"
+    set_physics_options(arena, cfg)
     arena.worldbody.add("geom", name="floor", type="plane", size=[10, 10, 0.1],
                         contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY,
                         friction=[cfg.friction, 0.005, 0.0001])
