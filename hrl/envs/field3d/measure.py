@@ -1,8 +1,9 @@
-"""Measuring the gait: displacement, heading change and falls per 2-s option.
+"""Measuring the gait: displacement, heading change and falls per 2-s option, and the scores.
 
-Used by the calibration search and the gait report (``report.py``) on a :class:`Body`; the
-maths of turning two poses into "along" and "across" distances is the pure function
-:func:`option_displacement`.
+Used by the humanoid's measurements (``measurements.py``) on a :class:`Body`; the maths of
+turning two poses into "along" and "across" distances is the pure function
+:func:`option_displacement`, and each calibration stage's objective a pure function of a
+:func:`summarise` of its options.
 """
 
 from __future__ import annotations
@@ -114,3 +115,79 @@ def summarise(records: list[OptionRecord]) -> dict[str, float]:
 def random_sequence(rng: np.random.Generator, n: int) -> list[str]:
     """``n`` gaits drawn uniformly with ``rng`` (a chained random sequence)."""
     return [gait_lib.GAIT_NAMES[i] for i in rng.integers(0, len(gait_lib.GAIT_NAMES), size=n)]
+
+
+# ----------------------------------------------------------------------------- the objectives
+#: Limit on the mean absolute heading change per option (deg): the issue's target.
+MAX_MEAN_TURN_DEG = 20.0
+#: Limit on the fraction of options that fall in chained random sequences: the issue's target.
+MAX_FALL_RATE = 0.05
+#: The issue's targets for the distance along each gait's direction per option (m).
+TARGET_ALONG: dict[str, float] = {"forward": 0.2, "backward": 0.2, "left": 0.1, "right": 0.1}
+
+
+def stage_score(summary: dict, gaits: tuple[str, str]) -> float:
+    """The calibration objective for a pair of opposite gaits (stages 1 and 2).
+
+    The smaller of the two mean distances along their own directions, if no option fell and
+    both gaits' mean absolute heading change is under :data:`MAX_MEAN_TURN_DEG`; otherwise
+    minus the constraint violation (fall rate + excess turn in units of the limit), so that
+    infeasible settings rank below every feasible one and among themselves by how far off they
+    are.
+    """
+    turn = max(summary[f"{g}_abs_turn_mean"] for g in gaits)
+    along = min(summary[f"{g}_along_mean"] for g in gaits)
+    falls = summary["fall_rate"]
+    if not np.isfinite(along):
+        return -10.0
+    if falls == 0 and turn < MAX_MEAN_TURN_DEG:
+        return float(along)
+    return -float(falls + max(0.0, turn - MAX_MEAN_TURN_DEG) / MAX_MEAN_TURN_DEG) - 1.0
+
+
+def combined_score(summary: dict) -> float:
+    """Stage 3's objective, over random chains of all four gaits.
+
+    The smallest of the four gaits' mean distance along its direction divided by its target
+    (:data:`TARGET_ALONG`), if under :data:`MAX_FALL_RATE` of the options fell and every gait's
+    mean absolute turn is under the limit; else minus the violation, less 1.
+    """
+    ratios = [summary[f"{g}_along_mean"] / TARGET_ALONG[g] for g in gait_lib.GAIT_NAMES]
+    turn = max(summary[f"{g}_abs_turn_mean"] for g in gait_lib.GAIT_NAMES)
+    falls = summary["fall_rate"]
+    if not np.all(np.isfinite(ratios)):
+        return -10.0
+    if falls < MAX_FALL_RATE and turn < MAX_MEAN_TURN_DEG:
+        return float(min(ratios))
+    return -float(falls + max(0.0, turn - MAX_MEAN_TURN_DEG) / MAX_MEAN_TURN_DEG) - 1.0
+
+
+def target_margin(summary) -> float:
+    """How far a setting clears its nearest target (stage 4's tie-break).
+
+    The least of each gait's distance over its target, minus 1, and of each gait's
+    (limit − mean absolute turn) / limit.
+    """
+    ratios = [summary[f"{g}_along_mean"] / TARGET_ALONG[g] for g in gait_lib.GAIT_NAMES]
+    turn = max(summary[f"{g}_abs_turn_mean"] for g in gait_lib.GAIT_NAMES)
+    return float(min(min(ratios) - 1.0, (MAX_MEAN_TURN_DEG - turn) / MAX_MEAN_TURN_DEG))
+
+
+def long_score(summary: dict) -> float:
+    """Stage 4's objective over long random chains.
+
+    For settings whose every gait meets its distance target and the turn limit:
+    1 − (fall rate + the worst gait's fall rate) / 2 + 0.001 × :func:`target_margin`, so that
+    fewer falls come first and among equally few the setting with the most room to spare wins.
+    Otherwise minus the violation (the shortfall of the worst distance ratio plus the excess
+    turn in units of the limit), so that infeasible settings rank below every feasible one.
+    """
+    ratios = [summary[f"{g}_along_mean"] / TARGET_ALONG[g] for g in gait_lib.GAIT_NAMES]
+    turns = [summary[f"{g}_abs_turn_mean"] for g in gait_lib.GAIT_NAMES]
+    if not np.all(np.isfinite(ratios)):
+        return -10.0
+    if min(ratios) >= 1.0 and max(turns) < MAX_MEAN_TURN_DEG:
+        worst = max(summary[f"{g}_fall_rate"] for g in gait_lib.GAIT_NAMES)
+        return float(1.0 - (summary["fall_rate"] + worst) / 2 + 0.001 * target_margin(summary))
+    return -float(max(0.0, 1.0 - min(ratios))
+                  + max(0.0, max(turns) - MAX_MEAN_TURN_DEG) / MAX_MEAN_TURN_DEG)
