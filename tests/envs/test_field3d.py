@@ -210,17 +210,6 @@ def test_run_clamped_applies_the_velocity_clamp(model_and_data):
     assert data.actuator_force[act[j]] == pytest.approx(min(expected, 10.0), rel=1e-6)
 
 
-def test_roll_parameters_are_the_searched_ones():
-    from hrl.envs.field3d import report
-
-    path = report.DATA_DIR / "standup_search_chosen.json"
-    if not path.exists():
-        pytest.skip("no cached stand-up search")
-    import json
-
-    assert json.loads(path.read_text()) == standup.ROLL_PARAMETERS
-
-
 @pytest.mark.parametrize("side", ["back", "front"])
 def test_physical_standup_gets_up(side):
     w = Body.variant("calibrated")
@@ -357,7 +346,7 @@ def test_goal_pays_and_ends():
     assert ts.last() and ts.reward == 1000.0 and ts.discount == 0.0
 
 
-# ------------------------------------------------------------------------------ rendering, report
+# ------------------------------------------------------------------------------ rendering
 def test_offscreen_rendering_works(model_and_data):
     model, data = model_and_data
     walker.place_standing(model, data, np.deg2rad(gait.stance_deg()), (0, 0), 0.0)
@@ -374,28 +363,3 @@ def test_offscreen_rendering_works(model_and_data):
     assert image.shape == (48, 64, 3)
     # The robot is lighter than the dark background at the image's centre column.
     assert image.std() > 5 and image[:, 28:36].mean() > image[:, :4].mean()
-
-
-def test_long_score_prefers_fewer_falls_among_feasible():
-    from hrl.envs.field3d import report
-
-    ok = {f"{g}_along_mean": 0.3 for g in gait.GAIT_NAMES}
-    ok.update({f"{g}_abs_turn_mean": 10.0 for g in gait.GAIT_NAMES})
-    ok.update({f"{g}_fall_rate": 0.0 for g in gait.GAIT_NAMES}, fall_rate=0.04, right_fall_rate=0.1)
-    # Margins: distance 0.3/0.2 - 1 = 0.5, turn (20 - 10)/20 = 0.5.
-    assert report.long_score(ok) == pytest.approx(1 - (0.04 + 0.1) / 2 + 0.0005)
-    assert report.long_score(dict(ok, forward_along_mean=0.22)) == pytest.approx(
-        1 - (0.04 + 0.1) / 2 + 0.0001)
-    # Left at 0.05 m is half its 0.1 m target: infeasible, scored -(1 - 0.5).
-    assert report.long_score(dict(ok, left_along_mean=0.05)) == pytest.approx(-0.5)
-
-
-def test_stage_score_ranks_feasible_above_infeasible():
-    from hrl.envs.field3d import report
-
-    ok = {"forward_abs_turn_mean": 5.0, "backward_abs_turn_mean": 10.0,
-          "forward_along_mean": 0.3, "backward_along_mean": 0.25, "fall_rate": 0.0}
-    assert report.stage_score(ok, ("forward", "backward")) == pytest.approx(0.25)
-    # One fall in 16 options and a 30° turn: -(1/16 + 10/20) - 1.
-    bad = dict(ok, fall_rate=1 / 16, backward_abs_turn_mean=30.0)
-    assert report.stage_score(bad, ("forward", "backward")) == pytest.approx(-1.5625)

@@ -1,19 +1,25 @@
 """Tests of chapter 1's tables (hrl.envs.field3d.summary): numbers by hand, and properties."""
 
-import json
 import os
-from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from dm_control import mjcf  # noqa: E402
 
 from hrl import tables  # noqa: E402
-from hrl.envs.field3d import gait, summary, walker  # noqa: E402
+from hrl.envs.field3d import gait, measure, summary, walker  # noqa: E402
+from hrl.experiments import store  # noqa: E402
 
-DATA = Path(__file__).resolve().parents[2] / "data" / "field3d"
+
+def cached(name):
+    return store.load_runs(f"field3d-{name}")
+
+
+def with_units(name):
+    return summary.with_units(cached(name), store.load_manifest(f"field3d-{name}"))
 
 
 def test_joint_table_reads_the_compiled_model():
@@ -46,7 +52,11 @@ def test_gait_tables_scale_the_thesis_terms():
 
 def test_parameter_table_is_the_searchs_choice():
     table = summary.parameter_table().set_index("Parameter")["Calibrated"]
-    chosen = json.loads((DATA / "calibration_chosen.json").read_text())
+    stage4 = cached("calibration-longchain")
+    chosen = stage4.loc[stage4.score.idxmax()].drop(["seed", "run"])
+    chosen = {k: float(v) for k, v in chosen.items()
+              if k in dict(summary.BODY_AND_GAIT_PARAMETERS) or k == "turn_phase"}
+    assert len(chosen) == 9
     labels = dict(summary.BODY_AND_GAIT_PARAMETERS)
     for key, value in chosen.items():
         if key == "turn_phase":  # moot at turn_overlay = 0
@@ -72,13 +82,78 @@ def test_standup_summary_by_hand():
 
 
 def test_quiet_speeds_median_of_quiet_repeats():
-    speed = pd.DataFrame({"timestep": [0.005] * 4, "sim_speed": [100.0, 300.0, 120.0, 999.0],
-                          "sim_speed_cpu": [101.0, 301.0, 121.0, 999.0],
-                          "load_before": [0.2, 0.5, 0.9, 3.0]})
+    speed = pd.DataFrame({"timestep": [0.005] * 4 + [0.01], "simulated_seconds": 400.0,
+                          "seconds": [4.0, 4 / 3, 10 / 3, 0.4, 1.0],
+                          "cpu_seconds": [400 / 101, 400 / 301, 400 / 121, 0.4, 1.0],
+                          "load_average": [0.2, 0.5, 0.9, 3.0, 2.0]})
     table = summary.quiet_speeds(speed)
     assert table.iloc[0].to_dict() == {"Physics step": "5 ms", "Quiet repeats": "3",
                                        "Simulated s per wall s (median)": "120",
                                        "Simulated s per CPU s (median)": "121"}
+    assert table.iloc[1].to_dict() == {"Physics step": "10 ms", "Quiet repeats": "0",
+                                       "Simulated s per wall s (median)": tables.MISSING,
+                                       "Simulated s per CPU s (median)": tables.MISSING}
+
+
+def test_with_units_reads_the_manifest():
+    rows = pd.DataFrame({"seed": [0, 1, 1], "run": [0, 0, 1]})
+    manifest = {"seeds": {"0": {"load_average": 0.5, "finished": "2026-01-01T00:00:00+00:00"},
+                          "1": {"load_average": 2.25, "finished": "2026-01-02T00:00:00+00:00"}}}
+    out = summary.with_units(rows, manifest)
+    assert list(out.load_average) == [0.5, 2.25, 2.25]
+    assert out.finished[2].startswith("2026-01-02") and "load_average" not in rows
+
+
+def _option(variant, gait, along, fell, attempts=(), assisted=False):
+    row = {"variant": variant, "gait": gait, "along": along, "across": 0.0, "turn": 0.1,
+           "fell": fell, "attempts": len(attempts), "standups": sum(a[1] for a in attempts),
+           "assisted": assisted}
+    for i in range(3):
+        side, ok, seconds = attempts[i] if i < len(attempts) else (None, None, float("nan"))
+        row.update({f"attempt{i}_side": side, f"attempt{i}_turns": 0,
+                    f"attempt{i}_success": ok, f"attempt{i}_sim_seconds": seconds})
+    return row
+
+
+def test_gait_report_summaries_by_hand():
+    options = pd.DataFrame([
+        _option("calibrated", "forward", 0.3, False), _option("calibrated", "forward", 0.2, False),
+        _option("calibrated", "left", 0.0, True, [("back", False, 9.0), ("front", True, 6.0)]),
+        _option("calibrated", "left", 0.12, False),
+        _option("literal", "forward", 0.01, True, [("back", False, 9.0)] * 3, assisted=True)])
+    stats = summary.gait_statistics(options).set_index("variant")
+    assert stats.loc["calibrated", "forward_along_mean"] == pytest.approx(0.25)
+    assert stats.loc["calibrated", "left_fall_rate"] == 0.5
+    assert stats.loc["calibrated", "left_along_mean"] == pytest.approx(0.12)  # the fall left out
+    assert stats.loc["calibrated", "fall_rate"] == 0.25
+    assert stats.loc["calibrated", "forward_turn_mean"] == pytest.approx(np.degrees(0.1))
+    wall = pd.DataFrame({"variant": ["calibrated"] * 4 + ["literal"] * 4,
+                         "fell": [True, False, False, False] + [True] * 4,
+                         "attempts": [1, 0, 0, 0] + [3] * 4, "standups": [1, 0, 0, 0] + [0] * 4,
+                         "assisted": [False] * 4 + [True] * 4})
+    speed = pd.DataFrame({"variant": ["calibrated", "calibrated", "calibrated", "literal"],
+                          "timestep": [1 / 150, 1 / 150, 0.005, 0.005],
+                          "simulated_seconds": 400.0, "seconds": [2.0, 4.0, 1.0, 8.0],
+                          "cpu_seconds": [2.0, 2.0, 1.0, 4.0],
+                          "load_average": [1.0, 2.0, 0.0, 3.0]})
+    report = summary.report_measures(options, wall, speed).set_index("variant")
+    cal, lit = report.loc["calibrated"], report.loc["literal"]
+    assert (cal.open_falls, cal.open_assisted, lit.open_falls, lit.open_assisted) == (1, 0, 1, 1)
+    assert (cal.wall_options, cal.wall_fall_rate, cal.wall_standups) == (4, 0.25, 1)
+    assert (lit.wall_standup_attempts, lit.wall_assisted) == (12, 4)
+    # each body at its own step: the calibrated at 1/150 s (400/2 and 400/4), the literal at 5 ms
+    assert (cal.sim_speed, cal.sim_speed_cpu, cal.load) == (150.0, 200.0, 1.5)
+    assert (lit.sim_speed, lit.sim_speed_cpu) == (50.0, 100.0)
+    ups = summary.standup_attempts(options, pd.DataFrame({
+        "variant": ["calibrated"], "motions": ["spec"], "start": ["dropped on back"],
+        "side": ["back"], "turns": [0], "success": [False], "sim_seconds": [4.0]}))
+    assert list(ups.start) == ["gait fall"] * 2 + ["dropped on back"] + ["gait fall"] * 3
+    assert list(ups.success) == [False, True, False, False, False, False]
+    assert list(ups.seconds[:3]) == [9.0, 6.0, 4.0]
+    assert summary.success_rate(ups, "calibrated", "adapted", "gait fall") == 0.5
+    table = summary.standup_summary(ups)
+    assert list(table.Start)[:2] == ["gait fall, lying on its back",
+                                     "gait fall, lying on its front"]
 
 
 def test_long_chain_margin_by_hand():
@@ -93,23 +168,26 @@ def test_long_chain_margin_by_hand():
 
 def test_every_table_of_the_chapter_is_readable():
     model = mjcf.Physics.from_mjcf_model(walker.standalone()).model.ptr
-    read = {name: pd.read_csv(DATA / f"{name}.csv") for name in (
-        "calibration_sagittal", "calibration_lateral", "calibration_longchain",
-        "timestep_check", "standup_front_grid", "standup_search", "standups", "gait_report",
-        "speed")}
+    read = {name: cached(name) for name in (
+        "calibration-sagittal", "calibration-lateral", "calibration-longchain",
+        "standup-front-grid", "standup-search", "open-ground", "wall", "standups")}
+    speed = with_units("speed")
     built = [
         summary.joint_table(model), summary.stepping_table(gait.gait_parameters("calibrated")),
         summary.overlay_table(gait.gait_parameters("calibrated")), summary.parameter_table(),
-        summary.sagittal_table(read["calibration_sagittal"]),
-        summary.lateral_table(read["calibration_lateral"]),
-        summary.long_chain_table(read["calibration_longchain"]),
-        summary.timestep_table(read["timestep_check"]),
-        summary.front_grid_table(read["standup_front_grid"]),
-        summary.search_table(read["standup_search"]), summary.standup_summary(read["standups"]),
-        summary.gait_report_table(read["gait_report"], {"forward": 0.2, "backward": 0.2,
-                                                        "left": 0.1, "right": 0.1}),
-        summary.report_measures_table(read["gait_report"]),
-        summary.quiet_speeds(read["speed"]), summary.speed_table(read["speed"])]
+        summary.sagittal_table(read["calibration-sagittal"]),
+        summary.lateral_table(read["calibration-lateral"]),
+        summary.long_chain_table(read["calibration-longchain"]),
+        summary.timestep_table(with_units("timestep-check")),
+        summary.front_grid_table(read["standup-front-grid"]),
+        summary.search_table(read["standup-search"]),
+        summary.standup_summary(summary.standup_attempts(read["open-ground"],
+                                                         read["standups"])),
+        summary.gait_report_table(summary.gait_statistics(read["open-ground"]),
+                                  measure.TARGET_ALONG),
+        summary.report_measures_table(summary.report_measures(read["open-ground"],
+                                                              read["wall"], speed)),
+        summary.quiet_speeds(speed[speed.variant == "calibrated"]), summary.speed_table(speed)]
     for table in built:
         text = tables.markdown(table)  # refuses anything but text cells
         cells = [str(c) for c in table.to_numpy().ravel()] + list(table.columns)

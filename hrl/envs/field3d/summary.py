@@ -1,10 +1,13 @@
-"""Chapter 1's tables and plots: read from the model, the gait tables and ``data/field3d``.
+"""Chapter 1's tables and figures: read from the model, the gait tables and the measurements.
 
-Every table function takes what it shows (the model, or a frame read from a CSV of
-``data/field3d``) and returns a frame of text cells with readable headers and units, for
-:func:`hrl.tables.markdown`. Numbers are printed as the thesis prints them (three significant
-figures through :mod:`hrl.tables`); a value that does not exist prints as
-:data:`hrl.tables.MISSING` and the chapter's caption says why.
+The measurements (:mod:`hrl.envs.field3d.measurements`) cache raw rows and arrays under
+``data/field3d-NAME/``; the functions here summarise them (the per-variant statistics of the
+gait report, the stand-up rates) and draw them. Every table function takes what it shows (the
+model, or the rows of a measurement as ``store.load_runs`` gives them) and returns a frame of
+text cells with readable headers and units, for :func:`hrl.tables.markdown`. Numbers are
+printed as the thesis prints them (three significant figures through :mod:`hrl.tables`); a
+value that does not exist prints as :data:`hrl.tables.MISSING` and the chapter's caption says
+why.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from hrl import tables
-from hrl.envs.field3d import gait, walker
+from hrl.envs.field3d import gait, measure, walker
 
 #: The 2008 Nao's published values and the calibrated ones, under readable names with units.
 BODY_AND_GAIT_PARAMETERS: tuple[tuple[str, str], ...] = (
@@ -145,11 +148,11 @@ def parameter_table() -> pd.DataFrame:
 
 # ------------------------------------------------------------------------- the calibration
 def _best(frame: pd.DataFrame, n: int) -> pd.DataFrame:
-    return frame.sort_values("score", ascending=False).head(n)
+    return frame.sort_values("score", ascending=False, kind="stable").head(n)
 
 
 def sagittal_table(stage1: pd.DataFrame, n: int = 8) -> pd.DataFrame:
-    """Stage 1's ``n`` best settings (calibration_sagittal.csv), best first."""
+    """Stage 1's ``n`` best settings (field3d-calibration-sagittal), best first."""
     rows = []
     for _, r in _best(stage1, n).iterrows():
         rows.append({"Stepping, sagittal scale": f"{_plain(r.step_scale)}, "
@@ -164,7 +167,7 @@ def sagittal_table(stage1: pd.DataFrame, n: int = 8) -> pd.DataFrame:
 
 
 def lateral_table(stage2: pd.DataFrame, n: int = 8) -> pd.DataFrame:
-    """Stage 2's ``n`` best settings (calibration_lateral.csv), best first."""
+    """Stage 2's ``n`` best settings (field3d-calibration-lateral), best first."""
     rows = []
     for _, r in _best(stage2, n).iterrows():
         overlay = (_plain(r.turn_overlay) if r.turn_overlay == 0
@@ -181,21 +184,16 @@ def lateral_table(stage2: pd.DataFrame, n: int = 8) -> pd.DataFrame:
 
 
 def long_chain_margin(row) -> float:
-    """Stage 4's margin to the nearest target (``report.long_score``).
+    """Stage 4's margin to the nearest target (:func:`measure.target_margin`).
 
     The least of each gait's distance over its target, minus 1, and of each gait's
     (20° − mean absolute turn) / 20°.
     """
-    from hrl.envs.field3d import report
-
-    ratios = [row[f"{g}_along_mean"] / report.TARGET_ALONG[g] for g in gait.GAIT_NAMES]
-    turn = max(row[f"{g}_abs_turn_mean"] for g in gait.GAIT_NAMES)
-    return float(min(min(ratios) - 1.0,
-                     (report.MAX_MEAN_TURN_DEG - turn) / report.MAX_MEAN_TURN_DEG))
+    return measure.target_margin(row)
 
 
 def long_chain_table(stage4: pd.DataFrame, n: int = 12) -> pd.DataFrame:
-    """Stage 4's ``n`` best settings (calibration_longchain.csv), best first."""
+    """Stage 4's ``n`` best settings (field3d-calibration-longchain), best first."""
     rows = []
     for _, r in _best(stage4, n).iterrows():
         along = ", ".join(_num(r[f"{g}_along_mean"], 2) for g in gait.GAIT_NAMES)
@@ -250,9 +248,26 @@ def gait_cycle_plot(cycle: pd.DataFrame):
     return fig
 
 
+# ------------------------------------------------------------------------- the engine's records
+def with_units(rows: pd.DataFrame, manifest: Mapping) -> pd.DataFrame:
+    """``rows`` with what the manifest records of each unit (its ``seed``).
+
+    Adds ``load_average`` (the machine's, averaged over the unit's start and end) and
+    ``finished`` (when the unit was written, UTC).
+    """
+    units = manifest["seeds"]
+    out = rows.copy()
+    out["load_average"] = [float(units[str(s)]["load_average"]) for s in rows.seed]
+    out["finished"] = [str(units[str(s)]["finished"]) for s in rows.seed]
+    return out
+
+
 # ------------------------------------------------------------------------- the physics step
 def timestep_table(check: pd.DataFrame) -> pd.DataFrame:
-    """The chosen gait and the stand-ups at each physics step (timestep_check.csv)."""
+    """The chosen gait and the stand-ups at each physics step (field3d-timestep-check).
+
+    ``check``: its rows :func:`with_units` (for the load average).
+    """
     check = check.sort_values("timestep")
     steps = [f"{_plain(round(1000 * t, 2))} ms" for t in check.timestep]
     measures: list[tuple[str, list[str]]] = []
@@ -267,8 +282,9 @@ def timestep_table(check: pd.DataFrame) -> pd.DataFrame:
         ("Stand-ups from the back, front", [f"{_percent(b, 0)}, {_percent(f, 0)}" for b, f in
                                             zip(check.standup_back_success,
                                                 check.standup_front_success, strict=True)]),
-        ("Simulated s per CPU s", [tables.whole(x) for x in check.sim_speed_cpu]),
-        ("Load average", [_num(x, 2) for x in check.load]),
+        ("Simulated s per CPU s", [tables.whole(x) for x in
+                                   check.simulated_seconds / check.cpu_seconds]),
+        ("Load average", [_num(x, 2) for x in check.load_average]),
     ]
     return _frame([{"Measure": label, **dict(zip(steps, cells, strict=True))}
                    for label, cells in measures])
@@ -276,20 +292,20 @@ def timestep_table(check: pd.DataFrame) -> pd.DataFrame:
 
 # ------------------------------------------------------------------------- the stand-ups
 def front_grid_table(grid: pd.DataFrame) -> pd.DataFrame:
-    """The front motion's grid (standup_front_grid.csv): ankle and hip yaw-pitch in the tuck."""
+    """The front motion's grid (field3d-standup-front-grid): the tuck's ankle, hip yaw-pitch."""
     return _frame([{"Ankle pitch in the tuck (deg)": _plain(r.tuck_ankle_pitch),
                     "Hip yaw-pitch in the tuck (deg)": _plain(r.tuck_hip_yaw_pitch),
                     "Lying poses": tables.whole(r.poses), "Got up": _percent(r.success, 0)}
                    for _, r in grid.iterrows()])
 
 
-#: The roll-over search's stages (standup_search.csv's ``stage``) as the chapter describes them.
+#: The roll-over search's stages (field3d-standup-search's ``stage``) as the chapter says them.
 SEARCH_STAGES = {"random": "random search", "add-tuck": "hill climb, a third (tuck) pose added",
                  "add-relax": "hill climb, a return to rest added", "refine": "hill climb, refined"}
 
 
 def search_table(search: pd.DataFrame) -> pd.DataFrame:
-    """The roll-over search (standup_search.csv) per stage: evaluations, best results."""
+    """The roll-over search (field3d-standup-search) per stage: evaluations, best results."""
     rows = []
     for stage, d in search.groupby("stage", sort=False):
         rows.append({"Stage": SEARCH_STAGES.get(stage, stage),
@@ -299,16 +315,51 @@ def search_table(search: pd.DataFrame) -> pd.DataFrame:
     return _frame(rows)
 
 
-def standup_summary(ups: pd.DataFrame) -> pd.DataFrame:
-    """Attempts, successes, rate and mean seconds per body, motion set and start (standups.csv).
+def _truth(values: pd.Series) -> pd.Series:
+    """Booleans of a column read back from CSV (True/False, 1/0, or text)."""
+    return values.map(lambda v: str(v).strip().lower() in ("true", "1", "1.0"))
 
-    After a real fall (a fall in the gait's chains, or a push while walking) the start also says
-    how the robot lay.
+
+def standup_attempts(open_ground: pd.DataFrame, standups: pd.DataFrame) -> pd.DataFrame:
+    """Every stand-up attempt, one row each: variant, motions, start, side, success, seconds.
+
+    Per variant, the attempts after the falls on open ground (start 'gait fall',
+    field3d-open-ground's ``attempt<i>_*`` columns) come first, then the trials of
+    field3d-standups in their order.
+    """
+    parts = []
+    for variant in dict.fromkeys([*open_ground.variant, *standups.variant]):
+        fell = open_ground[(open_ground.variant == variant) & _truth(open_ground.fell)]
+        attempts = []
+        for _, r in fell.iterrows():
+            for i in range(int(r.attempts)):
+                attempts.append({"variant": variant, "motions": "adapted", "start": "gait fall",
+                                 "attempt": i, "side": r[f"attempt{i}_side"],
+                                 "turns": r[f"attempt{i}_turns"],
+                                 "success": r[f"attempt{i}_success"],
+                                 "seconds": r[f"attempt{i}_sim_seconds"]})
+        parts.append(pd.DataFrame(attempts, columns=["variant", "motions", "start", "attempt",
+                                                     "side", "turns", "success", "seconds"]))
+        trials = standups[standups.variant == variant]
+        parts.append(pd.DataFrame({"variant": variant, "motions": trials.motions,
+                                   "start": trials.start, "attempt": 0, "side": trials.side,
+                                   "turns": trials.turns, "success": trials.success,
+                                   "seconds": trials.sim_seconds}))
+    out = pd.concat(parts, ignore_index=True)
+    out["success"] = _truth(out.success)
+    return out
+
+
+def standup_summary(ups: pd.DataFrame) -> pd.DataFrame:
+    """Attempts, successes, rate and mean seconds per body, motion set and start.
+
+    ``ups``: one row per attempt (:func:`standup_attempts`). After a real fall (a fall in the
+    gait's chains, or a push while walking) the start also says how the robot lay.
     """
     ups = ups.copy()
     real = ups.start.isin(["gait fall", "pushed while walking"])
     ups["how"] = np.where(real, ups.start + ", lying on its " + ups.side, ups.start)
-    ups["success"] = ups.success.map(lambda v: str(v).strip().lower() in ("true", "1", "1.0"))
+    ups["success"] = _truth(ups.success)
     rows = []
     for (variant, motions, how), d in ups.groupby(["variant", "motions", "how"], sort=False):
         rows.append({"Body": VARIANTS.get(variant, variant),
@@ -320,9 +371,34 @@ def standup_summary(ups: pd.DataFrame) -> pd.DataFrame:
     return _frame(rows)
 
 
+def success_rate(ups: pd.DataFrame, variant: str, motions: str, start: str) -> float:
+    """The share of attempts of a variant, motion set and start that got up.
+
+    ``ups``: one row per attempt (:func:`standup_attempts`); not a number if there are none.
+    """
+    d = ups[(ups.variant == variant) & (ups.motions == motions) & (ups.start == start)]
+    return float(d.success.mean()) if len(d) else float("nan")
+
+
 # ------------------------------------------------------------------------- the gait report
+def option_records(options: pd.DataFrame) -> list[measure.OptionRecord]:
+    """The rows of field3d-open-ground as the options' records."""
+    return [measure.OptionRecord(r.gait, float(r.along), float(r.across), float(r.turn),
+                                 bool(f))
+            for r, f in zip(options.itertuples(), _truth(options.fell), strict=True)]
+
+
+def gait_statistics(options: pd.DataFrame) -> pd.DataFrame:
+    """Per variant, :func:`measure.summarise` of its options on open ground (one row each)."""
+    return pd.DataFrame([{"variant": variant, **measure.summarise(option_records(d))}
+                         for variant, d in options.groupby("variant", sort=False)])
+
+
 def gait_report_table(report: pd.DataFrame, targets: Mapping[str, float]) -> pd.DataFrame:
-    """Per gait and variant: distance along and across, mean |turn| and falls per 2-s option."""
+    """Per gait and variant: distance along and across, mean |turn| and falls per 2-s option.
+
+    ``report``: :func:`gait_statistics`.
+    """
     rows = []
     for g in gait.GAIT_NAMES:
         for _, r in report.iterrows():
@@ -335,7 +411,39 @@ def gait_report_table(report: pd.DataFrame, targets: Mapping[str, float]) -> pd.
     return _frame(rows)
 
 
-#: The gait report's other measures (gait_report.csv), readable, and how each prints.
+def speeds(speed: pd.DataFrame) -> pd.DataFrame:
+    """The speed test's rows with their speeds: simulated seconds per wall and per CPU second."""
+    return speed.assign(sim_speed=speed.simulated_seconds / speed.seconds,
+                        sim_speed_cpu=speed.simulated_seconds / speed.cpu_seconds)
+
+
+def report_measures(options: pd.DataFrame, wall: pd.DataFrame, speed: pd.DataFrame
+                    ) -> pd.DataFrame:
+    """Per variant: falls on open ground, walking into a wall, and the speed of simulation.
+
+    ``options``: field3d-open-ground's rows; ``wall``: field3d-wall's; ``speed``:
+    field3d-speed's :func:`with_units`, of which each variant's repeats at its own physics
+    step count (their medians).
+    """
+    rows = []
+    for variant, d in options.groupby("variant", sort=False):
+        fell = _truth(d.fell)
+        w = wall[wall.variant == variant]
+        step = walker.walker_config(variant).timestep
+        s = speeds(speed[(speed.variant == variant) & np.isclose(speed.timestep, step)])
+        rows.append({"variant": variant, "fall_rate": fell.mean(),
+                     "open_falls": int(fell.sum()),
+                     "open_assisted": int(_truth(d.assisted).sum()),
+                     "wall_options": len(w), "wall_fall_rate": _truth(w.fell).mean(),
+                     "wall_standup_attempts": int(w.attempts.sum()),
+                     "wall_standups": int(w.standups.sum()),
+                     "wall_assisted": int(_truth(w.assisted).sum()),
+                     "sim_speed": s.sim_speed.median(), "sim_speed_cpu": s.sim_speed_cpu.median(),
+                     "load": s.load_average.median()})
+    return pd.DataFrame(rows)
+
+
+#: The gait report's other measures (:func:`report_measures`), readable, and how each prints.
 REPORT_MEASURES: tuple[tuple[str, str, str], ...] = (
     ("fall_rate", "Falls per option, open ground", "percent"),
     ("open_falls", "Falls on open ground", "whole"),
@@ -345,15 +453,17 @@ REPORT_MEASURES: tuple[tuple[str, str, str], ...] = (
     ("wall_standup_attempts", "Stand-up attempts, into a wall", "whole"),
     ("wall_standups", "Stand-ups that got up, into a wall", "whole"),
     ("wall_assisted", "Assisted stand-ups, into a wall", "whole"),
-    ("sim_speed", "Simulated s per wall-clock s", "whole"),
-    ("sim_speed_cpu", "Simulated s per CPU s", "whole"),
-    ("load_before", "Load average before the speed test", "2"),
-    ("load_after", "Load average after the speed test", "2"),
+    ("sim_speed", "Simulated s per wall-clock s (median)", "whole"),
+    ("sim_speed_cpu", "Simulated s per CPU s (median)", "whole"),
+    ("load", "Load average during the speed test (median)", "2"),
 )
 
 
 def report_measures_table(report: pd.DataFrame) -> pd.DataFrame:
-    """Falls, walking into a wall and the speed of simulation, one column per variant."""
+    """Falls, walking into a wall and the speed of simulation, one column per variant.
+
+    ``report``: :func:`report_measures`.
+    """
     rows = []
     for key, label, how in REPORT_MEASURES:
         row = {"Measure": label}
@@ -371,23 +481,209 @@ QUIET_LOAD = 1.0
 
 
 def quiet_speeds(speed: pd.DataFrame) -> pd.DataFrame:
-    """Median simulated seconds per wall and per CPU second of the quiet repeats, per step."""
-    quiet = speed[speed.load_before < QUIET_LOAD]
+    """Median simulated seconds per wall and per CPU second of the quiet repeats, per step.
+
+    ``speed``: field3d-speed's rows :func:`with_units`, of the calibrated body; a step without
+    quiet repeats shows none and no medians.
+    """
+    speed = speeds(speed)
     rows = []
-    for step, d in quiet.groupby("timestep"):
+    for step, d in speed.groupby("timestep"):
+        quiet = d[d.load_average < QUIET_LOAD]
+
+        def median(column, q=quiet):
+            return tables.whole(q[column].median()) if len(q) else tables.MISSING
+
         rows.append({"Physics step": f"{_plain(round(1000 * step, 2))} ms",
-                     "Quiet repeats": tables.whole(len(d)),
-                     "Simulated s per wall s (median)": tables.whole(d.sim_speed.median()),
-                     "Simulated s per CPU s (median)": tables.whole(d.sim_speed_cpu.median())})
+                     "Quiet repeats": tables.whole(len(quiet)),
+                     "Simulated s per wall s (median)": median("sim_speed"),
+                     "Simulated s per CPU s (median)": median("sim_speed_cpu")})
     return _frame(rows)
 
 
 def speed_table(speed: pd.DataFrame) -> pd.DataFrame:
-    """Every repeat of the speed test (speed.csv)."""
-    return _frame([{"Date (UTC)": str(r.date)[:16].replace("T", " "),
+    """Every repeat of the speed test (field3d-speed's rows :func:`with_units`)."""
+    return _frame([{"Body and gait": VARIANTS.get(r.variant, r.variant),
+                    "Finished (UTC)": str(r.finished)[:16].replace("T", " "),
                     "Repeat": tables.whole(r["repeat"]),
                     "Physics step": f"{_plain(round(1000 * r.timestep, 2))} ms",
                     "Simulated s per wall s": tables.whole(r.sim_speed),
                     "Simulated s per CPU s": tables.whole(r.sim_speed_cpu),
-                    "Load average before": _num(r.load_before, 2)}
-                   for _, r in speed.iterrows()])
+                    "Load average": _num(r.load_average, 2)}
+                   for _, r in speeds(speed).iterrows()])
+
+
+# ------------------------------------------------------------------------- the renders
+def football_figure(image: np.ndarray, dpi: int = 160):
+    """Fig. 1.1: the football field's render with the server's score bar drawn on top."""
+    import matplotlib.pyplot as plt
+
+    height, width = image.shape[:2]
+    fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.imshow(image)
+    ax.axis("off")
+    ax.text(0.5, 0.975, "Red 0 : 0 Blue      BeforeKickOff      t = 0.00", transform=ax.transAxes,
+            ha="center", va="top", fontsize=11, family="monospace", color="white",
+            bbox=dict(fc="black", alpha=0.55, lw=0, pad=4))
+    return fig
+
+
+def field_figure(perspective: np.ndarray, top: np.ndarray):
+    """Fig. 2.2: the task field in perspective (a) and from above (b)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.9))
+    for ax, image, title in zip(axes, (perspective, top), ("(a) in perspective",
+                                                           "(b) from above"), strict=True):
+        ax.imshow(image)
+        ax.set_title(title, fontsize=10)
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+#: Fig. 1.3's labels: the joints that share an anchor, and what they turn.
+ROBOT_LABELS: tuple[tuple[tuple[str, ...], str], ...] = (
+    (("HEAD1",), "neck yaw"), (("HEAD2",), "head pitch"),
+    (("ARM1", "ARM2"), "shoulder pitch, roll"), (("ARM3", "ARM4"), "upper-arm yaw, elbow"),
+    (("LEG1", "LEG2", "LEG3"), "hip yaw-pitch, pitch, roll"), (("LEG4",), "knee"),
+    (("LEG5", "LEG6"), "ankle pitch, roll"),
+)
+
+
+def robot_label_groups(sides: str) -> list[tuple[list[str], str]]:
+    """Fig. 1.3's labels for the robot's ``sides`` ('L', 'R' or 'LR'): (joints, what they turn).
+
+    Every one of the 22 joints is in exactly one label when ``sides`` is 'LR'.
+    """
+    groups = []
+    for joints, what in ROBOT_LABELS:
+        if joints[0].startswith("HEAD"):
+            groups.append((list(joints), what))
+            continue
+        for side in sides:
+            groups.append(([side + j for j in joints], what))
+    return groups
+
+
+def spread(wanted: list[float], gap: float, low: float, high: float) -> list[float]:
+    """Positions near ``wanted`` (sorted ascending) at least ``gap`` apart inside [low, high]."""
+    out = list(wanted)
+    for i in range(1, len(out)):
+        out[i] = max(out[i], out[i - 1] + gap)
+    if out and out[-1] > high:
+        out[-1] = high
+        for i in range(len(out) - 2, -1, -1):
+            out[i] = min(out[i], out[i + 1] - gap)
+    if out and out[0] < low:
+        out[0] = low
+        for i in range(1, len(out)):
+            out[i] = max(out[i], out[i - 1] + gap)
+    return out
+
+
+def short_names(joints: list[str]) -> str:
+    """``["RLEG1", "RLEG2", "RLEG3"]`` as ``"RLEG1, 2, 3"``."""
+    return ", ".join([joints[0]] + [j[-1] for j in joints[1:]])
+
+
+def robot_figure(views: Mapping[str, np.ndarray], ppi: float = 160.0):
+    """Fig. 1.3: the robot from the front (a) and the right (b), every joint labelled.
+
+    ``views``: field3d-renders' 'robot' arrays (``front``, ``side`` and their ``*_anchors``,
+    the pixel of each joint's anchor in Table 1.1's order). Each label names the joints at one
+    anchor (RLEG1, 2, 3 for RLEG1, RLEG2 and RLEG3); labels stand in columns beside the render
+    with a leader line to the anchor. From the front the robot's right side is on the left of
+    the picture and every joint is labelled; from the right side the left side's joints hide
+    behind the right's.
+    """
+    import matplotlib.pyplot as plt
+
+    height = views["front"].shape[0]
+    columns_in = {"a": (0.95, 0.95), "b": (0.1, 0.95)}  # label columns' widths (in)
+    widths = {"a": views["front"].shape[1], "b": views["side"].shape[1]}
+    gap_in, top_in = 0.15, 0.3
+    fig_w = sum(a + widths[k] / ppi + b for k, (a, b) in columns_in.items()) + gap_in
+    fig_h = height / ppi + top_in
+    fig = plt.figure(figsize=(fig_w, fig_h))
+    # (letter, title, view, robot sides labelled on the picture's left and right)
+    x0 = 0.0
+    for letter, title, view, left, right in (("a", "front", "front", "R", "L"),
+                                             ("b", "right side", "side", "", "R")):
+        a, b = columns_in[letter]
+        width = widths[letter]
+        image_in = (width / ppi, height / ppi)
+        ax = fig.add_axes(((x0 + a) / fig_w, 0, image_in[0] / fig_w, image_in[1] / fig_h))
+        x0 += a + image_in[0] + b + gap_in
+        ax.imshow(views[view], extent=(0, width, height, 0))
+        pixels = dict(zip(walker.JOINT_NAMES, map(tuple, views[f"{view}_anchors"]),
+                          strict=True))
+        columns = {"left": robot_label_groups(left) if left else [],
+                   "right": robot_label_groups(right)}
+        if letter == "a":  # the head's two labels go one to each side
+            columns["left"] = [g for g in columns["left"] if g[0][0] != "HEAD1"]
+            columns["right"] = [g for g in columns["right"] if g[0][0] != "HEAD2"]
+        gap = 0.23 * ppi
+        for where, groups in columns.items():
+            anchors = [pixels[joints[0]] for joints, _ in groups]
+            order = np.argsort([v for _, v in anchors])
+            ys = spread([anchors[i][1] for i in order], gap=gap, low=gap / 2,
+                        high=height - gap / 2)
+            x_text = -0.08 * ppi if where == "left" else width + 0.08 * ppi
+            for i, y in zip(order, ys, strict=True):
+                u, v = anchors[i]
+                ax.annotate(short_names(groups[i][0]), (u, v), xytext=(x_text, y),
+                            textcoords="data", ha="right" if where == "left" else "left",
+                            va="center", fontsize=10,
+                            arrowprops=dict(arrowstyle="-", color="crimson", lw=0.8,
+                                            shrinkA=1, shrinkB=2),
+                            annotation_clip=False)
+                ax.plot(u, v, "o", ms=4.5, color="crimson", mec="white", mew=0.6)
+        ax.set_xlim(0, width)
+        ax.set_ylim(height, 0)
+        ax.text(0.5, 1.0 + 0.05 / image_in[1], f"({letter}) {title}", transform=ax.transAxes,
+                ha="center", va="bottom", fontsize=10)
+        ax.axis("off")
+    return fig
+
+
+#: Frames per row of the stand-up grid.
+GRID_COLUMNS = 4
+
+
+def standup_grid(frames: Mapping[str, np.ndarray], seconds: Mapping[str, float],
+                 every: float):
+    """Fig. 1.C: a stand-up attempt from the back (upper block) and from the front (lower).
+
+    ``frames``: per side, the attempt's frames every ``every`` seconds from its start (as
+    field3d-renders' 'standup' unit holds them); ``seconds``: each attempt's length. Frames
+    read left to right and row by row, each block headed by where the robot starts; the frame
+    at 0 s is left out (the robot lies still for the first second, as at ``every``).
+    """
+    import matplotlib.pyplot as plt
+
+    shown = {side: images[1:] for side, images in frames.items()}
+    rows = {side: -(-len(images) // GRID_COLUMNS) for side, images in shown.items()}
+    n_rows = sum(rows.values())
+    fig = plt.figure(figsize=(10, 2.0 * n_rows + 0.5 * len(rows)))
+    grid = fig.add_gridspec(n_rows + len(rows), GRID_COLUMNS,
+                            height_ratios=sum(([0.22] + [1.0] * rows[s] for s in shown), []),
+                            hspace=0.25, wspace=0.04)
+    row = 0
+    for side, images in shown.items():
+        head = fig.add_subplot(grid[row, :])
+        head.axis("off")
+        head.text(0.0, 0.0, f"From the {side}: the attempt takes {seconds[side]:.2f} s",
+                  fontsize=11, fontweight="bold", va="bottom")
+        row += 1
+        for k, image in enumerate(images):
+            ax = fig.add_subplot(grid[row + k // GRID_COLUMNS, k % GRID_COLUMNS])
+            ax.imshow(image)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.text(0.03, 0.95, f"{(k + 1) * every:.2f} s", transform=ax.transAxes,
+                    fontsize=9, va="top", color="white",
+                    bbox=dict(fc="black", alpha=0.5, lw=0, pad=1.5))
+        row += rows[side]
+    return fig
