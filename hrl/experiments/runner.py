@@ -364,7 +364,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
     kept: list[int] = []
     with _signals() as caught:
         try:
-            warm_up()  # compiled once here; forked workers inherit it
+            if not isinstance(experiment, Measurement):
+                warm_up()  # compiled once here; forked workers inherit it
             for result in _results(experiment, todo, jobs):
                 with caught.deferred():
                     state.add(*result)

@@ -1,7 +1,7 @@
 """The humanoid's body in a physics model: it stands, walks an option, gets up after a fall.
 
 One :class:`Body` serves the field task (:class:`hrl.envs.field3d.env.HumanoidField`) and every
-measurement of the gait and the stand-ups (``measure.py``, ``report.py``), so each of these
+measurement of the gait and the stand-ups (``measure.py``, ``measurements.py``), so each of these
 behaviours exists once:
 
 - :meth:`Body.stand`: put the robot still in the gait's stance at a pose and let it settle;
@@ -155,10 +155,15 @@ class Body:
         self.sim_time += steps * self.timestep
         return Move(gait, start, self.pose(), fall is not None, steps * self.timestep)
 
-    def get_up(self) -> standup.StandupResult:
-        """One physical stand-up attempt from wherever the robot lies."""
+    def get_up(self, on_step=None, every: float = 0.5) -> standup.StandupResult:
+        """One physical stand-up attempt from wherever the robot lies.
+
+        ``on_step(model, data)``, if given, is called every ``every`` seconds of it (to render a
+        filmstrip; it must not change the state).
+        """
         begin = time.perf_counter()
-        result = standup.get_up(self.model, self.data, self.stance_deg, self.standup_motions)
+        result = standup.get_up(self.model, self.data, self.stance_deg, self.standup_motions,
+                                on_step=on_step, every=every)
         self.wall_time += time.perf_counter() - begin
         self.sim_time += result.seconds
         return result

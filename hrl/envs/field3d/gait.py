@@ -9,7 +9,7 @@ do not mention hold a fixed pose (:data:`REST_POSE_DEG`; arms hanging down at âˆ
 thesis's Fig. 1.2 percept).
 
 Two parameter sets are selectable by name: ``'literal'`` (the thesis's numbers) and
-``'calibrated'`` (scales and offsets found by ``hrl.envs.field3d.report calibrate``).
+``'calibrated'`` (scales and offsets found by the ``field3d-calibration-*`` measurements).
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ class GaitParameters:
 
 
 #: Named parameter sets. 'calibrated' is the result of the calibration search
-#: (``python -m hrl.envs.field3d.report calibrate``, data/field3d/calibration_chosen.json).
+#: (the ``field3d-calibration-*`` measurements; a test checks the chain of their choices).
 GAIT_PRESETS: dict[str, GaitParameters] = {
     "literal": GaitParameters(),
     "calibrated": GaitParameters(step_scale=2.5, sagittal_scale=3.0, lateral_scale=5.0,

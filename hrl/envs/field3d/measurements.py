@@ -977,9 +977,7 @@ class Renders:
                     r.update_scene(data, _cam)
                     _images.append(r.render().copy())
 
-                # Body.get_up takes no frame hook: the same attempt, through standup.get_up.
-                seconds[side] = standup.get_up(m, d, w.stance_deg, w.standup_motions,
-                                               on_step=snap, every=self.standup_every).seconds
+                seconds[side] = w.get_up(on_step=snap, every=self.standup_every).seconds
                 frames[side] = np.stack(images)
         return frames, seconds
 

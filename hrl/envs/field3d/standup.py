@@ -11,12 +11,12 @@ for a moment but nothing brings the centre of mass over the feet.
 What the field task runs instead (``'adapted'``, the default; ``'spec'`` stays selectable):
 
 - **from the front**: the published front keyframes with one change, found by watching renders and
-  checked by a small grid (``data/field3d/standup_front_grid.csv``): the ankles pitch to +45°
+  checked by a small grid (the ``field3d-standup-front-grid`` measurement): the ankles pitch to +45°
   while the legs tuck, so the soles land flat in the wide squat and the robot rises over its
   feet;
 - **from the back**: first roll over onto the front (:data:`ROLL_PARAMETERS`, found by a seeded
   random search and hill climbs over three asymmetric keyframe poses of the arms and legs,
-  ``report.py standup-search``, ``data/field3d/standup_search.csv``), then the front motion;
+  the ``field3d-standup-search`` measurement), then the front motion;
   lying tilted to its left, the robot runs the roll's mirror image;
 - **from a side**: the roll's second half, which tips the robot face down.
 
@@ -78,8 +78,8 @@ FROM_FRONT: Motion = {
 ROLL_JOINTS: tuple[str, ...] = ("LARM1", "LARM2", "RARM1", "RARM2", "LLEG1", "LLEG2", "LLEG3",
                                 "LLEG4", "RLEG1", "RLEG2", "RLEG3", "RLEG4")
 #: The roll's keyframe poses (deg) a, b, c and its timing (s): reach a at t1, b after t2 more,
-#: c after t3 more, back to rest after t4 more; hold 0.5 s. Found by ``report.py
-#: standup-search`` (data/field3d/standup_search_chosen.json; a test checks they agree).
+#: c after t3 more, back to rest after t4 more; hold 0.5 s. Found by the
+#: ``field3d-standup-search`` measurement (a test checks that its last stage's best agrees).
 ROLL_PARAMETERS: dict[str, float] = {
     "a_LARM1": 101.8242430919384,
     "a_LARM2": 77.18186035139006,

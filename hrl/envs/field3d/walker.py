@@ -116,8 +116,9 @@ class WalkerConfig:
 
 
 #: Physics step of the calibrated body (s): 1/150 s, three steps per 0.02-s agent cycle. The
-#: calibration ran at 5 ms; ``report.py timestep-check`` shows the gait and the stand-ups match
-#: at 1/150 s within their spread (and not at 8 or 10 ms), and it simulates a third faster.
+#: calibration ran at 5 ms; the ``field3d-timestep-check`` measurement shows the gait and the
+#: stand-ups match at 1/150 s within their spread (and not at 8 or 10 ms), and it simulates a
+#: third faster.
 CALIBRATED_TIMESTEP = 1 / 150
 
 #: MuJoCo features every model with the walker switches off (``<option><flag .../>``): here they
