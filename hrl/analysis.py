@@ -725,3 +725,16 @@ def headings_spread(subgoals: pd.DataFrame) -> float:
     theta = np.radians(subgoals.heading_deg.to_numpy(float))
     r = float(np.hypot(np.cos(theta).mean(), np.sin(theta).mean()))
     return float(np.degrees(np.sqrt(-2.0 * np.log(r)))) if r > 1e-12 else float("inf")
+
+
+def field_path_length(field) -> float:
+    """The shortest way (m) from the start area's centre through the doorway to the goal area.
+
+    Straight to the doorway's centre, then straight to the edge of the goal circle; the
+    obstacles' ends are ignored (the doorway is a third of the field wide).
+    """
+    x0, x1, y0, y1 = field.start_area
+    start = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+    door = np.array([field.size / 2, field.size / 2])
+    goal = np.array(field.corner_f2)
+    return float(np.linalg.norm(door - start) + np.linalg.norm(goal - door) - field.goal_radius)

@@ -431,3 +431,12 @@ def test_real_time_factor_and_heading_spread():
     assert analysis.headings_spread(pair) == pytest.approx(
         np.degrees(np.sqrt(-2 * np.log(np.cos(np.pi / 4)))))
     assert analysis.headings_spread(pd.DataFrame({"heading_deg": [0.0, 180.0]})) == np.inf
+
+
+def test_field_path_length_by_hand():
+    from hrl.envs.field3d.arena import FieldConfig
+    field = FieldConfig()
+    # start area x in [0.4, 2.05], y in [0.4, 4.6]: centre (1.225, 2.5); doorway (2.5, 2.5);
+    # goal corner (5, 5) at 2.5 * sqrt(2) m from the doorway, less the 2-m radius
+    expected = (2.5 - 1.225) + 2.5 * np.sqrt(2) - 2.0
+    assert analysis.field_path_length(field) == pytest.approx(expected)
