@@ -738,3 +738,14 @@ def field_path_length(field) -> float:
     door = np.array([field.size / 2, field.size / 2])
     goal = np.array(field.corner_f2)
     return float(np.linalg.norm(door - start) + np.linalg.norm(goal - door) - field.goal_radius)
+
+
+def option_distance(options: pd.DataFrame) -> float:
+    """How far one primitive option moves the robot (m), over the options that did not fall.
+
+    The mean over the four gaits of each gait's mean distance along its direction.
+
+    ``options``: one row per option, with columns ``gait``, ``along`` and ``fell``.
+    """
+    kept = options[~options.fell.astype(bool)]
+    return float(kept.groupby("gait").along.mean().mean())

@@ -440,3 +440,9 @@ def test_field_path_length_by_hand():
     # goal corner (5, 5) at 2.5 * sqrt(2) m from the doorway, less the 2-m radius
     expected = (2.5 - 1.225) + 2.5 * np.sqrt(2) - 2.0
     assert analysis.field_path_length(field) == pytest.approx(expected)
+
+
+def test_option_distance_by_hand():
+    options = pd.DataFrame({"gait": ["forward", "forward", "left", "left", "left"],
+                            "along": [0.2, 0.4, 0.1, 0.3, 5.0], "fell": [0, 0, 0, 0, 1]})
+    assert analysis.option_distance(options) == pytest.approx((0.3 + 0.2) / 2)
