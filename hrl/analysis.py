@@ -749,3 +749,34 @@ def option_distance(options: pd.DataFrame) -> float:
     """
     kept = options[~options.fell.astype(bool)]
     return float(kept.groupby("gait").along.mean().mean())
+
+
+def field_cost_values(runs: dict) -> pd.DataFrame:
+    """What each humanoid experiment cost, and how often the robot fell.
+
+    Experiments, simulated and wall-clock hours and their ratio, falls per 100 options and the
+    share of falls that needed an assisted stand-up.
+
+    ``runs``: key → runs table of a 3D experiment.
+    """
+    rows = {}
+    for key, r in runs.items():
+        falls = r.falls.sum()
+        rows[key] = (r.seed.nunique(), r.sim_seconds.sum() / 3600, r.seconds.sum() / 3600,
+                     real_time_factor(r), 100 * falls / r.steps.sum(),
+                     100 * r.assisted_standups.sum() / falls if falls else float("nan"))
+    return pd.DataFrame.from_dict(rows, orient="index", columns=[
+        "n", "sim_hours", "wall_hours", "ratio", "falls_per_100", "assisted_share"])
+
+
+def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
+    """The humanoid experiments' cost for reading."""
+    return pd.DataFrame({
+        "Learner": [labels[k] for k in values.index],
+        "Experiments": [whole(v) for v in values.n],
+        "Simulated hours": [whole(v) for v in values.sim_hours],
+        "Computing hours": [sig(v) for v in values.wall_hours],
+        "Simulated / computing time": [whole(v) for v in values.ratio],
+        "Falls per 100 options": [sig(v) for v in values.falls_per_100],
+        "Falls needing an assisted stand-up (%)": [sig(v) for v in values.assisted_share],
+    })

@@ -446,3 +446,11 @@ def test_option_distance_by_hand():
     options = pd.DataFrame({"gait": ["forward", "forward", "left", "left", "left"],
                             "along": [0.2, 0.4, 0.1, 0.3, 5.0], "fell": [0, 0, 0, 0, 1]})
     assert analysis.option_distance(options) == pytest.approx((0.3 + 0.2) / 2)
+
+
+def test_field_cost_values_by_hand():
+    r = pd.DataFrame({"seed": [0, 0, 1], "steps": [10, 20, 20], "seconds": [1.0, 1.0, 2.0],
+                      "sim_seconds": [1800.0, 3600.0, 1800.0], "falls": [1, 1, 2],
+                      "assisted_standups": [0, 1, 0]})
+    v = analysis.field_cost_values({"flat": r}).loc["flat"]
+    assert v.tolist() == pytest.approx([2, 2.0, 4 / 3600, 1800.0, 8.0, 25.0])
