@@ -47,6 +47,18 @@ def test_rerun_reproduces_cached_rows(name):
                                   store.load_seed(name, 0)["trajectory_1"])
 
 
+@pytest.mark.parametrize("name", ["3d-flat", "3d-option-uninit", "3d-discovery-filter",
+                                  "3d-discovery-pose"])
+def test_rerun_reproduces_cached_humanoid_rows(name):
+    # The humanoid's cache too: its first three runs of seed 0 again, physics and stand-ups
+    # included, exactly (times aside).
+    cached = store.load_runs(name)
+    rows, arrays = run_seed(get(name), 0, runs=3)
+    assert rows_equal(rows, cached[(cached.seed == 0) & (cached.run < 3)])
+    np.testing.assert_array_equal(arrays["trajectory_1"],
+                                  store.load_seed(name, 0)["trajectory_1"])
+
+
 def test_flat_agent_is_the_options_agent_with_primitives_only():
     # Chapter 2's flat learner is the options engine with no option beyond the primitive moves:
     # whole experiments of 2d-flat-wa give exactly the cached rows, maps and trajectories.
