@@ -725,3 +725,58 @@ def headings_spread(subgoals: pd.DataFrame) -> float:
     theta = np.radians(subgoals.heading_deg.to_numpy(float))
     r = float(np.hypot(np.cos(theta).mean(), np.sin(theta).mean()))
     return float(np.degrees(np.sqrt(-2.0 * np.log(r)))) if r > 1e-12 else float("inf")
+
+
+def field_path_length(field) -> float:
+    """The shortest way (m) from the start area's centre through the doorway to the goal area.
+
+    Straight to the doorway's centre, then straight to the edge of the goal circle; the
+    obstacles' ends are ignored (the doorway is a third of the field wide).
+    """
+    x0, x1, y0, y1 = field.start_area
+    start = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+    door = np.array([field.size / 2, field.size / 2])
+    goal = np.array(field.corner_f2)
+    return float(np.linalg.norm(door - start) + np.linalg.norm(goal - door) - field.goal_radius)
+
+
+def option_distance(options: pd.DataFrame) -> float:
+    """How far one primitive option moves the robot (m), over the options that did not fall.
+
+    The mean over the four gaits of each gait's mean distance along its direction.
+
+    ``options``: one row per option, with columns ``gait``, ``along`` and ``fell``.
+    """
+    kept = options[~options.fell.astype(bool)]
+    return float(kept.groupby("gait").along.mean().mean())
+
+
+def field_cost_values(runs: dict) -> pd.DataFrame:
+    """What each humanoid experiment cost, and how often the robot fell.
+
+    Experiments, simulated and wall-clock hours and their ratio, falls per 100 options and the
+    share of falls that needed an assisted stand-up.
+
+    ``runs``: key → runs table of a 3D experiment.
+    """
+    rows = {}
+    for key, r in runs.items():
+        falls = r.falls.sum()
+        rows[key] = (r.seed.nunique(), r.sim_seconds.sum() / 3600, r.seconds.sum() / 3600,
+                     real_time_factor(r), 100 * falls / r.steps.sum(),
+                     100 * r.assisted_standups.sum() / falls if falls else float("nan"))
+    return pd.DataFrame.from_dict(rows, orient="index", columns=[
+        "n", "sim_hours", "wall_hours", "ratio", "falls_per_100", "assisted_share"])
+
+
+def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
+    """The humanoid experiments' cost for reading."""
+    return pd.DataFrame({
+        "Learner": [labels[k] for k in values.index],
+        "Experiments": [whole(v) for v in values.n],
+        "Simulated hours": [whole(v) for v in values.sim_hours],
+        "Computing hours": [sig(v) for v in values.wall_hours],
+        "Simulated / computing time": [whole(v) for v in values.ratio],
+        "Falls per 100 options": [sig(v) for v in values.falls_per_100],
+        "Falls needing an assisted stand-up (%)": [sig(v) for v in values.assisted_share],
+    })

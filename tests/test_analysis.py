@@ -431,3 +431,26 @@ def test_real_time_factor_and_heading_spread():
     assert analysis.headings_spread(pair) == pytest.approx(
         np.degrees(np.sqrt(-2 * np.log(np.cos(np.pi / 4)))))
     assert analysis.headings_spread(pd.DataFrame({"heading_deg": [0.0, 180.0]})) == np.inf
+
+
+def test_field_path_length_by_hand():
+    from hrl.envs.field3d.arena import FieldConfig
+    field = FieldConfig()
+    # start area x in [0.4, 2.05], y in [0.4, 4.6]: centre (1.225, 2.5); doorway (2.5, 2.5);
+    # goal corner (5, 5) at 2.5 * sqrt(2) m from the doorway, less the 2-m radius
+    expected = (2.5 - 1.225) + 2.5 * np.sqrt(2) - 2.0
+    assert analysis.field_path_length(field) == pytest.approx(expected)
+
+
+def test_option_distance_by_hand():
+    options = pd.DataFrame({"gait": ["forward", "forward", "left", "left", "left"],
+                            "along": [0.2, 0.4, 0.1, 0.3, 5.0], "fell": [0, 0, 0, 0, 1]})
+    assert analysis.option_distance(options) == pytest.approx((0.3 + 0.2) / 2)
+
+
+def test_field_cost_values_by_hand():
+    r = pd.DataFrame({"seed": [0, 0, 1], "steps": [10, 20, 20], "seconds": [1.0, 1.0, 2.0],
+                      "sim_seconds": [1800.0, 3600.0, 1800.0], "falls": [1, 1, 2],
+                      "assisted_standups": [0, 1, 0]})
+    v = analysis.field_cost_values({"flat": r}).loc["flat"]
+    assert v.tolist() == pytest.approx([2, 2.0, 4 / 3600, 1800.0, 8.0, 25.0])
