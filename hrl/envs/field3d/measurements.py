@@ -130,12 +130,14 @@ class PairGrid:
         return _frame([dict(setting, **keep, score=measure.stage_score(summary, self.gaits))]), {}
 
 
-def long_chains(setting: dict, seeds, options: int, random_heading: bool) -> list:
+def long_chains(setting: dict, seeds, options: int, random_heading: bool,
+                body: Body | None = None) -> list:
     """Random chains of all four gaits, one per seed; the options' records.
 
-    After a fall the robot is placed on its feet where it lies.
+    After a fall the robot is placed on its feet where it lies. ``body``: the robot of
+    ``setting`` to walk (a new one by default).
     """
-    w = Body.alone(*split_setting(setting))
+    w = body if body is not None else Body.alone(*split_setting(setting))
     records = []
     for seed in seeds:
         rng = np.random.default_rng(seed)
@@ -223,7 +225,9 @@ class TimestepCheck:
 
     One row per step: stage 4's chains (the same seeds at every step) and their statistics,
     the share of ``standups`` drops on each side that got up, the simulated seconds of the
-    chains and the CPU seconds they took (``cpu_seconds``).
+    chains as the body's clock counts them (falls end an option early; each chain starts with
+    a half-second stance) and the CPU seconds they took (``cpu_seconds``), the model built
+    before the clock starts.
     """
 
     setting: Setting = CALIBRATED
@@ -247,12 +251,13 @@ class TimestepCheck:
     def run(self, unit: int) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
         """The step's row."""
         setting = dict(self.setting, timestep=self.timesteps[unit])
+        w = Body.alone(*split_setting(setting))
         cpu = time.process_time()
         records = long_chains(setting, [self.seed + i for i in range(self.chains)],
-                              self.options, True)
+                              self.options, True, w)
         cpu = time.process_time() - cpu
+        simulated = w.sim_time
         row = dict(setting, **measure.summarise(records))
-        w = Body.alone(*split_setting(setting))
         rng = np.random.default_rng(self.seed)
         for side in ("back", "front"):
             ok = 0
@@ -260,7 +265,7 @@ class TimestepCheck:
                 standup.drop_lying(w.model, w.data, rng, side, w.stance_deg)
                 ok += w.get_up().success
             row[f"standup_{side}_success"] = ok / self.standups
-        row.update(simulated_seconds=len(records) * gait_lib.OPTION_DURATION, cpu_seconds=cpu)
+        row.update(simulated_seconds=simulated, cpu_seconds=cpu)
         return _frame([row]), {}
 
 
@@ -763,14 +768,14 @@ class Speed:
         w = Body.variant(variant, timestep)
         w.stand()
         w.option("forward")
+        start = w.sim_time
         wall, cpu = time.perf_counter(), time.process_time()
         for _ in range(self.options):
             if w.option("forward").fell:
                 w.stand()
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
         return _frame([{"variant": variant, "timestep": timestep, "repeat": repeat,
-                        "options": self.options,
-                        "simulated_seconds": self.options * gait_lib.OPTION_DURATION,
+                        "options": self.options, "simulated_seconds": w.sim_time - start,
                         "seconds": wall, "cpu_seconds": cpu}]), {}
 
 
