@@ -610,7 +610,11 @@ def first_subgoal_runs(subgoals: pd.DataFrame) -> pd.Series:
 
 
 def load_subgoals(name: str) -> pd.DataFrame:
-    """The checked ``subgoals.csv`` of a discovery experiment (seed, run, x, y)."""
+    """The checked ``subgoals.csv`` of a discovery experiment.
+
+    Columns seed, run and where each sub-goal is: x, y in 2D; on the humanoid's field also its
+    4D state (f1x, f1y, f2x, f2y) and heading_deg.
+    """
     from hrl.experiments import store
     folder = store.checked(name)
     path = folder / "subgoals.csv"

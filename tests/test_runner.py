@@ -106,7 +106,8 @@ def test_the_engine_runs_measurements_unit_by_unit(tmp_path):
     rows = pd.read_csv(folder / "runs.csv")
     assert rows.to_dict("list") == {"seed": [0, 2, 2, 2], "run": [0, 0, 1, 2],
                                     "square": [0, 0, 1, 4]}
-    assert store.verify(m, tmp_path) == [f"{folder}: seeds 1 are not finished; "
+    assert store.verify(m, tmp_path) == [f"{folder}: seeds 1 are not finished (at least 3 are "
+                                         "needed); "
                                          f"`hrl run count --out {tmp_path}` runs them"]
     run(m, [0, 1, 2], out=tmp_path, progress=False)
     assert store.verify(m, tmp_path) == []

@@ -4,6 +4,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from hrl.agent import AgentParams
@@ -139,3 +140,28 @@ def test_derived_subgoal_table_names_its_columns(tmp_path):
                     subgoals_columns=np.array(["x", "heading_deg"]))
     assert store.derived_tables(tmp_path, [3]) == {
         "subgoals.csv": "seed,run,x,heading_deg\n3,7,1.5,-2.0\n"}
+
+
+def test_the_2d_world_describes_its_points_as_positions():
+    d = TwoRoomConfig().describe("state", np.array([[1.0, 2.0], [3.0, 4.0]]))
+    assert list(d) == ["x", "y"] and d["x"].tolist() == [1.0, 3.0] and d["y"].tolist() == [2.0, 4.0]
+    with pytest.raises(ValueError, match="only 'state'"):
+        TwoRoomConfig().describe("pose", np.zeros((1, 2)))
+
+
+def test_fig_4_9_draws_each_subgoal_facing_its_heading():
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.quiver import Quiver
+
+    from hrl import figures
+    points = pd.DataFrame({"x": [1.0, 3.0], "y": [2.0, 4.0], "heading_deg": [0.0, 90.0]})
+    fig = figures.field_subgoal_map(FIELD, {"a": points, "b": points.iloc[:0]}, arrow=0.5)
+    ax = fig.axes[0]
+    quiver = next(c for c in ax.collections if isinstance(c, Quiver))
+    # heading 0 faces +y; heading 90 degrees (counter-clockwise) faces -x
+    np.testing.assert_allclose(quiver.U, [0.0, -0.5], atol=1e-12)
+    np.testing.assert_allclose(quiver.V, [0.5, 0.0], atol=1e-12)
+    np.testing.assert_allclose(quiver.get_offsets(), [[1.0, 2.0], [3.0, 4.0]])
+    assert ax.get_title() == "a" and len(fig.axes) == 2
+    assert ax.get_xlim() == (-0.3, 5.3)

@@ -151,6 +151,8 @@ def test_gait_report_summaries_by_hand():
     assert list(ups.success) == [False, True, False, False, False, False]
     assert list(ups.seconds[:3]) == [9.0, 6.0, 4.0]
     assert summary.success_rate(ups, "calibrated", "adapted", "gait fall") == 0.5
+    assert summary.success_rate(ups, "calibrated", "spec") == 0.0
+    assert summary.success_rate(ups, "calibrated", "adapted") == 0.5
     table = summary.standup_summary(ups)
     assert list(table.Start)[:2] == ["gait fall, lying on its back",
                                      "gait fall, lying on its front"]
@@ -161,9 +163,9 @@ def test_long_chain_margin_by_hand():
            "right_along_mean": 0.2, "forward_abs_turn_mean": 2.0, "backward_abs_turn_mean": 3.0,
            "left_abs_turn_mean": 10.0, "right_abs_turn_mean": 4.0}
     # left: 0.15 / 0.1 − 1 = 0.5; backward: 0.26 / 0.2 − 1 = 0.3; turn: (20 − 10) / 20 = 0.5
-    assert summary.long_chain_margin(row) == pytest.approx(0.3)
+    assert measure.target_margin(row) == pytest.approx(0.3)
     row["left_abs_turn_mean"] = 17.0  # (20 − 17) / 20 = 0.15 < 0.3
-    assert summary.long_chain_margin(row) == pytest.approx(0.15)
+    assert measure.target_margin(row) == pytest.approx(0.15)
 
 
 def test_every_table_of_the_chapter_is_readable():

@@ -183,15 +183,6 @@ def lateral_table(stage2: pd.DataFrame, n: int = 8) -> pd.DataFrame:
     return _frame(rows)
 
 
-def long_chain_margin(row) -> float:
-    """Stage 4's margin to the nearest target (:func:`measure.target_margin`).
-
-    The least of each gait's distance over its target, minus 1, and of each gait's
-    (20° − mean absolute turn) / 20°.
-    """
-    return measure.target_margin(row)
-
-
 def long_chain_table(stage4: pd.DataFrame, n: int = 12) -> pd.DataFrame:
     """Stage 4's ``n`` best settings (field3d-calibration-longchain), best first."""
     rows = []
@@ -206,7 +197,7 @@ def long_chain_table(stage4: pd.DataFrame, n: int = 12) -> pd.DataFrame:
                                                       f"{_num(r.right_abs_turn_mean, 1)}",
                      "Falls: all, right": f"{_percent(r.fall_rate)}, "
                                           f"{_percent(r.right_fall_rate)}",
-                     "Margin to the nearest target": _percent(long_chain_margin(r), 0)})
+                     "Margin to the nearest target": _percent(measure.target_margin(r), 0)})
     return _frame(rows)
 
 
@@ -371,12 +362,14 @@ def standup_summary(ups: pd.DataFrame) -> pd.DataFrame:
     return _frame(rows)
 
 
-def success_rate(ups: pd.DataFrame, variant: str, motions: str, start: str) -> float:
-    """The share of attempts of a variant, motion set and start that got up.
+def success_rate(ups: pd.DataFrame, variant: str, motions: str, start: str | None = None
+                 ) -> float:
+    """The share of attempts of a variant, motion set and start (every start if None) that got up.
 
     ``ups``: one row per attempt (:func:`standup_attempts`); not a number if there are none.
     """
-    d = ups[(ups.variant == variant) & (ups.motions == motions) & (ups.start == start)]
+    d = ups[(ups.variant == variant) & (ups.motions == motions)
+            & ((ups.start == start) if start is not None else True)]
     return float(d.success.mean()) if len(d) else float("nan")
 
 
