@@ -215,6 +215,19 @@ def test_the_cached_gait_report_covers_its_settings():
             how = "pushed while walking" if start == "push" else f"dropped on {start}"
             d = standups[(standups.variant == variant) & (standups.motions == motions)
                          & (standups.start == how)]
-            assert len(d) == count or (start == "push" and len(d) < count), (variant, start)
+            # pushes stop at `count` falls, or after push_tries pushes with fewer
+            assert len(d) == count or (start == "push" and 0 < len(d) < count), (variant, start)
     wall = cached("wall")
     assert len(wall) == 2 * 12 * 4 and set(wall.variant) == set(task.variants)
+
+
+@pytest.mark.parametrize("name, unit", [("field3d-standup-front-grid", 0),
+                                        ("field3d-open-ground", 7), ("field3d-wall", 13)])
+def test_rerunning_a_cached_unit_gives_its_rows(name, unit):
+    # The measurements' caches are what the committed code makes, like the experiments'.
+    from hrl.experiments import run_seed
+    from hrl.experiments.runner import rows_equal
+    cached = store.load_runs(name)
+    rows, _ = run_seed(registry.get(name), unit)
+    assert len(rows) > 0
+    assert rows_equal(rows, cached[cached.seed == unit])
