@@ -224,10 +224,11 @@ def test_the_cached_gait_report_covers_its_settings():
 @pytest.mark.parametrize("name, unit", [("field3d-standup-front-grid", 0),
                                         ("field3d-open-ground", 7), ("field3d-wall", 13)])
 def test_rerunning_a_cached_unit_gives_its_rows(name, unit):
-    # The measurements' caches are what the committed code makes, like the experiments'.
+    # The measurements' caches are what the committed code makes, like the experiments': the
+    # unit's rows again, as runs.csv holds them, have the digest its manifest vouches for.
     from hrl.experiments import run_seed
-    from hrl.experiments.runner import rows_equal
-    cached = store.load_runs(name)
     rows, _ = run_seed(registry.get(name), unit)
     assert len(rows) > 0
-    assert rows_equal(rows, cached[cached.seed == unit])
+    _, lines = store.csv_lines(rows)
+    record = store.load_manifest(name)["seeds"][str(unit)]
+    assert store.rows_digest(lines) == record["rows_sha256"]
