@@ -229,6 +229,27 @@ def draw_field(ax, field) -> None:
     ax.set_ylabel("y (m)")
 
 
+def field_paths(field, paths: dict, arrow: float = 0.3):
+    """The humanoid's paths on its field, one line per run, an arrow at the start and the end.
+
+    Args:
+        field: the field's geometry (:class:`hrl.envs.field3d.arena.FieldConfig`).
+        paths: label → poses (n, 3): x, y (m) and heading (rad, 0 facing +y, counter-clockwise)
+            after each decision, the start first.
+        arrow: the length (m) of the arrows showing the heading.
+    """
+    fig, ax = plt.subplots(figsize=(6, 6))
+    draw_field(ax, field)
+    for label, pose in paths.items():
+        line, = ax.plot(pose[:, 0], pose[:, 1], lw=1.0, label=label)
+        ends = pose[[0, -1]]
+        ax.quiver(ends[:, 0], ends[:, 1], -np.sin(ends[:, 2]) * arrow, np.cos(ends[:, 2]) * arrow,
+                  angles="xy", scale_units="xy", scale=1, width=0.006, color=line.get_color())
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
 def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
     """Fig. 4.9: where the humanoid's sub-goals lie on the field and which way they face.
 

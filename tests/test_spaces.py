@@ -165,3 +165,19 @@ def test_fig_4_9_draws_each_subgoal_facing_its_heading():
     np.testing.assert_allclose(quiver.get_offsets(), [[1.0, 2.0], [3.0, 4.0]])
     assert ax.get_title() == "a" and len(fig.axes) == 2
     assert ax.get_xlim() == (-0.3, 5.3)
+
+
+def test_the_humanoids_paths_are_drawn_from_their_poses():
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.quiver import Quiver
+
+    from hrl import figures
+    pose = np.array([[1.0, 1.0, 0.0], [1.5, 2.0, 0.1], [2.0, 3.0, -np.pi / 2]])
+    fig = figures.field_paths(FIELD, {"run 0": pose}, arrow=1.0)
+    ax = fig.axes[0]
+    np.testing.assert_allclose(ax.lines[0].get_xydata(), pose[:, :2])
+    quiver = next(c for c in ax.collections if isinstance(c, Quiver))
+    # the start faces +y; the end, turned -90 degrees (clockwise), faces +x
+    np.testing.assert_allclose(quiver.U, [0.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(quiver.V, [1.0, 0.0], atol=1e-12)
