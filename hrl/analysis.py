@@ -609,14 +609,21 @@ def first_subgoal_runs(subgoals: pd.DataFrame) -> pd.Series:
     return subgoals.groupby("seed").run.min()
 
 
-def load_subgoals(name: str) -> pd.DataFrame:
-    """The checked ``subgoals.csv`` of a discovery experiment.
+def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
+    """The checked ``subgoals.csv`` of a discovery experiment (its name, or itself).
 
     Columns seed, run and where each sub-goal is: x, y in 2D; on the humanoid's field also its
-    4D state (f1x, f1y, f2x, f2y) and heading_deg.
+    4D state (f1x, f1y, f2x, f2y) and heading_deg. ``minimum``: accept a humanoid cache with
+    at least this many finished seeds (as :func:`load_humanoid`).
     """
-    from hrl.experiments import store
-    folder = store.checked(name)
+    import dataclasses
+
+    from hrl.experiments import get, store
+    experiment = get(name) if isinstance(name, str) else name
+    if minimum is not None:
+        experiment = dataclasses.replace(experiment,
+                                         required_seeds=min(minimum, experiment.seeds))
+    folder = store.checked(experiment)
     path = folder / "subgoals.csv"
     if not path.exists():  # no experiment made a sub-goal
         return pd.DataFrame(columns=["seed", "run", "x", "y"])
@@ -784,3 +791,32 @@ def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
         "Falls per 100 options": [sig(v) for v in values.falls_per_100],
         "Falls needing an assisted stand-up (%)": [sig(v) for v in values.assisted_share],
     })
+
+
+def load_humanoid(name: str, minimum: int = 2) -> pd.DataFrame:
+    """The checked runs of a humanoid experiment, however many of its seeds are finished.
+
+    Every check of :func:`hrl.experiments.store.load_runs` but one: the cache may hold fewer
+    than the experiment's ``required_seeds`` (but at least ``minimum``), while its later
+    seeds are still being run; :func:`humanoid_note` then says so beside the results.
+    """
+    import dataclasses
+
+    from hrl.experiments import get, store
+    experiment = get(name)
+    return store.load_runs(dataclasses.replace(
+        experiment, required_seeds=min(minimum, experiment.seeds)))
+
+
+def humanoid_note(counts: dict, required: int) -> str:
+    """One sentence: how many experiments stand behind each learner's curves.
+
+    ``counts``: the learners' labels → experiments cached. Says "preliminary" when any has
+    fewer than ``required``.
+    """
+    parts = ", ".join(f"{label} {n}" for label, n in counts.items())
+    if min(counts.values()) >= required:
+        return f"Experiments behind these results: {parts}."
+    return (f"Preliminary: experiments behind these results: {parts}, while the book needs "
+            f"at least {required} of each; the rest are still being run "
+            "(`hrl run NAME` adds them).")

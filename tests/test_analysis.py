@@ -454,3 +454,10 @@ def test_field_cost_values_by_hand():
                       "assisted_standups": [0, 1, 0]})
     v = analysis.field_cost_values({"flat": r}).loc["flat"]
     assert v.tolist() == pytest.approx([2, 2.0, 4 / 3600, 1800.0, 8.0, 25.0])
+
+
+def test_humanoid_note_says_when_results_are_preliminary():
+    assert analysis.humanoid_note({"Flat": 12, "To-door": 10}, 10) == \
+        "Experiments behind these results: Flat 12, To-door 10."
+    note = analysis.humanoid_note({"Flat": 12, "To-door": 4}, 10)
+    assert note.startswith("Preliminary") and "To-door 4" in note and "at least 10" in note
