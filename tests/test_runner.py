@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hrl import analysis
 from hrl.cli import main
 from hrl.experiments import EXPERIMENTS, get, parse_seeds, run, run_seed, store
 from hrl.experiments.registry import Measurement, measurements
@@ -52,7 +53,7 @@ def test_rerun_reproduces_cached_rows(name):
 def test_rerun_reproduces_cached_humanoid_rows(name):
     # The humanoid's cache too: its first three runs of seed 0 again, physics and stand-ups
     # included, exactly (times aside).
-    cached = store.load_runs(name)
+    cached = analysis.load_humanoid(name)
     rows, arrays = run_seed(get(name), 0, runs=3)
     assert rows_equal(rows, cached[(cached.seed == 0) & (cached.run < 3)])
     np.testing.assert_array_equal(arrays["trajectory_1"],
