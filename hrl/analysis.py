@@ -533,13 +533,21 @@ def learner_welch_tests(per: dict, printed) -> pd.DataFrame:
     With the thesis's sidedness and p-values. Columns: ``a``, ``b``, ``alternative`` (for μ_a
     against μ_b), ``p_steps``, ``p_decisions``, ``p_thesis``.
     """
-    rows = []
-    for a, b, alternative, p_thesis in printed:
-        rows.append((a, b, alternative,
-                     stats.welch(per[a].steps, per[b].steps, alternative),
-                     stats.welch(per[a].decisions, per[b].decisions, alternative), p_thesis))
-    return pd.DataFrame(rows, columns=["a", "b", "alternative", "p_steps", "p_decisions",
-                                       "p_thesis"])
+    return _welch_tests(per, printed, "steps").rename(
+        columns={"p_value": "p_steps", "thesis": "p_thesis"})
+
+
+def _welch_tests(per: dict, pairs, column: str) -> pd.DataFrame:
+    """Welch's tests of ``column`` and of the decisions, one row per (a, b, alternative, thesis).
+
+    Columns: ``a``, ``b``, ``alternative``, ``p_value`` (of ``column``), ``p_decisions``,
+    ``thesis`` (what the thesis printed or said, passed through).
+    """
+    rows = [(a, b, alternative, stats.welch(per[a][column], per[b][column], alternative),
+             stats.welch(per[a].decisions, per[b].decisions, alternative), thesis)
+            for a, b, alternative, thesis in pairs]
+    return pd.DataFrame(rows, columns=["a", "b", "alternative", "p_value", "p_decisions",
+                                       "thesis"])
 
 
 def learner_welch_table(tests: pd.DataFrame, section: str) -> pd.DataFrame:
@@ -701,13 +709,7 @@ def field_welch_tests(per: dict, tests) -> pd.DataFrame:
 
     ``tests``: (a, b, alternative for μ_a against μ_b, the thesis's statement) tuples.
     """
-    rows = []
-    for a, b, alternative, statement in tests:
-        rows.append((a, b, alternative,
-                     stats.welch(per[a].sim_seconds, per[b].sim_seconds, alternative),
-                     stats.welch(per[a].decisions, per[b].decisions, alternative), statement))
-    return pd.DataFrame(rows, columns=["a", "b", "alternative", "p_time", "p_decisions",
-                                       "thesis"])
+    return _welch_tests(per, tests, "sim_seconds").rename(columns={"p_value": "p_time"})
 
 
 def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
