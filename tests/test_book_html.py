@@ -43,6 +43,8 @@ CHROMIUM_ARGS = [
 NOT_PAGES = {"_static", "_sources", "_images", "_downloads", ".doctrees", "jupyter_execute"}
 # TeX that MathJax should have typeset: the opening delimiters and environments.
 RAW_TEX = re.compile(r"\\\(|\\\[|\$\$|\\begin\{")
+# A matplotlib figure glued without an image (its text form, e.g. with a non-inline backend).
+FIGURE_AS_TEXT = re.compile(r"<Figure size \d+x\d+ with \d+ Axes>")
 # At most this many raw-TeX excerpts are listed per page.
 MAX_EXCERPTS = 5
 
@@ -221,6 +223,8 @@ def test_page(page, base_url, browser):
         problems.append(f"raw TeX in the text: ...{excerpt}...")
     if len(raw) > MAX_EXCERPTS:
         problems.append(f"... and {len(raw) - MAX_EXCERPTS} more pieces of raw TeX")
+    # a figure the kernel could not draw shows as its text form instead of an image
+    problems += [f"a figure shown as text, not drawn: {m}" for m in FIGURE_AS_TEXT.findall(text)]
     for url in sorted(set(report["links"])):
         target = _local_target(url, base_url)
         if target is None:
