@@ -740,17 +740,70 @@ def headings_spread(subgoals: pd.DataFrame) -> float:
     return float(np.degrees(np.sqrt(-2.0 * np.log(r)))) if r > 1e-12 else float("inf")
 
 
-def field_path_length(field) -> float:
-    """The shortest way (m) from the start area's centre through the doorway to the goal area.
+def _crosses(a: np.ndarray, b: np.ndarray, boxes) -> bool:
+    """Whether the segment a→b passes through the inside of any box (x0, x1, y0, y1).
 
-    Straight to the doorway's centre, then straight to the edge of the goal circle; the
-    obstacles' ends are ignored (the doorway is a third of the field wide).
+    Liang–Barsky clipping against each open box: running along an edge or touching a corner
+    does not count.
     """
+    d = b - a
+    for x0, x1, y0, y1 in boxes:
+        lo, hi = 0.0, 1.0
+        for p, q in ((-d[0], a[0] - x0), (d[0], x1 - a[0]), (-d[1], a[1] - y0), (d[1], y1 - a[1])):
+            if p == 0:
+                if q <= 0:  # parallel to this side and not strictly inside its slab
+                    break
+            elif p < 0:
+                lo = max(lo, q / p)
+            else:
+                hi = min(hi, q / p)
+        else:
+            if lo < hi - 1e-9:
+                return True
+    return False
+
+
+def field_shortest_way(field, start=None) -> float:
+    """The shortest way (m) of a point from ``start`` (x, y) to the goal area, round the obstacles.
+
+    A taut string bends only at the obstacles' free corners (not those against the outer
+    walls), so the way is the shortest path over the start and those corners (each leg clear of the obstacles) and then straight towards the
+    goal corner, ending at the goal circle. The robot's width is left out, so a real walk is
+    longer. ``start`` is the start area's centre by default.
+    """
+    if start is None:
+        x0, x1, y0, y1 = field.start_area
+        start = ((x0 + x1) / 2, (y0 + y1) / 2)
+    goal, radius = np.asarray(field.corner_f2, dtype=float), field.goal_radius
+    boxes = field.obstacles
+    nodes = [np.asarray(start, dtype=float)] + [  # corners against the outer walls are shut
+        np.array([x, y]) for x0, x1, y0, y1 in boxes for x in (x0, x1) for y in (y0, y1)
+        if 0 < x < field.size and 0 < y < field.size]
+
+    def to_goal(p):
+        d = float(np.linalg.norm(p - goal))
+        if d <= radius:
+            return 0.0
+        edge = goal + radius * (p - goal) / d
+        return np.inf if _crosses(p, edge, boxes) else d - radius
+
+    # Dijkstra over the few nodes
+    best, left = [0.0] + [np.inf] * (len(nodes) - 1), set(range(len(nodes)))
+    while left:
+        i = min(left, key=best.__getitem__)
+        left.remove(i)
+        for j in left:
+            if not _crosses(nodes[i], nodes[j], boxes):
+                best[j] = min(best[j], best[i] + float(np.linalg.norm(nodes[j] - nodes[i])))
+    return min(b + to_goal(p) for b, p in zip(best, nodes, strict=True))
+
+
+def field_start_ways(field, step: float = 0.05) -> np.ndarray:
+    """:func:`field_shortest_way` from each point of a grid of ``step`` m over the start area."""
     x0, x1, y0, y1 = field.start_area
-    start = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
-    door = np.array([field.size / 2, field.size / 2])
-    goal = np.array(field.corner_f2)
-    return float(np.linalg.norm(door - start) + np.linalg.norm(goal - door) - field.goal_radius)
+    xs = np.linspace(x0, x1, max(2, round((x1 - x0) / step) + 1))
+    ys = np.linspace(y0, y1, max(2, round((y1 - y0) / step) + 1))
+    return np.array([field_shortest_way(field, (x, y)) for x in xs for y in ys])
 
 
 def option_distance(options: pd.DataFrame) -> float:

@@ -433,13 +433,74 @@ def test_real_time_factor_and_heading_spread():
     assert analysis.headings_spread(pd.DataFrame({"heading_deg": [0.0, 180.0]})) == np.inf
 
 
-def test_field_path_length_by_hand():
+def test_field_shortest_way_by_hand():
     from hrl.envs.field3d.arena import FieldConfig
     field = FieldConfig()
-    # start area x in [0.4, 2.05], y in [0.4, 4.6]: centre (1.225, 2.5); doorway (2.5, 2.5);
-    # goal corner (5, 5) at 2.5 * sqrt(2) m from the doorway, less the 2-m radius
-    expected = (2.5 - 1.225) + 2.5 * np.sqrt(2) - 2.0
-    assert analysis.field_path_length(field) == pytest.approx(expected)
+    # obstacles at x in [2.45, 2.55] below y = 5/3 and above y = 10/3; goal circle r = 2 at (5, 5)
+    # From (2.05, 2.9) the line to (5, 5) is at y = 3.18 and 3.26 on the obstacles' faces:
+    # straight through the doorway.
+    assert analysis.field_shortest_way(field, (2.05, 2.9)) == pytest.approx(
+        np.hypot(2.95, 2.1) - 2.0)
+    # From the start area's centre (1.225, 2.5) the straight line leaves the doorway at
+    # y = 3.377 > 10/3: the way bends round the upper obstacle's far corner (2.55, 10/3).
+    corner = np.array([2.55, 10 / 3])
+    expected = np.hypot(*(corner - (1.225, 2.5))) + np.hypot(*(corner - (5, 5))) - 2.0
+    assert analysis.field_shortest_way(field) == pytest.approx(expected)
+    # From high up in the left room: down to the near corner, along the obstacle's end to the
+    # far one, then on.
+    near = np.array([2.45, 10 / 3])
+    expected = np.hypot(*(near - (2.0, 4.5))) + 0.1 + np.hypot(*(corner - (5, 5))) - 2.0
+    assert analysis.field_shortest_way(field, (2.0, 4.5)) == pytest.approx(expected)
+    # inside the goal circle: no way left
+    assert analysis.field_shortest_way(field, (4.0, 4.0)) == 0.0
+
+
+def test_field_shortest_way_against_a_grid_search():
+    """On a fine grid of points off the obstacles (8-neighbour moves, none over the obstacles'
+    ends at the outer walls), no way is shorter than ours, and the grid's way is at most a few
+    per cent longer (its moves bend in 45° steps)."""
+    from scipy.sparse import lil_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    from hrl.envs.field3d.arena import FieldConfig
+    field, step = FieldConfig(), 0.05
+    xs = np.arange(0, 5 + step / 2, step)
+    points = np.array([(x, y) for x in xs for y in xs])
+    inside = np.zeros(len(points), bool)
+    for x0, x1, y0, y1 in field.obstacles:
+        inside |= ((points[:, 0] > x0 - 1e-9) & (points[:, 0] < x1 + 1e-9)
+                   & (points[:, 1] > y0 - 1e-9) & (points[:, 1] < y1 + 1e-9))
+    index = {(round(x / step), round(y / step)): i for i, (x, y) in enumerate(points)}
+    graph = lil_matrix((len(points) + 1, len(points) + 1))
+    goal = len(points)
+    for (i, j), k in index.items():
+        if inside[k]:
+            continue
+        for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            m = index.get((i + di, j + dj))
+            if m is not None and not inside[m] and not analysis._crosses(
+                    points[k], points[m], field.obstacles):
+                graph[k, m] = graph[m, k] = step * np.hypot(di, dj)
+        d = np.hypot(*(points[k] - (5, 5)))
+        if d <= 2.0:
+            graph[k, goal] = 1e-12
+    grid = dijkstra(graph.tocsr(), directed=False, indices=goal)
+    for start in [(0.4, 0.4), (1.2, 2.5), (2.05, 4.6), (2.0, 1.0), (0.5, 4.5), (2.0, 4.5)]:
+        ours = analysis.field_shortest_way(field, start)
+        theirs = grid[index[(round(start[0] / step), round(start[1] / step))]]
+        assert ours <= theirs + 1e-9
+        assert theirs <= 1.09 * ours + step
+
+
+def test_field_start_ways_cover_the_start_area():
+    from hrl.envs.field3d.arena import FieldConfig
+    field = FieldConfig()
+    ways = analysis.field_start_ways(field, step=0.05)
+    assert len(ways) == 34 * 85  # x 0.4..2.05 and y 0.4..4.6 in steps of 0.05, ends included
+    # the nearest start: on the start area's right edge, level with the doorway's upper end
+    assert ways.min() == pytest.approx(min(analysis.field_shortest_way(field, (2.05, y))
+                                           for y in np.linspace(0.4, 4.6, 85)))
+    assert ways.max() == pytest.approx(analysis.field_shortest_way(field, (0.4, 0.4)))
 
 
 def test_option_distance_by_hand():
