@@ -767,9 +767,10 @@ def field_shortest_way(field, start=None) -> float:
     """The shortest way (m) of a point from ``start`` (x, y) to the goal area, round the obstacles.
 
     A taut string bends only at the obstacles' free corners (not those against the outer
-    walls), so the way is the shortest path over the start and those corners (each leg clear of the obstacles) and then straight towards the
-    goal corner, ending at the goal circle. The robot's width is left out, so a real walk is
-    longer. ``start`` is the start area's centre by default.
+    walls), so the way is the shortest path over the start and those corners (each leg clear
+    of the obstacles), then straight towards the goal corner as far as the goal circle. The
+    robot's width is left out, so a real walk is longer. ``start`` is the start area's centre
+    by default.
     """
     if start is None:
         x0, x1, y0, y1 = field.start_area
