@@ -680,11 +680,11 @@ def field_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
     return pd.DataFrame({
         "Learner": [labels[k] for k in values.index],
         "Experiments": [whole(v) for v in values.n],
-        "X̄, simulated hours": [sig(v) for v in values.hours_mean],
-        "s², simulated hours²": [sig(v) for v in values.hours_var],
-        "X̄, decisions": [whole(v) for v in values.decisions_mean],
-        "s², decisions": [sig(v) for v in values.decisions_var],
-        "Falls per experiment": [sig(v) for v in values.falls_mean],
+        "X̄ (h)": [sig(v) for v in values.hours_mean],
+        "s² (h²)": [sig(v) for v in values.hours_var],
+        "X̄ decisions": [whole(v) for v in values.decisions_mean],
+        "s² decisions": [sig(v) for v in values.decisions_var],
+        "Falls": [sig(v) for v in values.falls_mean],
     })
 
 

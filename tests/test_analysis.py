@@ -395,7 +395,7 @@ def test_field_table_values_by_hand():
     assert v.loc["flat"].tolist() == [2, 2.0, 2.0, 20.0, 0.0, 2.0]
     assert v.loc["to-door", "hours_var"] == 0.0 and v.loc["to-door", "decisions_mean"] == 10.0
     table = analysis.field_table(v, {"flat": "Flat", "to-door": "To-door"})
-    assert table["X̄, simulated hours"].tolist() == ["2.00", "1.00"]
+    assert table["X̄ (h)"].tolist() == ["2.00", "1.00"]
 
 
 def test_time_saved_against_scipy():
