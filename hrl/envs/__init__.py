@@ -1,14 +1,3 @@
-"""Environments: the 2D two-room world and (with the ``3d`` extra) the humanoid field."""
-
-from hrl.envs.two_room import TwoRoom, TwoRoomConfig
-
-__all__ = ["HumanoidField", "TwoRoom", "TwoRoomConfig"]
-
-
-def __getattr__(name):
-    # The humanoid field needs MuJoCo and dm-control (the ``3d`` extra): import it on first use.
-    if name == "HumanoidField":
-        from hrl.envs.field3d import HumanoidField
-
-        return HumanoidField
-    raise AttributeError(f"module 'hrl.envs' has no attribute {name!r}")
+"""Environments, simulators only: the 2D two-room world (:mod:`hrl.envs.two_room`) and the
+humanoid field (:mod:`hrl.envs.field3d`; its config imports without MuJoCo, the simulation needs
+the ``3d`` extra)."""

@@ -15,58 +15,13 @@ import numpy as np
 from dm_control import mjcf
 
 from hrl.envs.field3d import walker as walker_lib
+from hrl.envs.field3d.config import FieldConfig
 
 #: RGBA of the start and goal areas (Fig. 2.2: light green and red).
 START_RGBA = (0.6, 0.95, 0.6, 0.6)
 GOAL_RGBA = (0.95, 0.2, 0.2, 0.5)
 #: Strips approximating the quarter disc of the goal area.
 GOAL_STRIPS = 24
-
-
-@dataclasses.dataclass(frozen=True)
-class FieldConfig:
-    """Geometry of the field (§2.3.2; the ledger's 'Field and start')."""
-
-    size: float = 5.0
-    """Side of the square field (m)."""
-    wall_height: float = 0.3
-    """Height of the walls and obstacles (m)."""
-    wall_thickness: float = 0.1
-    """Thickness of the walls and obstacles (m); the field's inside stays size × size."""
-    start_margin: float = 0.4
-    """Distance (m) kept between the start area and any wall or obstacle (§2.3.2's border)."""
-    goal_radius: float = 2.0
-    """The goal area: within this distance (m) of the upper-right corner (Table 2.2)."""
-
-    def __post_init__(self):
-        if not self.size > 0:
-            raise ValueError(f"size must be > 0, got {self.size}")
-        if not 0 <= self.start_margin < self.size / 4:
-            raise ValueError(f"start_margin must be in [0, size/4), got {self.start_margin}")
-
-    @property
-    def obstacles(self) -> tuple[tuple[float, float, float, float], ...]:
-        """The two obstacles as (x_min, x_max, y_min, y_max) rectangles."""
-        half = self.wall_thickness / 2
-        mid, third = self.size / 2, self.size / 3
-        return ((mid - half, mid + half, 0.0, third),
-                (mid - half, mid + half, 2 * third, self.size))
-
-    @property
-    def start_area(self) -> tuple[float, float, float, float]:
-        """(x_min, x_max, y_min, y_max) of the start area: the left half less the margin."""
-        m = self.start_margin
-        return (m, self.size / 2 - self.wall_thickness / 2 - m, m, self.size - m)
-
-    @property
-    def corner_f1(self) -> tuple[float, float]:
-        """The upper-left corner (f1 of the state)."""
-        return (0.0, self.size)
-
-    @property
-    def corner_f2(self) -> tuple[float, float]:
-        """The upper-right corner, the goal area's centre (f2 of the state)."""
-        return (self.size, self.size)
 
 
 def _box(parent, name, x0, x1, y0, y1, z0, z1, rgba, collide=True):

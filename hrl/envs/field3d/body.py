@@ -12,14 +12,12 @@ behaviours exists once:
   feet where it lies (an *assisted* stand-up);
 - :meth:`Body.pose`: the torso's (x, y, heading).
 
-Its clock ``sim_time`` counts every simulated second (options, stand-ups, settling), and
-``wall_time`` the wall-clock seconds spent simulating.
+Its clock ``sim_time`` counts every simulated second (options, stand-ups, settling).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import time
 
 import mujoco
 import numpy as np
@@ -27,6 +25,7 @@ from dm_control import mjcf
 
 from hrl.envs.field3d import gait as gait_lib
 from hrl.envs.field3d import sim, standup, walker
+from hrl.envs.field3d.config import FALL_TILT_DEG
 
 #: Seconds the robot stands in its stance after being placed, before it moves.
 SETTLE_TIME = 0.5
@@ -76,7 +75,7 @@ class Body:
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData,
-                 gait_params: gait_lib.GaitParameters, fall_tilt_deg: float = sim.FALL_TILT_DEG,
+                 gait_params: gait_lib.GaitParameters, fall_tilt_deg: float = FALL_TILT_DEG,
                  standup_motions: str = "adapted"):
         standup.check_motion_set(standup_motions)
         self.model, self.data = model, data
@@ -91,7 +90,6 @@ class Body:
         self._controls = {g: gait_lib.option_controls(g, gait_params, self.timestep)
                           for g in gait_lib.GAIT_NAMES}
         self.sim_time = 0.0
-        self.wall_time = 0.0
 
     @classmethod
     def alone(cls, walker_config: walker.WalkerConfig, gait_params: gait_lib.GaitParameters,
@@ -123,9 +121,7 @@ class Body:
     # ------------------------------------------------------------------ behaviours
     def run(self, controls: np.ndarray) -> np.ndarray:
         """Steps the physics once per row of ``controls``; the states after each step."""
-        start = time.perf_counter()
         states = sim.run_controls(self.model, self.data, controls, self.actuators)
-        self.wall_time += time.perf_counter() - start
         self.sim_time += len(controls) * self.timestep
         return states
 
@@ -145,13 +141,11 @@ class Body:
     def option(self, gait: str) -> Move:
         """Walks one 2-s option of ``gait``, stopping at the first fallen state."""
         start = self.pose()
-        begin = time.perf_counter()
         states = sim.run_controls(self.model, self.data, self.controls(gait), self.actuators)
         fall = sim.first_fall(self.model, states, self.fall_tilt_deg)
         steps = len(states) if fall is None else fall + 1
         if fall is not None:
             sim.set_state(self.model, self.data, states[fall])
-        self.wall_time += time.perf_counter() - begin
         self.sim_time += steps * self.timestep
         return Move(gait, start, self.pose(), fall is not None, steps * self.timestep)
 
@@ -161,10 +155,8 @@ class Body:
         ``on_step(model, data)``, if given, is called every ``every`` seconds of it (to render a
         filmstrip; it must not change the state).
         """
-        begin = time.perf_counter()
         result = standup.get_up(self.model, self.data, self.stance_deg, self.standup_motions,
                                 on_step=on_step, every=every)
-        self.wall_time += time.perf_counter() - begin
         self.sim_time += result.seconds
         return result
 

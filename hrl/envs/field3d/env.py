@@ -13,63 +13,16 @@ with the gait's measurements.
 
 from __future__ import annotations
 
-import dataclasses
-import functools
-from collections.abc import Callable
-
 import dm_env
 import numpy as np
 from dm_env import specs
 
-from hrl.envs.field3d import arena, gait, sim, standup, task, walker
+from hrl.envs.field3d import arena, gait, task, walker
 from hrl.envs.field3d.body import Body
+from hrl.envs.field3d.config import HumanoidFieldConfig
 
 #: The actions' gaits, in the order of the action indices.
 ACTION_GAITS = gait.GAIT_NAMES
-
-
-@dataclasses.dataclass(frozen=True)
-class HumanoidFieldConfig:
-    """Settings of the field task; the thesis's values are the defaults."""
-
-    variant: str = "calibrated"
-    """Gait and body parameter set, 'calibrated' or 'literal' (gait.py, walker.py)."""
-    time_limit: float = 3600.0
-    """A run is cut after this many simulated seconds, stand-ups included (§2.3.2)."""
-    field: arena.FieldConfig = arena.FieldConfig()
-    """The field's geometry."""
-    fall_tilt_deg: float = sim.FALL_TILT_DEG
-    """Torso tilt from vertical (deg) that counts as a fall."""
-    standup_motions: str = "adapted"
-    """Stand-up motions: 'adapted' (ours, see standup.py) or 'spec' (the published keyframes)."""
-
-    def __post_init__(self):
-        gait.gait_parameters(self.variant)
-        walker.walker_config(self.variant)
-        standup.check_motion_set(self.standup_motions)
-        if not self.time_limit > 0:
-            raise ValueError(f"time_limit must be > 0, got {self.time_limit}")
-
-    def make(self, rng: np.random.Generator) -> HumanoidField:
-        """The field task, drawing its starts from ``rng``."""
-        return HumanoidField(rng, self)
-
-    @property
-    def goal(self) -> tuple[float, ...]:
-        """The goal as a state: standing on the goal corner, facing +y as at the start."""
-        x, y = self.field.corner_f2
-        return tuple(float(v) for v in task.field_state(self.field, x, y, 0.0))
-
-    def project(self, space: str) -> Callable[[np.ndarray], np.ndarray] | None:
-        """The map from states into ``space`` (:data:`task.SPACES`); None for the state."""
-        if space not in task.SPACES:
-            raise ValueError(f"unknown space {space!r}; the field task's spaces: "
-                             f"{', '.join(task.SPACES)}")
-        return None if space == "state" else functools.partial(task.to_space, self.field, space)
-
-    def describe(self, space: str, points: np.ndarray) -> dict[str, np.ndarray]:
-        """Columns for a table of points of ``space``: their states and field poses."""
-        return task.describe(self.field, space, points)
 
 
 class HumanoidField(dm_env.Environment):

@@ -13,12 +13,11 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from hrl.envs.field3d.config import FALL_TILT_DEG
 from hrl.envs.field3d.walker import SERVO_GAMMA, VELOCITY_LIMIT, root_qpos_index
 
 #: The state MuJoCo saves and restores.
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
-#: Torso tilt from vertical (deg) beyond which the walker counts as fallen.
-FALL_TILT_DEG = 60.0
 
 
 def get_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -134,8 +133,3 @@ def first_fall(model: mujoco.MjModel, states: np.ndarray,
     up_z = 1 - 2 * (x * x + y * y) / (w * w + x * x + y * y + q[:, root + 6] ** 2)
     fallen = np.flatnonzero(up_z < np.cos(np.deg2rad(threshold_deg)))
     return int(fallen[0]) if len(fallen) else None
-
-
-def wrap_angle(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to [−π, π)."""
-    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi

@@ -1,11 +1,11 @@
 """The humanoid's measurements, run, cached and checked by the engine like experiments.
 
-Each is a :class:`hrl.experiments.registry.Measurement`: a frozen task whose units the runner
+Each is a :class:`hrl.registry.Measurement`: a frozen task whose units the runner
 computes independently (in parallel, resuming, with manifests), under ``data/NAME/``. A task
 holds every setting that determines its numbers; a unit's rows are the same on every run but
 for the columns that measure time (``seconds``, ``cpu_seconds``). Every stand, option,
 stand-up and recovery goes through :class:`hrl.envs.field3d.body.Body`; chapter 1 summarises
-the raw rows (:mod:`hrl.envs.field3d.summary`).
+the raw rows (:mod:`hrl.analysis.ch1`).
 
 The calibration's stages and the roll's search are sequential: a later stage starts from an
 earlier one's choice. That choice is frozen in the later stage's task (the values the earlier
@@ -24,9 +24,9 @@ import numpy as np
 import pandas as pd
 
 from hrl.envs.field3d import gait as gait_lib
-from hrl.envs.field3d import measure, sim, standup, walker
+from hrl.envs.field3d import sim, standup, walker
 from hrl.envs.field3d.body import Body
-from hrl.experiments.registry import Measurement
+from hrl.jobs.field3d import measure
 
 #: A setting of the body's and the gait's parameters, as (name, value) pairs in a fixed order.
 Setting = tuple[tuple[str, float], ...]
@@ -64,6 +64,27 @@ def _frame(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+class _Grid:
+    """A grid of settings, ``axes`` over ``base``: one unit and one row per setting.
+
+    A grid's ``measure(setting)`` gives the row's values beside the setting's own.
+    """
+
+    def settings(self) -> list[dict]:
+        """The grid's settings, in unit order."""
+        return grid(self.base, self.axes)
+
+    @property
+    def units(self) -> int:
+        """One unit per setting."""
+        return len(self.settings())
+
+    def run(self, unit: int) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
+        """The setting's row."""
+        setting = self.settings()[unit]
+        return _frame([dict(setting, **self.measure(setting))]), {}
+
+
 # ----------------------------------------------------------------------------- calibration
 #: Seed of every random sequence of the calibration (stage 1 and 2: one sequence shared by all
 #: settings; stage 3 and 4 offset it).
@@ -91,7 +112,7 @@ COMBINED_CHOICE: Setting = (("step_scale", 3.0), ("sagittal_scale", 3.0),
 
 
 @dataclasses.dataclass(frozen=True)
-class PairGrid:
+class PairGrid(_Grid):
     """Stages 1 and 2: a grid of settings, each on one seeded random chain of two gaits.
 
     One row per setting: the setting, its options' statistics for the two gaits
@@ -109,25 +130,15 @@ class PairGrid:
     options: int = 16
     """Options per setting."""
 
-    def settings(self) -> list[dict]:
-        """The grid's settings, in unit order."""
-        return grid(self.base, self.axes)
-
-    @property
-    def units(self) -> int:
-        """One unit per setting."""
-        return len(self.settings())
-
-    def run(self, unit: int) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
-        """The setting's row."""
-        setting = self.settings()[unit]
+    def measure(self, setting: dict) -> dict:
+        """The setting's statistics and score."""
         rng = np.random.default_rng(self.seed)
         sequence = [self.gaits[i] for i in rng.integers(0, 2, size=self.options)]
         records = measure.chained_options(Body.alone(*split_setting(setting)), sequence)
         summary = measure.summarise(records)
         keep = {k: v for k, v in summary.items()
                 if k.split("_")[0] in self.gaits or k == "fall_rate"}
-        return _frame([dict(setting, **keep, score=measure.stage_score(summary, self.gaits))]), {}
+        return dict(keep, score=measure.stage_score(summary, self.gaits))
 
 
 def long_chains(setting: dict, seeds, options: int, random_heading: bool,
@@ -178,7 +189,7 @@ class CombinedChains:
 
 
 @dataclasses.dataclass(frozen=True)
-class LongChainGrid:
+class LongChainGrid(_Grid):
     """Stage 4 (and its settings at other physics steps): long chains from random headings.
 
     One row per setting: the setting, its options' statistics and :func:`measure.long_score`.
@@ -195,21 +206,11 @@ class LongChainGrid:
     options: int = 50
     """Options per chain."""
 
-    def settings(self) -> list[dict]:
-        """The grid's settings, in unit order."""
-        return grid(self.base, self.axes)
-
-    @property
-    def units(self) -> int:
-        """One unit per setting."""
-        return len(self.settings())
-
-    def run(self, unit: int) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
-        """The setting's row."""
-        setting = self.settings()[unit]
+    def measure(self, setting: dict) -> dict:
+        """The setting's statistics and score."""
         seeds = [self.seed + i for i in range(self.chains)]
         summary = measure.summarise(long_chains(setting, seeds, self.options, True))
-        return _frame([dict(setting, **summary, score=measure.long_score(summary))]), {}
+        return dict(summary, score=measure.long_score(summary))
 
 
 #: The calibrated setting: the body's and the gait's presets (at the calibration's 5-ms step).
@@ -645,7 +646,8 @@ class IntoWall:
 
     def run(self, unit: int) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
         """The trial's rows."""
-        from hrl.envs.field3d.env import HumanoidField, HumanoidFieldConfig
+        from hrl.envs.field3d.config import HumanoidFieldConfig
+        from hrl.envs.field3d.env import HumanoidField
 
         v, trial = divmod(unit, self.trials)
         rng = np.random.default_rng([self.seed, 1, v, trial])
@@ -939,7 +941,8 @@ class Renders:
                                  elevation)}
 
     def _field(self) -> dict[str, np.ndarray]:
-        from hrl.envs.field3d.env import HumanoidField, HumanoidFieldConfig
+        from hrl.envs.field3d.config import HumanoidFieldConfig
+        from hrl.envs.field3d.env import HumanoidField
 
         env = HumanoidField(seed=self.field_seed, config=HumanoidFieldConfig())
         env.reset()
@@ -985,53 +988,3 @@ class Renders:
                 seconds[side] = w.get_up(on_step=snap, every=self.standup_every).seconds
                 frames[side] = np.stack(images)
         return frames, seconds
-
-
-def _measurement(name: str, description: str, task) -> Measurement:
-    return Measurement(name=f"field3d-{name}", description=description, task=task)
-
-
-#: The named measurements, in the order chapter 1 shows them and in which to run them.
-MEASUREMENTS: dict[str, Measurement] = {m.name: m for m in (
-    _measurement("gait-cycle", "One gait cycle's commanded and achieved joint angles, per "
-                 "variant (Fig. 1.A).", GaitCycle()),
-    _measurement("calibration-sagittal", "Calibration stage 1: the body and the forward/"
-                 "backward gaits, one row per setting (Table 1.A).", PairGrid(
-                     axes=(("step_scale", (1.0, 2.0, 3.0, 4.0)),
-                           ("sagittal_scale", (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)),
-                           ("hip_pitch_offset", (32.0, 46.0, 60.0)),
-                           ("foot_scale", (1.0, 1.3)), ("servo_gain", (5.0, 10.0))),
-                     gaits=("forward", "backward"))),
-    _measurement("calibration-lateral", "Calibration stage 2: the sideways gaits on stage 1's "
-                 "best body, one row per setting (Table 1.B, Fig. 1.B).", PairGrid(
-                     axes=(("lateral_scale", (2.0, 3.0, 4.0, 5.0, 6.0)),
-                           ("lateral_hip_pitch_offset", (32.0, 36.0, 40.0, 44.0, 48.0, 60.0)),
-                           ("turn_overlay", (0.0, -4.0, 4.0, -8.0, 8.0)),
-                           ("turn_phase", (0.0, np.pi / 2))),
-                     gaits=("left", "right"), base=SAGITTAL_CHOICE)),
-    _measurement("calibration-combined", "Calibration stage 3: stage 1's ten best bodies with "
-                 "stage 2's sideways setting in chains of all four gaits (the chapter's "
-                 "calibration text).", CombinedChains()),
-    _measurement("calibration-longchain", "Calibration stage 4: long chains around stage 3's "
-                 "choice, one row per setting; its best is the calibrated preset (Tables 1.C, "
-                 "1.D).", LongChainGrid(
-                     axes=(("step_scale", (2.5, 3.0)), ("sagittal_scale", (2.5, 3.0)),
-                           ("lateral_scale", (3.0, 4.0, 5.0, 6.0)),
-                           ("lateral_hip_pitch_offset", (36.0, 40.0))))),
-    _measurement("timestep-check", "The chosen gait and the stand-ups at four physics steps "
-                 "(Table 1.E).", TimestepCheck()),
-    _measurement("standup-front-grid", "The front stand-up motion's grid of tuck angles "
-                 "(Table 1.F).", FrontGrid()),
-    _measurement("standup-search", "The search for the roll from the back, one unit per stage "
-                 "(Table 1.G; standup.ROLL_PARAMETERS).", RollSearch()),
-    _measurement("renders", "Renders of the football field, the robot, the task field and a "
-                 "stand-up from each side (Figs. 1.1, 1.3, 2.2, 1.C).", Renders()),
-    _measurement("open-ground", "Chained random options on open ground per variant, with the "
-                 "recoveries after falls (Tables 1.H, 1.I, 1.L).", OpenGround()),
-    _measurement("wall", "Walking forward into the field's wall per variant (Table 1.I).",
-                 IntoWall()),
-    _measurement("standups", "Stand-up attempts after drops on each side and pushes while "
-                 "walking, ours and the published keyframes (Table 1.L).", Standups()),
-    _measurement("speed", "Simulated seconds per wall-clock and CPU second of the gait on one "
-                 "core (Tables 1.I-1.K).", Speed()),
-)}

@@ -1,12 +1,12 @@
 """What chapter 2 computes from the cached runs, beyond loading and showing them.
 
 The chapter loads ``data/``, calls these functions and shows what they return. Functions named
-``*_table`` return a frame of text ready for :func:`hrl.tables.markdown`, with readable labels
+``*_table`` return a frame of text ready for :func:`hrl.analysis.tables.markdown`, with readable labels
 (never an experiment's identifier or a column name) and numbers printed as the thesis prints
 them; the others return numbers, which the tests check.
 
 A runs table has one row per run: ``seed``, ``run``, ``steps``, ``seconds``, ``cpu_seconds`` and
-``reached_goal``, as :func:`hrl.experiments.store.load_runs` gives it.
+``reached_goal``, as :func:`hrl.engine.store.load_runs` gives it.
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats as scipy_stats
 
-from hrl import stats, thesis
-from hrl.tables import MISSING, p_value, plain, sig, whole
+from hrl.analysis import stats, thesis
+from hrl.analysis.tables import MISSING, p_value, plain, sig, whole
+from hrl.envs.field3d import config as field_config
 
 #: A reader's label for each experiment of the registry (``hrl list`` gives their identifiers).
 LABELS = {
@@ -196,9 +197,7 @@ TABLE_2_1_ROWS = {
 
 def _field3d_goal_reward(_experiment) -> float:
     """The field task's reward at the goal (a constant of the task, not of its configuration)."""
-    from hrl.envs.field3d import task  # the 3D extra, loaded only when asked
-
-    return task.GOAL_REWARD
+    return field_config.GOAL_REWARD
 
 
 #: Table 2.2's rows, in the humanoid field: the goal reward is the field task's constant, the
@@ -367,7 +366,7 @@ def summary_table(variants: dict, walk, floor) -> pd.DataFrame:
 
     ``variants`` maps an experiment's name to its runs; ``walk`` is the exact uniform random
     walk (``capped_mean``, ``p_reach``) and ``floor`` the best ε-greedy policy (``mean``), from
-    :mod:`hrl.lattice`. "never" where the curve never settles; a dash where a row has no value.
+    :mod:`hrl.analysis.lattice`. "never" where the curve never settles; a dash where a row has no value.
     """
     rows = []
     for name, runs in variants.items():
@@ -393,7 +392,7 @@ def summary_table(variants: dict, walk, floor) -> pd.DataFrame:
 # -- the compiled core against the previous implementation ------------------------------------
 
 def core_table(comparisons: dict) -> pd.DataFrame:
-    """Table 2.A for reading, from experiment name → :func:`hrl.stats.compare_runs`."""
+    """Table 2.A for reading, from experiment name → :func:`hrl.analysis.stats.compare_runs`."""
     rows = []
     for name, c in comparisons.items():
         differ = c["identical_seeds"] < c["seeds"]
@@ -626,7 +625,8 @@ def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
     """
     import dataclasses
 
-    from hrl.experiments import get, store
+    from hrl.engine import store
+    from hrl.registry import get
     experiment = get(name) if isinstance(name, str) else name
     if minimum is not None:
         experiment = dataclasses.replace(experiment,
@@ -852,13 +852,14 @@ def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
 def load_humanoid(name: str, minimum: int = 2) -> pd.DataFrame:
     """The checked runs of a humanoid experiment, however many of its seeds are finished.
 
-    Every check of :func:`hrl.experiments.store.load_runs` but one: the cache may hold fewer
+    Every check of :func:`hrl.engine.store.load_runs` but one: the cache may hold fewer
     than the experiment's ``required_seeds`` (but at least ``minimum``), while its later
     seeds are still being run; :func:`humanoid_note` then says so beside the results.
     """
     import dataclasses
 
-    from hrl.experiments import get, store
+    from hrl.engine import store
+    from hrl.registry import get
     experiment = get(name)
     return store.load_runs(dataclasses.replace(
         experiment, required_seeds=min(minimum, experiment.seeds)))

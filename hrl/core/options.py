@@ -19,14 +19,21 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hrl.agent import AgentParams, Experience, Learner, execute
-from hrl.hedger import HedgerParams
+from hrl.core.agent import AgentParams, Experience, Learner, execute
+from hrl.core.hedger import HedgerParams
 
 #: How a sub-goal option's sub-task pays at termination (``SubgoalOption.reward``).
 REWARDS = ("termination", "gauss")
 
 Bound = tuple[float | None, float | None]
 """(low, high) of one state coordinate: low <= s_i < high; None is unbounded."""
+
+
+def check_space(what: str, space: str, project: Callable | None) -> None:
+    """A ValueError unless ``project`` maps states into ``space`` (None exactly for 'state')."""
+    if (project is None) != (space == "state"):
+        raise ValueError(f"{what} lives in the space {space!r}: give the map into it as "
+                         "project (and none for 'state')")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -150,9 +157,7 @@ class Subgoal:
     def __init__(self, spec: SubgoalOption, n_actions: int, hedger: HedgerParams,
                  params: AgentParams, rng: np.random.Generator, state_dim: int | None = None,
                  project: Callable[[np.ndarray], np.ndarray] | None = None):
-        if (project is None) != (spec.space == "state"):
-            raise ValueError(f"option {spec.name!r} lives in the space {spec.space!r}: give "
-                             "the map into it as project (and none for 'state')")
+        check_space(f"option {spec.name!r}", spec.space, project)
         self.spec, self.name = spec, spec.name
         self._project = project
         dim = len(spec.centre) if state_dim is None else state_dim

@@ -81,7 +81,7 @@ def markdown(frame: pd.DataFrame) -> str:
         for value in frame[column]:
             if not isinstance(value, str):
                 raise TypeError(f"column {column!r} holds {value!r} ({type(value).__name__}); "
-                                "format every cell as text (hrl.tables.sig, whole, p_value)")
+                                "format every cell as text (hrl.analysis.tables.sig, whole, p_value)")
     frame = frame.apply(lambda column: column.str.replace("|", r"\|", regex=False))
     frame.columns = [str(c).replace("|", r"\|") for c in frame.columns]
     return frame.to_markdown(index=False, disable_numparse=True)

@@ -1,4 +1,4 @@
-"""The command line: ``hrl list``, ``hrl run NAME`` and ``hrl verify [NAME ...]``.
+"""The command line: ``hrl list``, ``run NAME``, ``verify [NAME ...]``, ``recertify NAME ...``.
 
 NAME is an experiment (a learning run of chapters 2-4) or a measurement of the humanoid
 (chapter 1: its gait's calibration, its stand-ups, its speed, its renders); the engine runs,
@@ -10,13 +10,18 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hrl.experiments import EXPERIMENTS, get, parse_seeds, run, store
-from hrl.experiments.registry import measurements
-from hrl.experiments.runner import Interrupted, check_out
+from hrl.engine import identity, recertify, store
+from hrl.engine.runner import Interrupted, check_out, parse_seeds, run
+from hrl.registry import EXPERIMENTS, get, measurements
 
 
-def _everything() -> dict:
-    return {**EXPERIMENTS, **measurements()}
+def _everything(say_missing: bool = False) -> dict:
+    try:
+        return {**EXPERIMENTS, **measurements()}
+    except ImportError as err:
+        if say_missing:
+            print(f"hrl: {err}; listing the experiments only", file=sys.stderr)
+        return dict(EXPERIMENTS)
 
 
 def _size(e, finished: int | None = None) -> str:
@@ -27,7 +32,7 @@ def _size(e, finished: int | None = None) -> str:
 
 
 def _list(args) -> int:
-    named = _everything()
+    named = _everything(say_missing=True)
     width, size = max(map(len, named)), max(len(_size(e)) for e in named.values())
     for e in named.values():
         print(f"{e.name:<{width}}  {_size(e):<{size}}  {e.description}")
@@ -56,13 +61,31 @@ def _verify(args) -> int:
             for problem in problems:
                 print(f"      {problem}")
         else:
-            seeds = store.load_manifest(name, out)["seeds"]
-            code = next(iter(seeds.values()))["code"]["source_sha256"][:12]
-            print(f"ok    {name}  ({_size(experiment, len(seeds))}, source {code})")
+            manifest = store.load_manifest(name, out)
+            current = identity.identity(experiment)
+            print(f"ok    {name}  ({_size(experiment, len(manifest['seeds']))}; "
+                  f"{store.provenance(manifest, current)}; identity {current[:12]})")
     if failed:
         print(f"hrl verify: {failed} of {len(names)} experiments cannot be used as cached",
               file=sys.stderr)
     return 1 if failed else 0
+
+
+def _recertify(args) -> int:
+    out = check_out(args.out, create=False)
+    for name in args.names:
+        job = get(name)
+        records = recertify.recertify(job, runs=args.runs, jobs=args.jobs, out=out,
+                                      progress=not args.quiet)
+        if not records:
+            print(f"{name}: every seed is already the current code's own or certified for it")
+        for r in records:
+            what = f"the first {r['runs']} runs of" if r["runs"] else "every unit of"
+            print(f"{name}: certified {r['from'][:12]} -> {r['to'][:12]}: {what} seeds "
+                  f"{store.seed_ranges(r['seeds'])} rerun exactly, seeds "
+                  f"{store.seed_ranges(r['seeds_in_full'])} in full "
+                  f"({r['cpu_seconds']:.0f} CPU seconds)")
+    return 0
 
 
 def parser() -> argparse.ArgumentParser:
@@ -102,6 +125,25 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--out", default=None,
                    help="parent folder of the results (default: the repository's data/)")
     v.set_defaults(func=_verify)
+    c = sub.add_parser(
+        "recertify", help="show by an exact rerun that cached seeds hold for the current code",
+        description="For each named experiment or measurement whose cached seeds were made by "
+                    "other code (a changed module it imports), rerun under the current code the "
+                    "first RUNS runs of every such seed and the whole of the cheapest one, and "
+                    "compare rows and arrays exactly with the cache. If all agree, append a "
+                    "certification to the manifest (from and to code identity, runs, seeds, "
+                    "date, package versions), after which verify, run and the chapters accept "
+                    "the seeds; on any difference refuse, naming the first differing seed, run "
+                    "and column, and change nothing. A measurement's units are rerun whole.")
+    c.add_argument("names", nargs="+", metavar="NAME", help="experiments or measurements")
+    c.add_argument("--runs", type=int, default=recertify.RUNS,
+                   help=f"runs of every seed to rerun (default {recertify.RUNS}: the first "
+                        "sub-goal of three in four discovery experiments falls within them)")
+    c.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    c.add_argument("--out", default=None,
+                   help="parent folder of the results (default: the repository's data/)")
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
+    c.set_defaults(func=_recertify)
     return p
 
 

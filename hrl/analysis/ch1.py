@@ -1,12 +1,12 @@
 """Chapter 1's tables and figures: read from the model, the gait tables and the measurements.
 
-The measurements (:mod:`hrl.envs.field3d.measurements`) cache raw rows and arrays under
+The measurements (:mod:`hrl.jobs.field3d.tasks`) cache raw rows and arrays under
 ``data/field3d-NAME/``; the functions here summarise them (the per-variant statistics of the
 gait report, the stand-up rates) and draw them. Every table function takes what it shows (the
 model, or the rows of a measurement as ``store.load_runs`` gives them) and returns a frame of
-text cells with readable headers and units, for :func:`hrl.tables.markdown`. Numbers are
-printed as the thesis prints them (three significant figures through :mod:`hrl.tables`); a
-value that does not exist prints as :data:`hrl.tables.MISSING` and the chapter's caption says
+text cells with readable headers and units, for :func:`hrl.analysis.tables.markdown`. Numbers are
+printed as the thesis prints them (three significant figures through :mod:`hrl.analysis.tables`); a
+value that does not exist prints as :data:`hrl.analysis.tables.MISSING` and the chapter's caption says
 why.
 """
 
@@ -19,7 +19,7 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from hrl import tables
+from hrl.analysis import tables
 from hrl.envs.field3d import gait, measure, walker
 
 #: The 2008 Nao's published values and the calibrated ones, under readable names with units.

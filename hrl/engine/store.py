@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import hashlib
+import io
 import json
 import os
 import platform
@@ -29,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from hrl.engine import identity
 
 #: Where the cached results live: ``data/`` at the top of the repository, or ``$HRL_DATA_DIR``.
 DATA_DIR = Path(os.environ.get("HRL_DATA_DIR", Path(__file__).resolve().parents[2] / "data"))
@@ -81,44 +84,47 @@ def write_npz(path: Path, **arrays) -> None:
     atomic_write(path, write)
 
 
-#: The library's presentation modules: they draw, format and compare cached results, and the
-#: runner never imports them (a test checks), so they cannot change a result. Every other file
-#: of ``hrl/``, present or future, is in the source hash.
-PRESENTATION = ("analysis.py", "bayes.py", "figures.py", "functions.py", "tables.py",
-                "thesis.py", "envs/field3d/percept.py", "envs/field3d/summary.py")
-#: The modules only the humanoid's measurements run (the registry imports them only when a
-#: measurement is asked for; a test checks that running an experiment does not): they are in
-#: the source hash of measurements, not of experiments.
-MEASUREMENT_ONLY = ("envs/field3d/measure.py", "envs/field3d/measurements.py")
+def seed_identity(record: dict) -> str:
+    """The code identity that made a seed (``source_sha256``: a byte hash of earlier code)."""
+    code = record.get("code") or {}
+    return str(code.get("identity") or code.get("source_sha256") or "?")
 
 
-def library_files(measurement: bool = True) -> list[str]:
-    """The library files that can change a result, as paths inside ``hrl/``.
-
-    Every ``.py`` of ``hrl/`` but ``PRESENTATION``; for an experiment (``measurement`` false),
-    not ``MEASUREMENT_ONLY`` either.
-    """
-    skip = PRESENTATION if measurement else PRESENTATION + MEASUREMENT_ONLY
-    return sorted(name for name in (p.relative_to(PACKAGE_DIR).as_posix()
-                                    for p in PACKAGE_DIR.rglob("*.py"))
-                  if name not in skip)
-
-
-def code_hash(experiment) -> str:
-    """The source hash of the code that can change ``experiment``'s results."""
-    return source_hash(library_files(measurement=hasattr(experiment, "task")))
+def certified(manifest: dict, current: str) -> set[str]:
+    """The identities the manifest's certifications lead to ``current`` (``current`` too)."""
+    reach, changed = {current}, True
+    edges = [(c.get("from"), c.get("to")) for c in manifest.get("certifications", [])]
+    while changed:
+        changed = False
+        for a, b in edges:
+            if b in reach and a not in reach:
+                reach.add(a)
+                changed = True
+    return reach
 
 
-def source_hash(files=None) -> str:
-    """SHA-256 over the named library files (paths inside ``hrl/``; all of them by default).
+def stale_seeds(manifest: dict, current: str) -> dict[int, str]:
+    """The seeds the manifest lists whose identity does not reach ``current``, each with it."""
+    ok = certified(manifest, current)
+    return {int(s): seed_identity(r) for s, r in manifest.get("seeds", {}).items()
+            if seed_identity(r) not in ok}
 
-    A result thereby names the exact code that made it; no module can change unnoticed.
-    """
-    h = hashlib.sha256()
-    for name in sorted(library_files() if files is None else files):
-        h.update(name.encode())
-        h.update((PACKAGE_DIR / name).read_bytes())
-    return h.hexdigest()
+
+def provenance(manifest: dict, current: str) -> str:
+    """How a sound cache's seeds stand to the current code, in a few words for a reader."""
+    made = {seed_identity(r) for r in manifest.get("seeds", {}).values()}
+    if made <= {current}:
+        return "made by the current code"
+    used = [c for c in manifest.get("certifications", [])
+            if c.get("to") in certified(manifest, current)]
+    parts = []
+    for c in used:
+        what = (f"the first {c['runs']} runs of every seed" if c.get("runs")
+                else "every unit")
+        full = c.get("seeds_in_full") or []
+        whole = f", seed{'s' if len(full) > 1 else ''} {seed_ranges(full)} in full" if full else ""
+        parts.append(f"{what} rerun exactly{whole} ({c.get('date', '?')[:10]})")
+    return "certified for the current code: " + "; ".join(parts)
 
 
 @contextlib.contextmanager
@@ -221,20 +227,64 @@ def csv_lines(frame: pd.DataFrame) -> tuple[str, list[str]]:
 def split_rows(text: str) -> tuple[str, dict[int, list[str]], int]:
     """runs.csv's text as its header line, the row lines of each seed, and a count of the rest.
 
-    The rest are lines that are not whole rows: cut, or with the wrong number of fields.
+    Read with pandas, every field as the text it holds; each row is written back exactly as
+    :func:`csv_lines` writes it (so its digest is that of the lines the runner wrote). The rest
+    are lines that are not whole rows: cut, with the wrong number of fields, or without a seed.
     """
-    lines = text.splitlines(keepends=True)
-    if not lines:
+    if not text.strip():
         return "", {}, 0
-    header, rows, junk = lines[0], {}, 0
-    fields = header.count(",")
-    for line in lines[1:]:
-        seed = line.split(",", 1)[0]
-        if not line.endswith("\n") or line.count(",") != fields or not seed.isdigit():
-            junk += 1
-            continue
-        rows.setdefault(int(seed), []).append(line)
+    header = text.splitlines(keepends=True)[0]
+    bad: list = []
+    cut = not text.endswith("\n")
+    try:
+        frame = pd.read_csv(io.StringIO(text), dtype=str, na_filter=False, engine="python",
+                            on_bad_lines=lambda fields: bad.append(fields))
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError):
+        return header, {}, max(0, len(text.splitlines()) - 1)
+    if cut and len(frame):
+        frame = frame.iloc[:-1]
+    whole = frame.notna().all(axis=1) & frame.iloc[:, 0].str.fullmatch(r"\d+")
+    junk = len(bad) + int(cut) + int((~whole).sum())
+    frame = frame[whole]
+    rows: dict[int, list[str]] = {}
+    if len(frame):
+        _, lines = csv_lines(frame)
+        for seed, line in zip(frame.iloc[:, 0].astype(int), lines, strict=True):
+            rows.setdefault(int(seed), []).append(line)
     return header, rows, junk
+
+
+def first_difference(cached: pd.DataFrame, rerun: pd.DataFrame) -> str | None:
+    """Where two tables of runs first differ, or None if they agree exactly.
+
+    Every column but the time measurements, compared as runs.csv holds them (rerun rows go
+    through the same CSV text as cached ones; text columns as text, not-a-number equal to
+    itself), row by row in (seed, run) order.
+    """
+    def as_read(frame):
+        text = frame.to_csv(index=False, lineterminator="\n")
+        frame = pd.read_csv(io.StringIO(text), dtype=str, na_filter=False)
+        order = frame[["seed", "run"]].astype(int).sort_values(["seed", "run"]).index
+        return frame.loc[order].reset_index(drop=True)
+
+    a, b = as_read(cached), as_read(rerun)
+    cols_a = [c for c in a.columns if c not in TIME_COLUMNS]
+    cols_b = [c for c in b.columns if c not in TIME_COLUMNS]
+    if cols_a != cols_b:
+        return f"the columns differ: cached {cols_a}, rerun {cols_b}"
+    for i in range(min(len(a), len(b))):
+        for c in cols_a:
+            if a.at[i, c] != b.at[i, c]:
+                return (f"seed {a.at[i, 'seed']}, run {a.at[i, 'run']}, column {c}: cached "
+                        f"{a.at[i, c]!r}, rerun {b.at[i, c]!r}")
+    if len(a) != len(b):
+        return f"the cached rows are {len(a)}, the rerun's {len(b)}"
+    return None
+
+
+def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:
+    """Whether two tables of runs agree exactly in every column but the time measurements."""
+    return first_difference(a, b) is None
 
 
 def read_json(path: Path) -> dict:
@@ -312,19 +362,19 @@ def derived_tables(folder: Path, seeds) -> dict[str, str]:
     return out
 
 
-def _command(name: str, data_dir: Path | None, *flags: str) -> str:
+def _command(name: str, data_dir: Path | None, *flags: str, verb: str = "run") -> str:
     out = f" --out {data_dir}" if data_dir is not None and Path(data_dir) != DATA_DIR else ""
-    return " ".join([f"hrl run {name}{out}", *flags])
+    return " ".join([f"hrl {verb} {name}{out}", *flags])
 
 
 def verify(experiment, data_dir: Path | None = None) -> list[str]:
     """Everything that keeps the cache of ``experiment`` from being used, each with its fix.
 
     Checked as the chapters need it: the manifest is readable and made with the registry's
-    configuration and the current code; it vouches for the declared seeds (or, for an experiment
-    with ``required_seeds``, for at least that many of them), each whole
-    (every run once, its rows and its seed file as the manifest's checksums say); runs.csv holds
-    nothing else. An empty list means the cache is sound.
+    configuration, each seed by the current code or certified for it (:func:`certified`); it
+    vouches for the declared seeds (or, for an experiment with ``required_seeds``, for at least
+    that many of them), each whole (every run once, its rows and its seed file as the
+    manifest's checksums say); runs.csv holds nothing else. An empty list means the cache is sound.
     """
     name = experiment.name
     folder = experiment_dir(name, data_dir)
@@ -339,11 +389,10 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
         return [f"{folder / MANIFEST}: made with another configuration of {name} than the "
                 f"registry's; remake it with `{fresh}`"]
     problems = []
-    code = code_hash(experiment)
-    other = other_sources(manifest, code)
-    if other:
-        problems.append(f"{folder}: seeds made by other code (source {', '.join(other)}, now "
-                        f"{code[:12]}); remake them with `{fresh}`")
+    current = identity.identity(experiment)
+    stale = stale_seeds(manifest, current)
+    if stale:
+        problems.append(stale_problem(experiment, folder, stale, current, data_dir))
     declared = set(range(experiment.seeds))
     listed = {int(s) for s in manifest.get("seeds", {})}
     if listed - declared:
@@ -387,10 +436,15 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
     return problems
 
 
-def other_sources(manifest: dict, code: str) -> list[str]:
-    """The short source hashes, other than ``code``'s, that made seeds the manifest lists."""
-    return sorted({rec.get("code", {}).get("source_sha256", "?")[:12]
-                   for rec in manifest.get("seeds", {}).values()} - {code[:12]})
+def stale_problem(job, folder: Path, stale: dict[int, str], current: str,
+                  data_dir: Path | None = None) -> str:
+    """The problem of seeds made by other code than ``current``, with both ways out."""
+    made = ", ".join(sorted({h[:12] for h in stale.values()}))
+    return (f"{folder}: seed{'s' if len(stale) > 1 else ''} {seed_ranges(stale)} made by other "
+            f"code (identity {made}, now {current[:12]}) and not certified for it: "
+            f"`{_command(job.name, data_dir, verb='recertify')}` reruns them and certifies them "
+            f"if they come out the same, or remake them with "
+            f"`{_command(job.name, data_dir, '--fresh')}`")
 
 
 def seed_ranges(seeds) -> str:
@@ -406,7 +460,7 @@ def seed_ranges(seeds) -> str:
 
 def _experiment(name_or_experiment):
     if isinstance(name_or_experiment, str):
-        from hrl.experiments.registry import get  # the registry needs the store's neighbours
+        from hrl.registry import get  # the registry needs the store's neighbours
         return get(name_or_experiment)
     return name_or_experiment
 

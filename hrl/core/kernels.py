@@ -1,10 +1,10 @@
 """HEDGER's hot path, compiled with numba: the sample index, Algorithm 1 and Algorithm 2.
 
-Everything here computes what the pure numpy functions of :mod:`hrl.hedger` compute
-(:func:`~hrl.hedger.nearest`, :func:`~hrl.hedger.hull_inside`,
-:func:`~hrl.hedger.weighted_average`, :func:`~hrl.hedger.local_regression`), one query at a
+Everything here computes what the pure numpy functions of :mod:`hrl.core.hedger` compute
+(:func:`~hrl.core.hedger.nearest`, :func:`~hrl.core.hedger.hull_inside`,
+:func:`~hrl.core.hedger.weighted_average`, :func:`~hrl.core.hedger.local_regression`), one query at a
 time and without the overhead of small numpy calls; ``tests/test_kernels.py`` checks that the
-two agree. :class:`hrl.hedger.QFunction` owns the arrays and calls these kernels.
+two agree. :class:`hrl.core.hedger.QFunction` owns the arrays and calls these kernels.
 
 **The index.** Each action's samples sit in their own bucket kd-tree that grows with every
 insert, as the thesis's kd-tree does: an insert walks down to a leaf and joins its bucket; a
@@ -37,7 +37,7 @@ condition number, so that every eigenvalue is above twice ``RANK_RTOL`` times th
 pseudo-inverse is the inverse), it is solved by Cholesky; otherwise (rank-deficient
 neighbourhoods: collinear lattice states) by cyclic Jacobi rotations, with eigenvalues at or
 below ``RANK_RTOL`` times the largest (for LWR: times the trace of the whole design's Gram
-matrix, if that is larger) taken as zero, as :mod:`hrl.hedger` does.
+matrix, if that is larger) taken as zero, as :mod:`hrl.core.hedger` does.
 """
 
 from __future__ import annotations
@@ -471,7 +471,7 @@ def local_regression(rows, values, weights, x, rank_rtol, fit=MINNORM, ridge=0.0
     β = S⁺ Σ w_i (c_i − c̄)(q_i − q̄), the prediction is q̄ − βᵀc̄ = q̄ − c̄ᵀS⁺r. S's
     eigenvalues at or below ``rank_rtol · Σ w_i (1 + |c_i|²)`` (the trace of the whole design's
     Gram matrix) count as zero. ``fit=LSTSQ`` and ``fit=RIDGE`` (S + ridge · I in place of S) are
-    the ablations of :data:`hrl.hedger.LWR_FITS`.
+    the ablations of :data:`hrl.core.hedger.LWR_FITS`.
     """
     if fit == LSTSQ:
         return _lstsq_fit(rows, values, weights, x)

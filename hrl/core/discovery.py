@@ -31,9 +31,9 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from hrl.agent import AgentParams, Experience, smdp_return
-from hrl.hedger import HedgerParams
-from hrl.options import Subgoal, SubgoalOption, gauss
+from hrl.core.agent import AgentParams, Experience, smdp_return
+from hrl.core.hedger import HedgerParams
+from hrl.core.options import Subgoal, SubgoalOption, check_space, gauss
 
 METHODS = ("thesis", "mcgovern")
 NEW_CONCEPTS = ("history", "prior_only")
@@ -235,9 +235,7 @@ class Discovery:
     def __init__(self, params: DiscoveryParams, goal, n_actions: int, hedger: HedgerParams,
                  agent_params: AgentParams,
                  project: Callable[[np.ndarray], np.ndarray] | None = None):
-        if (project is None) != (params.space == "state"):
-            raise ValueError(f"discovery's concepts live in the space {params.space!r}: give "
-                             "the map into it as project (and none for 'state')")
+        check_space("discovery's concepts", params.space, project)
         self.params = params
         self._project = project
         self.state_dim = len(goal)

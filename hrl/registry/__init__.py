@@ -1,113 +1,29 @@
-"""Named experiments: one frozen configuration per thesis experiment, and its labelled ablations.
+"""The named jobs, as plain data: one frozen configuration per thesis experiment, its labelled
+ablations built from one default, and (in :mod:`hrl.registry.measurements`) the humanoid's
+measurements.
 
-Every experiment is a plain value: the world (any environment configuration that can ``make``
-its environment: the 2D world, the humanoid field), HEDGER's parameters, the learning loop's,
-the options beyond the primitive ones, and how many runs and seeds. Experiment i of a condition
-uses seed i (the ledger's 'Experiments and seeds'), from which the world's and the agent's
-generators are spawned.
+An experiment is a :class:`hrl.jobs.learning.Experiment`; the registry only names and configures
+them, so it is not part of any result's code identity (the manifest compares the frozen config
+in full instead).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
-from collections.abc import Callable
-from typing import Protocol
 
-import dm_env
-import numpy as np
-import pandas as pd
-
-from hrl.agent import AgentParams
-from hrl.discovery import DiscoveryParams
-from hrl.envs.field3d.env import HumanoidFieldConfig
+from hrl.core.agent import AgentParams
+from hrl.core.discovery import DiscoveryParams
+from hrl.core.hedger import HedgerParams
+from hrl.core.options import SubgoalOption
+from hrl.envs.field3d.config import HumanoidFieldConfig
 from hrl.envs.two_room import TwoRoomConfig
-from hrl.hedger import HedgerParams
-from hrl.options import SubgoalOption
-
-
-class EnvConfig(Protocol):
-    """What an experiment's world must offer: a frozen dataclass that builds its environment."""
-
-    goal: tuple[float, ...]
-    """The goal as a state (sub-goal discovery filters round it)."""
-
-    def make(self, rng: np.random.Generator) -> dm_env.Environment:
-        """The environment, drawing its starts from ``rng``."""
-
-    def project(self, space: str) -> Callable[[np.ndarray], np.ndarray] | None:
-        """The map from states into a named space (None for ``"state"``).
-
-        An unknown space raises a ValueError naming the spaces it has.
-        """
-
-    def describe(self, space: str, points: np.ndarray) -> dict[str, np.ndarray]:
-        """Columns for a table of points of a space (where discovery's sub-goals are)."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Experiment:
-    """A named experiment: what to run, and for how long."""
-
-    name: str
-    """Its name, which is also its folder under ``data/``."""
-    description: str
-    """One line on what it is and which thesis figure or table it regenerates."""
-    env: EnvConfig = TwoRoomConfig()
-    """The world: a frozen configuration with ``make(rng)``."""
-    hedger: HedgerParams = HedgerParams()
-    """HEDGER's parameters (Table 2.1 by default)."""
-    agent: AgentParams = AgentParams()
-    """The learning loop's parameters (of the top level and of every learning option)."""
-    options: tuple[SubgoalOption, ...] = ()
-    """Options offered beside the primitive ones (none: the flat agent of chapter 2)."""
-    discovery: DiscoveryParams | None = None
-    """Sub-goal discovery after every run, handing new options to the agent (chapter 4)."""
-    runs: int = 100
-    """Runs per experiment (§2.3.1)."""
-    seeds: int = 30
-    """Number of experiments; experiment i uses seed i (§2.3.1: 30 experiments)."""
-    required_seeds: int | None = None
-    """If set, the chapters may use a cache of at least this many finished seeds (the humanoid's
-    slow experiments, extended over several sessions); otherwise every declared one."""
-    ablation_of: str | None = None
-    """The default experiment this one varies, if it is an ablation."""
-    chapter: int = 2
-    """The chapter that shows it."""
-
-    def __post_init__(self):
-        if self.runs < 1:
-            raise ValueError(f"runs must be >= 1, got {self.runs}")
-        if self.seeds < 1:
-            raise ValueError(f"seeds must be >= 1, got {self.seeds}")
-        if self.required_seeds is not None and not 1 <= self.required_seeds <= self.seeds:
-            raise ValueError(f"required_seeds must be in 1..seeds ({self.seeds}), got "
-                             f"{self.required_seeds}")
-        if not callable(getattr(self.env, "make", None)):
-            raise TypeError(f"env must be an environment configuration with make(rng), got "
-                            f"{type(self.env).__name__}")
-        spaces = [o.space for o in self.options]
-        if self.discovery is not None:
-            spaces.append(self.discovery.space)
-        for space in spaces:
-            self.env.project(space)  # a clear error if the world has no such space
-
-    def config(self) -> dict:
-        """Everything that determines the results, as plain JSON data (for the manifest)."""
-        return json.loads(json.dumps({
-            "env_type": type(self.env).__name__,
-            "env": dataclasses.asdict(self.env),
-            "hedger": dataclasses.asdict(self.hedger),
-            "agent": dataclasses.asdict(self.agent),
-            "options": [dataclasses.asdict(o) for o in self.options],
-            "discovery": None if self.discovery is None else dataclasses.asdict(self.discovery),
-            "runs": self.runs,
-        }))
+from hrl.jobs import Job
+from hrl.jobs.learning import Experiment
 
 
 def _flat(method: str) -> Experiment:
     return Experiment(
-        name=f"2d-flat-{method}",
+        name=f"2d-flat-{method}", env=TwoRoomConfig(),
         description=f"Flat HEDGER with {method.upper()} predictions in the 2D world "
                     "(§2.3.1; Figs. 2.3–2.6, 2.8, Table 2.3).",
         hedger=HedgerParams(method=method),
@@ -180,7 +96,7 @@ def to_door(pretrain_runs: int = 0, greedy: bool = False, reward: str = "termina
 
 def _options(name: str, option: SubgoalOption, what: str) -> Experiment:
     return Experiment(
-        name=f"2d-option-{name}",
+        name=f"2d-option-{name}", env=TwoRoomConfig(),
         description=f"WA with {what} to-door option beside the primitive moves (§3.3.1; "
                     "Figs. 3.1-3.6, Table 3.3).",
         options=(option,), chapter=3,
@@ -189,7 +105,7 @@ def _options(name: str, option: SubgoalOption, what: str) -> Experiment:
 
 def _discovery(name: str, what: str, **params) -> Experiment:
     return Experiment(
-        name=f"2d-discovery-{name}",
+        name=f"2d-discovery-{name}", env=TwoRoomConfig(),
         description=f"WA with sub-goal discovery, {what} (§4.3.1; Figs. 4.1-4.6, Table 4.2).",
         discovery=DiscoveryParams(**params), chapter=4,
     )
@@ -249,54 +165,22 @@ EXPERIMENTS: dict[str, Experiment] = {
 }
 
 
-class Task(Protocol):
-    """What a measurement computes: a frozen dataclass of its settings, in independent units."""
-
-    units: int
-    """How many units (unit i is the measurement's 'seed' i)."""
-
-    def run(self, unit: int) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
-        """The rows and the arrays of one unit; the same on every call."""
+#: The prefix of every measurement's name.
+MEASUREMENT_PREFIX = "field3d-"
 
 
-@dataclasses.dataclass(frozen=True)
-class Measurement:
-    """A named measurement of the humanoid (its gait, its stand-ups, its speed, its renders).
-
-    The engine runs, caches, resumes and checks it like an experiment: its units are the
-    experiment's seeds, each unit's rows numbered from 0 in the ``run`` column, however many a
-    unit gives.
-    """
-
-    name: str
-    """Its name, which is also its folder under ``data/``."""
-    description: str
-    """One line on what it measures and what it serves (a figure, a table, a choice)."""
-    task: Task
-    """What to compute, in units."""
-    chapter: int = 1
-    """The chapter that shows it."""
-    ablation_of = None
-    runs = None
-    """Rows per unit: not fixed."""
-
-    @property
-    def seeds(self) -> int:
-        """Its units."""
-        return self.task.units
-
-    def config(self) -> dict:
-        """Everything that determines the results, as plain JSON data (for the manifest)."""
-        return json.loads(json.dumps({"task_type": type(self.task).__name__,
-                                      "task": dataclasses.asdict(self.task)}))
-
-
-def measurements() -> dict[str, Measurement]:
+def measurements() -> dict[str, Job]:
     """The humanoid's named measurements.
 
-    Imported only when asked for: no experiment's result depends on their code.
+    They need the ``3d`` extra; without it an ``ImportError`` says so.
     """
-    from hrl.envs.field3d.measurements import MEASUREMENTS
+    try:
+        from hrl.registry.field3d import MEASUREMENTS
+    except ModuleNotFoundError as err:
+        if (err.name or "").split(".")[0] not in ("mujoco", "dm_control"):
+            raise
+        raise ImportError(f"the humanoid's measurements need the 3d extra ({err.name} is not "
+                          "installed): pip install -e '.[3d]'") from None
     return MEASUREMENTS
 
 
@@ -305,13 +189,17 @@ def of_chapter(chapter: int) -> dict[str, Experiment]:
     return {name: e for name, e in EXPERIMENTS.items() if e.chapter == chapter}
 
 
-def get(name: str) -> Experiment | Measurement:
+def get(name: str) -> Job:
     """The experiment or measurement called ``name``; a clear error lists the known ones."""
     if name in EXPERIMENTS:
         return EXPERIMENTS[name]
-    found = measurements()
-    if name in found:
-        return found[name]
-    known = ", ".join([*EXPERIMENTS, *found])
-    raise ValueError(f"unknown experiment {name!r}; known experiments and measurements: "
-                     f"{known} (see `hrl list`)")
+    if name.startswith(MEASUREMENT_PREFIX):
+        try:
+            found = measurements()
+        except ImportError as err:
+            raise ValueError(f"{name}: {err}") from None
+        if name in found:
+            return found[name]
+    known = ", ".join(EXPERIMENTS)
+    raise ValueError(f"unknown experiment {name!r}; known experiments: {known}, and the "
+                     f"humanoid's measurements {MEASUREMENT_PREFIX}* (see `hrl list`)")

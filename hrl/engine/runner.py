@@ -1,9 +1,10 @@
-"""The runner: seeds, parallel jobs, progress and resume, writing tidy results to ``data/``.
+"""The runner: seeds, parallel workers, progress and resume, writing tidy results to ``data/``.
 
-``run_seed`` is the whole of one experiment (one seed): it depends on nothing but the experiment
-and the seed, so serial and parallel runs give the same numbers and a finished seed need never
-be run again. ``run`` runs many seeds, writes each one as it finishes and skips those already
-cached.
+It runs any :class:`hrl.jobs.Job`: a unit (``job.run(seed)``) depends on nothing but the job and
+the seed, so serial and parallel runs give the same numbers and a finished seed need never be
+run again. :func:`run` runs many seeds, writes each one as it finishes and skips those already
+cached; :func:`results` is the one place that executes units, for the runner and for
+recertification alike.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import functools
+import importlib.util
 import multiprocessing
 import os
 import re
@@ -20,171 +22,13 @@ import threading
 import time
 from pathlib import Path
 
-import dm_env
-import numpy as np
-import pandas as pd
 from tqdm.auto import tqdm
 
-from hrl.agent import Agent, run_episode
-from hrl.discovery import Discovery
-from hrl.experiments import store
-from hrl.experiments.registry import Experiment, Measurement
-from hrl.hedger import QFunction, warm_up
-from hrl.options import Subgoal, pretrain, primitives
+from hrl.engine import identity, store
+from hrl.jobs import Job
 
-#: Resolution of the stored policy maps (Figs. 2.6, 2.8 and 3.1-3.6), in metres.
-MAP_RESOLUTION = 1.0
-#: Runs after which the policy maps are stored: run 0 (Fig. 2.8) and the last run (Fig. 2.6).
-MAP_AFTER_RUNS = (0, -1)
-#: Runs whose trajectories are stored (Fig. 2.8 overlays run 1 on the policy after run 0).
-TRAJECTORY_RUNS = (0, 1)
-#: Map values where no choice is preferred (all values tie) and where none is available.
-TIE, UNDEFINED = -1, -2
-
-
-def greedy_map(q: QFunction, states: np.ndarray, available: np.ndarray | None = None
-               ) -> np.ndarray:
-    """The greedy choice at each of ``states``.
-
-    ``TIE`` where the values of all the (two or more) available choices tie, ``UNDEFINED``
-    where nothing is available (``available``: (n, n_actions) booleans, all by default).
-    """
-    n = len(states)
-    values = q.predict(np.repeat(states, q.n_actions, axis=0),
-                       np.tile(np.arange(q.n_actions), n)).q.reshape(n, q.n_actions)
-    if available is not None:
-        values = np.where(available, values, -np.inf)
-    best = values.argmax(axis=1)
-    top = values[np.arange(n), best][:, None]
-    choices = np.full(n, q.n_actions) if available is None else available.sum(axis=1)
-    best[(np.sum(values == top, axis=1) == choices) & (choices > 1)] = TIE
-    if available is not None:
-        best[~available.any(axis=1)] = UNDEFINED
-    return best.astype(np.int8)
-
-
-def seed_generators(seed: int) -> tuple[np.random.Generator, ...]:
-    """The generators of experiment ``seed``.
-
-    The world's and the agent's, then the world's and the learner's of the options'
-    pre-training (a stream of their own).
-    """
-    if seed < 0:
-        raise ValueError(f"seed must be >= 0, got {seed}")
-    return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
-
-
-def build(experiment: Experiment, seed: int) -> tuple[dm_env.Environment, Agent, dict]:
-    """The environment and the agent of experiment ``seed``, options pre-trained.
-
-    Returns them with the arrays the pre-training leaves (each pre-trained option's steps per
-    pre-training run, for the record).
-    """
-    env_rng, agent_rng, pre_env_rng, pre_agent_rng = seed_generators(seed)
-    env = experiment.env.make(env_rng)
-    n_actions = env.action_spec().num_values
-    dim = env.observation_spec().shape[0]
-    options = primitives(env.action_names)
-    arrays = {}
-    for spec in experiment.options:
-        if spec.space == "state" and len(spec.centre) != dim:
-            raise ValueError(f"option {spec.name!r} has a {len(spec.centre)}-dimensional centre "
-                             f"in a {dim}-dimensional state space")
-        option = Subgoal(spec, n_actions, experiment.hedger, experiment.agent, agent_rng, dim,
-                         experiment.env.project(spec.space))
-        if spec.pretrain_runs:
-            arrays[f"{spec.name}_pretrain_steps"] = pretrain(
-                option, experiment.env.make(pre_env_rng), spec.pretrain_runs, pre_agent_rng)
-        options.append(option)
-    return env, Agent(options, dim, experiment.hedger, experiment.agent, agent_rng), arrays
-
-
-def option_map(option: Subgoal, states: np.ndarray, inside: np.ndarray | None = None
-               ) -> np.ndarray:
-    """A sub-goal option's greedy action on ``states``; ``UNDEFINED`` outside its I.
-
-    ``inside``: whether each state lies in I, if already known.
-    """
-    if inside is None:
-        inside = np.array([option.available(s) for s in states])
-    return greedy_map(option.learner.q, states,
-                      np.repeat(inside[:, None], option.learner.q.n_actions, axis=1))
-
-
-def policy_maps(agent: Agent, states: np.ndarray, label: str) -> dict[str, np.ndarray]:
-    """The top level's greedy option and each sub-goal option's greedy action on ``states``."""
-    masks = [agent.available(s) for s in states]
-    available = None if masks[0] is None else np.array(masks)
-    maps = {f"policy_{label}": greedy_map(agent.q, states, available)}
-    for i, option in enumerate(agent.options):
-        if not option.primitive:
-            maps[f"{option.name}_policy_{label}"] = option_map(option, states, available[:, i])
-    return maps
-
-
-def run_seed(experiment: Experiment, seed: int, runs: int | None = None
-             ) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
-    """Runs experiment ``seed`` of ``experiment``: its table rows and its arrays.
-
-    Args:
-        experiment: what to run.
-        seed: the experiment's seed.
-        runs: how many runs (the experiment's by default); a shorter run gives exactly the
-            first rows of the full one.
-    """
-    if isinstance(experiment, Measurement):
-        rows, arrays = experiment.task.run(seed)
-        rows.insert(0, "seed", seed)
-        rows.insert(1, "run", np.arange(len(rows)))
-        return rows, arrays
-    runs = experiment.runs if runs is None else runs
-    warm_up()  # so that no run's time includes loading the compiled kernels
-    env, agent, arrays = build(experiment, seed)
-    grid = getattr(experiment.env, "map_states", None)
-    if grid is not None:
-        xs, ys, states = grid(MAP_RESOLUTION)
-        arrays.update(map_x=xs, map_y=ys)
-        shape = (len(ys), len(xs))
-        for option in agent.options:
-            if not option.primitive and option.spec.pretrain_runs:
-                arrays[f"{option.name}_policy_pretrained"] = option_map(option,
-                                                                        states).reshape(shape)
-    map_runs = {r % runs for r in MAP_AFTER_RUNS}
-    record = getattr(env, "run_record", None)
-    finder = None if experiment.discovery is None else Discovery(
-        experiment.discovery, experiment.env.goal, env.action_spec().num_values,
-        experiment.hedger, experiment.agent, experiment.env.project(experiment.discovery.space))
-    rows, subgoals = [], []
-    for r in range(runs):
-        result = run_episode(env, agent)
-        found = {}
-        if finder is not None:  # the end-of-run hook: discovery hands new options over
-            start = time.process_time()
-            for g in finder.after_run(result.trajectory, result.actions, result.rewards,
-                                      result.reached_goal, experiment.hedger.gamma):
-                subgoals.append([r, *g])
-            for option in finder.new_options:
-                agent.add_option(option)
-            found = {**finder.record(), "discovery_cpu_seconds": time.process_time() - start}
-        rows.append({"seed": seed, "run": r, "steps": result.steps, "seconds": result.seconds,
-                     "cpu_seconds": result.cpu_seconds, "reached_goal": result.reached_goal,
-                     "samples": len(agent.q), "decisions": result.decisions,
-                     "option_calls": result.option_calls, "option_steps": result.option_steps,
-                     "option_offered": result.option_offered,
-                     "unmoved_steps": result.unmoved_steps,
-                     **(record() if record else {}), **found})
-        if r in TRAJECTORY_RUNS:
-            arrays[f"trajectory_{r}"] = result.trajectory.astype(np.float32)
-        if r in map_runs and grid is not None:
-            arrays.update({k: v.reshape(shape)
-                           for k, v in policy_maps(agent, states, f"after_{r}").items()})
-    if finder is not None:
-        found = np.array(subgoals, dtype=float).reshape(-1, 1 + len(finder.goal))
-        columns = experiment.env.describe(experiment.discovery.space, found[:, 1:])
-        arrays["subgoals"] = np.column_stack([found[:, 0], *columns.values()])
-        arrays["subgoals_columns"] = np.array(list(columns))
-    return pd.DataFrame(rows), arrays
-
+#: The modules each optional dependency group (``pip install -e '.[EXTRA]'``) provides.
+EXTRAS = {"3d": ("mujoco", "dm_control")}
 
 #: At most this many seeds in one ``hrl run``.
 MAX_SEEDS = 10_000
@@ -210,8 +54,10 @@ def parse_seeds(text: str) -> list[int]:
 class Interrupted(Exception):
     """``hrl run`` was stopped by a signal; what it finished is kept."""
 
-    def __init__(self, signum: int, folder: Path, name: str, kept: list[int], todo: list[int]):
+    def __init__(self, signum: int, folder: Path, name: str, kept: list[int], todo: list[int],
+                 command: str = "hrl run"):
         self.signum, self.folder, self.name, self.kept, self.todo = signum, folder, name, kept, todo
+        self.command = command
         super().__init__(self.message())
 
     @property
@@ -224,13 +70,24 @@ class Interrupted(Exception):
         what = signal.Signals(self.signum).name
         kept = f"seeds {store.seed_ranges(self.kept)}" if self.kept else "no new seed"
         return (f"interrupted by {what}: {self.name} kept {kept} in {self.folder}; "
-                f"{len(self.todo)} left, resume with the same `hrl run` command")
+                f"{len(self.todo)} left, resume with the same `{self.command}` command")
 
 
-def _seed_task(experiment: Experiment, seed: int):
+def check_extra(job: Job) -> None:
+    """A clear error if ``job`` needs an optional dependency group that is not installed."""
+    missing = [m for m in EXTRAS.get(job.extra, ()) if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ValueError(f"{job.name} needs the {job.extra} extra ({', '.join(missing)} not "
+                         f"installed): pip install -e '.[{job.extra}]'")
+
+
+def _unit(job: Job, task: tuple[int, int | None]):
+    seed, runs = task
     start, load = time.perf_counter(), os.getloadavg()[0]
-    rows, arrays = run_seed(experiment, seed)
-    return seed, rows, arrays, time.perf_counter() - start, (load + os.getloadavg()[0]) / 2
+    cpu = time.process_time()
+    rows, arrays = job.run(seed, runs)
+    return (seed, rows, arrays, time.perf_counter() - start, (load + os.getloadavg()[0]) / 2,
+            time.process_time() - cpu)
 
 
 def _worker_start(parent: int) -> None:
@@ -269,7 +126,7 @@ def check_out(out, create: bool = True) -> Path | None:
     return out
 
 
-def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | None = None,
+def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = None,
         progress: bool = True, fresh: bool = False, beyond_declared: bool = False) -> Path:
     """Runs ``seeds`` of ``experiment`` into ``out/NAME`` (``data/NAME`` by default).
 
@@ -277,7 +134,8 @@ def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | Non
     duplicated or altered, a seed file missing or altered) is run again, and said so. Each
     finished seed is written at once, atomically, so an interrupted run resumes where it
     stopped. Results of another configuration or other code are refused (``fresh`` discards
-    them first). Seeds beyond the experiment's declared ones need ``beyond_declared``. A signal
+    them first; seeds certified for the current code count as its own,
+    :mod:`hrl.engine.recertify`). Seeds beyond the declared ones need ``beyond_declared``. A signal
     (Ctrl-C, SIGTERM) stops the workers and raises :class:`Interrupted`, keeping every
     finished seed. Returns the experiment's folder.
     """
@@ -285,6 +143,7 @@ def run(experiment: Experiment, seeds: list[int], jobs: int = 1, out: Path | Non
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     if not seeds:
         raise ValueError("no seeds to run")
+    check_extra(experiment)
     beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
     if beyond and not beyond_declared:
         raise ValueError(f"seeds {store.seed_ranges(beyond)} lie beyond {experiment.name}'s "
@@ -308,7 +167,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
                   *sorted((folder / store.SEEDS).glob("*.npz"))]:
             p.unlink(missing_ok=True)
     config = experiment.config()
-    code = {"source_sha256": store.code_hash(experiment), **store.git_version()}
+    current = identity.identity(experiment)
+    code = {"identity": current, **store.git_version()}
     manifest = None
     if manifest_path.exists():
         try:
@@ -323,11 +183,10 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
         manifest = {"seeds": {}}
     manifest.update(experiment=experiment.name, description=experiment.description,
                     config=config)
-    other = store.other_sources(manifest, code["source_sha256"])
-    if other:
-        raise store.CacheError(f"{folder} holds seeds made by other code (source "
-                               f"{', '.join(other)}, now {code['source_sha256'][:12]}); one "
-                               "folder never mixes them: remake them all with --fresh")
+    stale = store.stale_seeds(manifest, current)
+    if stale:
+        raise store.CacheError(store.stale_problem(experiment, folder, stale, current,
+                                                   folder.parent))
     try:
         text = runs_path.read_text() if runs_path.exists() else ""
     except (OSError, UnicodeDecodeError) as err:
@@ -353,7 +212,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
     todo = sorted((set(seeds) | damaged) - done)
     if "columns" in manifest:
         header = ",".join(manifest["columns"]) + "\n"
-    state = _Writer(folder, manifest, lines, header, jobs, code)
+    state = _Writer(folder, manifest, lines, header, jobs, code, identity.modules(experiment))
     if state.table_text() != text:  # drop what is not vouched for, before anything else
         state.write_table()
     state.write_manifest()
@@ -364,9 +223,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
     kept: list[int] = []
     with _signals() as caught:
         try:
-            if not isinstance(experiment, Measurement):
-                warm_up()  # compiled once here; forked workers inherit it
-            for result in _results(experiment, todo, jobs):
+            experiment.prepare()  # once here; forked workers inherit it
+            for result in results(experiment, [(s, None) for s in todo], jobs):
                 with caught.deferred():
                     state.add(*result)
                 kept.append(result[0])
@@ -425,12 +283,13 @@ def _signals():
             signal.signal(s, handler)
 
 
-def _results(experiment, todo, jobs):
-    """The finished seeds as they come.
+def results(job: Job, todo: list[tuple[int, int | None]], jobs: int):
+    """Units of ``job`` as they finish: ``todo`` holds (seed, runs) pairs (runs None: whole).
 
-    In this process, or from ``jobs`` forked workers that stop with it.
+    Each comes as (seed, rows, arrays, wall seconds, load average, CPU seconds), computed in
+    this process or in ``jobs`` forked workers that stop with it.
     """
-    task = functools.partial(_seed_task, experiment)
+    task = functools.partial(_unit, job)
     if jobs == 1 or len(todo) == 1:
         yield from map(task, todo)
         return
@@ -447,9 +306,9 @@ def _results(experiment, todo, jobs):
 class _Writer:
     """Writes finished seeds into an experiment's folder: seed file, runs.csv, manifest."""
 
-    def __init__(self, folder, manifest, lines, header, jobs, code):
+    def __init__(self, folder, manifest, lines, header, jobs, code, modules):
         self.folder, self.manifest, self.lines, self.header = folder, manifest, lines, header
-        self.jobs, self.code = jobs, code
+        self.jobs, self.code, self.modules = jobs, code, modules
         self.inode = folder.stat().st_ino
 
     def _check_folder(self) -> None:
@@ -490,8 +349,13 @@ class _Writer:
             s.get("wall_seconds", 0.0) for s in m["seeds"].values()), 3))
         store.write_json(self.folder / store.MANIFEST, m)
 
-    def add(self, seed, rows, arrays, wall, load) -> None:
+    def add(self, seed, rows, arrays, wall, load, cpu) -> None:
         self._check_folder()
+        columns = self.manifest.get("columns")
+        if columns is not None and self.manifest["seeds"] and list(rows.columns) != columns:
+            raise store.CacheError(f"seed {seed} gives the columns {list(rows.columns)}, not the "
+                                   f"{columns} of the seeds cached in {self.folder}; nothing of "
+                                   "it written")
         path = store.seed_path(self.folder, seed)
         store.write_npz(path, **arrays)
         header, lines = store.csv_lines(rows)
@@ -503,27 +367,8 @@ class _Writer:
             "npz_sha256": store.sha256_file(path), "wall_seconds": round(wall, 3),
             "finished": store.now(), "load_average": round(load, 2), "jobs": self.jobs,
             "code": self.code}
+        self.manifest.setdefault("identities", {})[self.code["identity"]] = self.modules
         self.manifest.update(packages=store.package_versions(), machine=store.machine(),
                              jobs=self.jobs)
         self.write_manifest()
         self.write_derived()
-
-
-def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:
-    """Whether two tables of runs agree exactly in every column they share.
-
-    Time measurements are left out; not-a-number equals itself.
-    """
-    cols = [c for c in a.columns if c in b.columns and c not in store.TIME_COLUMNS]
-    a = a[cols].sort_values(["seed", "run"]).reset_index(drop=True)
-    b = b[cols].sort_values(["seed", "run"]).reset_index(drop=True)
-    if len(a) != len(b):
-        return False
-    for c in cols:
-        x, y = a[c].to_numpy(), b[c].to_numpy()
-        if x.dtype.kind in "fc" or y.dtype.kind in "fc":
-            if not np.array_equal(x.astype(float), y.astype(float), equal_nan=True):
-                return False
-        elif not np.array_equal(x.astype("int64"), y.astype("int64")):
-            return False
-    return True

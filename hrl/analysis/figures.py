@@ -56,7 +56,7 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
     """Mean-per-run curves with their 95% bands (Figs. 2.3–2.5).
 
     Args:
-        curves: label → frame from :func:`hrl.stats.curve` (columns mean, lo, hi).
+        curves: label → frame from :func:`hrl.analysis.stats.curve` (columns mean, lo, hi).
         ylabel: the vertical axis's label.
         floor: a horizontal line drawn at this value (e.g. the best ε-greedy policy's steps).
         floor_label: its legend entry.
@@ -211,7 +211,7 @@ def subgoal_map(config: TwoRoomConfig, panels: dict, centre=None, radius: float 
 def draw_field(ax, field) -> None:
     """Draws the humanoid's 5 × 5 m field (Fig. 2.2 from above): walls, obstacles, start, goal.
 
-    ``field``: an :class:`hrl.envs.field3d.arena.FieldConfig`.
+    ``field``: an :class:`hrl.envs.field3d.config.FieldConfig`.
     """
     ax.add_patch(Rectangle((0, 0), field.size, field.size, fill=False, lw=2, ec="black"))
     x0, x1, y0, y1 = field.start_area
@@ -233,7 +233,7 @@ def field_paths(field, paths: dict, arrow: float = 0.3):
     """The humanoid's paths on its field, one line per run, an arrow at the start and the end.
 
     Args:
-        field: the field's geometry (:class:`hrl.envs.field3d.arena.FieldConfig`).
+        field: the field's geometry (:class:`hrl.envs.field3d.config.FieldConfig`).
         paths: label → poses (n, 3): x, y (m) and heading (rad, 0 facing +y, counter-clockwise)
             after each decision, the start first.
         arrow: the length (m) of the arrows showing the heading.
@@ -254,7 +254,7 @@ def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
     """Fig. 4.9: where the humanoid's sub-goals lie on the field and which way they face.
 
     Args:
-        field: the field's geometry (:class:`hrl.envs.field3d.arena.FieldConfig`).
+        field: the field's geometry (:class:`hrl.envs.field3d.config.FieldConfig`).
         panels: title → sub-goals (columns x, y, heading_deg: 0 facing +y, counter-clockwise).
         arrow: the length (m) of the arrow drawn from each sub-goal along its heading.
     """
@@ -271,7 +271,7 @@ def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
 
 
 # ----------------------------------------------------------------------------------------------
-# Appendix A: sines, distances and kernels (Figs. A.1–A.4). The curves come from hrl.functions.
+# Appendix A: sines, distances and kernels (Figs. A.1–A.4). The curves come from hrl.analysis.functions.
 
 
 def sine_figure(t: np.ndarray, y: np.ndarray, amplitude: float, period: float, phase: float,

@@ -12,7 +12,7 @@ The maths is written twice, on purpose. The small numpy functions below (:func:`
 :func:`gaussian_weights`, :func:`hull_inside`, :func:`weighted_average`,
 :func:`local_regression`) state it plainly, by brute force and pseudo-inverses; they are the
 reference that a reader follows and that the tests check the fast path against.
-:class:`QFunction` holds the samples and runs the compiled kernels of :mod:`hrl.kernels`, which
+:class:`QFunction` holds the samples and runs the compiled kernels of :mod:`hrl.core.kernels`, which
 compute the same numbers one query at a time (``QFunction(..., compiled=False)`` runs the
 reference instead, for tests and benchmarks).
 """
@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hrl import kernels
+from hrl.core import kernels
 
 METHODS = ("wa", "lwr")
 HULLS = ("intercept", "origin", "none")
@@ -44,7 +44,7 @@ class HedgerParams:
     """HEDGER's parameters; the defaults are Table 2.1's (the 2D experiments).
 
     The exploration rate of Table 2.1 belongs to the learning loop: see
-    :class:`hrl.agent.AgentParams`.
+    :class:`hrl.core.agent.AgentParams`.
     """
 
     alpha: float = 0.2
@@ -252,7 +252,7 @@ class QFunction:
     """HEDGER's Q-function: one growing sample set per action, searched by nearest neighbours.
 
     Samples are numbered in the order they are stored, across all actions; each action's set
-    has its own growing kd-tree (:mod:`hrl.kernels`), and searches give brute force's answer.
+    has its own growing kd-tree (:mod:`hrl.core.kernels`), and searches give brute force's answer.
 
     Args:
         n_actions: number of actions (each has its own sample set; more can be added later).
@@ -282,7 +282,7 @@ class QFunction:
         self._points = np.zeros((1024, state_dim))
         self._q = np.zeros(1024)
         self._actions = np.zeros(1024, dtype=np.int64)
-        # the index (see hrl.kernels): nodes, splits, leaf_points, leaf_samples, roots, counts
+        # the index (see hrl.core.kernels): nodes, splits, leaf_points, leaf_samples, roots, counts
         self._nodes = np.zeros((256, kernels.N_NODE_FIELDS), dtype=np.int64)
         self._splits = np.zeros(256)
         self._leaf_points = np.zeros((256, kernels.LEAF_SIZE, state_dim))
@@ -556,7 +556,7 @@ def _grow(a: np.ndarray, rows: int) -> np.ndarray:
 def warm_up() -> None:
     """Loads (or, the first time on a machine, compiles) every kernel, so no timing includes it.
 
-    numba keeps the compiled code in ``__pycache__`` beside :mod:`hrl.kernels`, so only the
+    numba keeps the compiled code in ``__pycache__`` beside :mod:`hrl.core.kernels`, so only the
     first process on a machine compiles (tens of seconds); later ones load it (under a second).
     """
     for method in METHODS:

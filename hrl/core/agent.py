@@ -6,7 +6,7 @@ through Algorithm 2 and emptied (Smart's reverse experience cache). With the def
 ``replay="reward"`` that is the only learning: nothing is learned during a run, and a run that
 ends without reward leaves nothing (§2.5).
 
-An ``Agent`` is a top-level learner over options (:mod:`hrl.options`). ``run_episode`` lets it
+An ``Agent`` is a top-level learner over options (:mod:`hrl.core.options`). ``run_episode`` lets it
 choose an option among those whose initiation set holds, runs the option's policy step by step
 until it terminates, and trains the top level with the SMDP update of eq. 3.9. With primitive
 options only, this is exactly the flat learner of chapter 2: one step per decision, discount γ.
@@ -21,7 +21,7 @@ from typing import NamedTuple
 import dm_env
 import numpy as np
 
-from hrl.hedger import HedgerParams, QFunction
+from hrl.core.hedger import HedgerParams, QFunction
 
 REPLAYS = ("reward", "episode_end", "online")
 
@@ -168,7 +168,7 @@ class Agent:
     """The options agent: a top-level ``Learner`` over ``options``.
 
     Args:
-        options: the options, primitive ones first (:mod:`hrl.options`); the top level's choice
+        options: the options, primitive ones first (:mod:`hrl.core.options`); the top level's choice
             ``i`` is ``options[i]``.
         state_dim: dimension of the observations.
         hedger: HEDGER's parameters of the top level.
