@@ -1,25 +1,23 @@
-"""What chapter 2 computes from the cached runs, beyond loading and showing them.
+"""What several chapters compute from cached runs.
 
-The chapter loads ``data/``, calls these functions and shows what they return. Functions named
-``*_table`` return a frame of text ready for :func:`hrl.analysis.tables.markdown`, with readable labels
-(never an experiment's identifier or a column name) and numbers printed as the thesis prints
-them; the others return numbers, which the tests check.
+Labels, pooled runs, the comparisons of learners (chapters 3 and 4, in 2D and on the humanoid)
+and the loaders that check the cache.
 
-A runs table has one row per run: ``seed``, ``run``, ``steps``, ``seconds``, ``cpu_seconds`` and
-``reached_goal``, as :func:`hrl.engine.store.load_runs` gives it.
+Functions named ``*_table`` return a frame of text ready for
+:func:`hrl.analysis.tables.markdown`, with readable labels (never an experiment's identifier or
+a column name) and numbers printed as the thesis prints them; the others return numbers, which
+the tests check. A runs table has one row per run, as :func:`hrl.engine.store.load_runs` gives
+it.
 """
 
 from __future__ import annotations
-
-from operator import attrgetter
 
 import numpy as np
 import pandas as pd
 from scipy import stats as scipy_stats
 
-from hrl.analysis import stats, thesis
-from hrl.analysis.tables import MISSING, p_value, plain, sig, whole
-from hrl.envs.field3d import config as field_config
+from hrl.analysis import stats
+from hrl.analysis.tables import p_value, sig, whole
 
 #: A reader's label for each experiment of the registry (``hrl list`` gives their identifiers).
 LABELS = {
@@ -55,8 +53,6 @@ def label(name: str) -> str:
         raise KeyError(f"no reader's label for experiment {name!r}; add one to "
                        "hrl.analysis.LABELS") from None
 
-
-# -- runs, pooled over experiments ------------------------------------------------------------
 
 def _window(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> pd.DataFrame:
     keep = runs.run >= start
@@ -100,385 +96,12 @@ def learned_after(runs: pd.DataFrame, threshold: float = 100.0, window: int = 10
     return first if first < len(means) else None
 
 
-def step_time(runs: pd.DataFrame) -> float:
-    """Wall-clock seconds per step over all runs and experiments pooled."""
-    return float(runs.seconds.sum() / runs.steps.sum())
-
-
-def cpu_seconds_per_step(runs: pd.DataFrame) -> pd.Series:
-    """CPU seconds per step of each experiment (seed), over all its runs."""
-    g = runs.groupby("seed")[["cpu_seconds", "steps"]].sum()
-    return g.cpu_seconds / g.steps
-
-
-def run_summary(runs: pd.DataFrame) -> dict:
-    """The numbers of the run-0 table for one experiment (all means over its experiments).
-
-    ``run0``, ``run1``: mean steps of runs 0 and 1; ``run0_reached``: % of run 0s that reached
-    the goal; ``late``: mean steps of runs 20 on; ``late_cut``: % of those cut;
-    ``learned_after``: :func:`learned_after`; ``cumulative``: mean cumulative steps.
-    """
-    return {
-        "run0": window_mean(runs, 0, 1),
-        "run0_reached": 100.0 - cut_share(runs, 0, 1),
-        "run1": window_mean(runs, 1, 2),
-        "late": window_mean(runs, 20),
-        "late_cut": cut_share(runs, 20),
-        "learned_after": learned_after(runs),
-        "cumulative": float(stats.per_experiment(runs).steps.mean()),
-    }
-
-
-def late_runs(runs: pd.DataFrame, start: int = 20) -> dict:
-    """How the runs from ``start`` on end.
-
-    ``cut``: the % of them cut; ``reached_mean``, ``reached_median``: the mean and median steps
-    of those that reached the goal; ``stuck``: the number of experiments in which more than half
-    of them were cut.
-    """
-    late = _window(runs, start)
-    reached = late[late.reached_goal]
-    per_seed_cut = 1.0 - late.groupby("seed").reached_goal.mean()
-    return {"cut": cut_share(runs, start), "reached_mean": float(reached.steps.mean()),
-            "reached_median": float(reached.steps.median()),
-            "stuck": int((per_seed_cut > 0.5).sum())}
-
-
-def phases(runs: pd.DataFrame) -> dict:
-    """The late runs (where our LWR used to unlearn), over all experiments.
-
-    ``mid``, ``end``: mean steps of runs 20–59 and 60–99; ``end_cut``: % of runs 80–99 cut.
-    """
-    return {"mid": window_mean(runs, 20, 60), "end": window_mean(runs, 60),
-            "end_cut": cut_share(runs, 80)}
-
-
-def run1_outcomes(runs: pd.DataFrame) -> tuple[list[int], list[int]]:
-    """The experiments whose run 0 reached the goal, split by how their run 1 ended (Fig. 2.8).
-
-    Returns (reached, cut): the seeds whose run 1 reached the goal and those whose run 1 was
-    cut, each in increasing order.
-    """
-    first_two = runs[runs.run <= 1].pivot(index="seed", columns="run", values="reached_goal")
-    found = first_two[first_two[0].astype(bool)].sort_index()
-    ok = found[1].astype(bool)
-    return [int(s) for s in found.index[ok]], [int(s) for s in found.index[~ok]]
-
-
 def standard_error(values) -> float:
     """Standard error of the mean: sample standard deviation (ddof 1) over √n."""
     values = np.asarray(values, dtype=float)
     return float(values.std(ddof=1) / np.sqrt(len(values)))
 
 
-# -- Tables 2.1 and 2.2: the learning parameters ----------------------------------------------
-
-#: The learning rows that Tables 2.1 and 2.2 share: key of thesis.TABLE_2_1 / TABLE_2_2 →
-#: (reader's label, where the experiment holds it).
-_LEARNING_ROWS = {
-    "alpha": ("Learning rate α", attrgetter("hedger.alpha")),
-    "gamma": ("Discount factor γ", attrgetter("hedger.gamma")),
-    "epsilon": ("Exploration rate ε", attrgetter("agent.epsilon")),
-    "k_min": ("Min. nearest neighbours k_min", attrgetter("hedger.k_min")),
-    "k_max": ("Max. nearest neighbours k_max", attrgetter("hedger.k_max")),
-    "d_max": ("Max. neighbour distance d_max (m)", attrgetter("hedger.d_max")),
-    "h": ("Bandwidth h (m)", attrgetter("hedger.h")),
-}
-_Q_DEFAULT_ROW = {"q_default": ("Default value of an unknown prediction q_default",
-                                attrgetter("hedger.q_default"))}
-
-#: Table 2.1's rows, in the 2D world; q_default is not in the thesis.
-TABLE_2_1_ROWS = {
-    **_LEARNING_ROWS,
-    "goal_reward": ("Reward at the goal", attrgetter("env.goal_reward")),
-    "goal_radius": ("Goal radius: reward if dist(s, g) < this (m)", attrgetter("env.goal_radius")),
-    **_Q_DEFAULT_ROW,
-}
-
-def _field3d_goal_reward(_experiment) -> float:
-    """The field task's reward at the goal (a constant of the task, not of its configuration)."""
-    return field_config.GOAL_REWARD
-
-
-#: Table 2.2's rows, in the humanoid field: the goal reward is the field task's constant, the
-#: goal radius the field's; the time limit is from §2.3.2's text, q_default not in the thesis.
-TABLE_2_2_ROWS = {
-    **_LEARNING_ROWS,
-    "goal_reward": ("Reward at the goal", _field3d_goal_reward),
-    "goal_radius": ("Goal radius: reward if |f₂| < this (m)",
-                    attrgetter("env.field.goal_radius")),
-    "time_limit": ("Run cut after (simulated s)", attrgetter("env.time_limit")),
-    **_Q_DEFAULT_ROW,
-}
-
-
-def parameter_values(experiment, rows, printed) -> list[tuple[str, float, float | None]]:
-    """(label, ours, thesis's) for each of ``rows``: key → (label, value in an experiment).
-
-    Ours are read from ``experiment``'s configuration, the thesis's from ``printed`` (key →
-    value); a key that ``printed`` lacks has None, a value the thesis does not state.
-    """
-    return [(text, value(experiment), printed.get(key)) for key, (text, value) in rows.items()]
-
-
-def parameter_table(values, source: str) -> pd.DataFrame:
-    """A parameter table for reading: parameter, ours, the thesis's ("not stated" where none).
-
-    ``values`` come from :func:`parameter_values`; ``source`` names the thesis's table.
-    """
-    return pd.DataFrame(
-        [(text, plain(ours), "not stated" if theirs is None else plain(theirs))
-         for text, ours, theirs in values],
-        columns=["Parameter", "Ours", f"Thesis ({source})"])
-
-
-def table_2_1_values(experiment) -> list[tuple[str, float, float | None]]:
-    """(label, ours, thesis's) for each parameter of Table 2.1, the 2D experiments'.
-
-    Ours are read from ``experiment``'s configuration; a last row gives the default value of an
-    unknown prediction, which the thesis does not state (None).
-    """
-    return parameter_values(experiment, TABLE_2_1_ROWS, thesis.TABLE_2_1)
-
-
-def table_2_1(experiment) -> pd.DataFrame:
-    """Table 2.1 for reading: parameter, ours, the thesis's ("not stated" where it has none)."""
-    return parameter_table(table_2_1_values(experiment), "Table 2.1")
-
-
-def table_2_2_values(experiment) -> list[tuple[str, float, float | None]]:
-    """(label, ours, thesis's) for each parameter of Table 2.2, the 3D experiments'.
-
-    Ours are read from ``experiment``'s configuration; the last two rows give the time limit of
-    a run (the thesis's from §2.3.2's text) and the default value of an unknown prediction,
-    which the thesis does not state (None).
-    """
-    return parameter_values(experiment, TABLE_2_2_ROWS,
-                            {**thesis.TABLE_2_2, "time_limit": thesis.TIME_LIMIT_3D})
-
-
-def table_2_2(experiment) -> pd.DataFrame:
-    """Table 2.2 for reading: parameter, ours, the thesis's ("not stated" where it has none)."""
-    return parameter_table(table_2_2_values(experiment), "Table 2.2")
-
-
-# -- Table 2.3 --------------------------------------------------------------------------------
-
-#: Table 2.3's measures: column of stats.per_experiment → (its part and name, unit, scale from
-#: the cached unit to the shown one).
-MEASURES = {
-    "steps": ("(a) steps to goal", "", 1.0),
-    "seconds": ("(b) run time", "s", 1.0),
-    "seconds_per_step": ("(c) run time per step", "ms", 1e3),
-}
-
-
-def table_2_3_values(ours: dict, previous: dict) -> pd.DataFrame:
-    """Table 2.3's numbers: sample mean and variance after all runs over the experiments.
-
-    ``ours`` and ``previous`` map a method ("wa", "lwr") to its runs table. One row per
-    (method, source) with source "ours", "previous" or "thesis"; columns ``(measure, "mean")``
-    and ``(measure, "var")`` for each measure of :data:`MEASURES`, in its shown unit (run time
-    per step in ms, its variance in ms²).
-    """
-    rows, index = [], []
-    for m in ("wa", "lwr"):
-        per = {"ours": stats.per_experiment(ours[m]),
-               "previous": stats.per_experiment(previous[m])}
-        for source in ("ours", "previous", "thesis"):
-            row = {}
-            for key, (_, _, scale) in MEASURES.items():
-                if source == "thesis":
-                    mean, var = thesis.TABLE_2_3[key][m]
-                else:
-                    mean, var = stats.mean_variance(per[source][key])
-                row[key, "mean"], row[key, "var"] = mean * scale, var * scale**2
-            rows.append(row)
-            index.append((m, source))
-    columns = pd.MultiIndex.from_tuples([(key, part) for key in MEASURES
-                                         for part in ("mean", "var")])
-    return pd.DataFrame([[row[c] for c in columns] for row in rows], columns=columns,
-                        index=pd.MultiIndex.from_tuples(index, names=["method", "source"]))
-
-
-SOURCES = {"ours": "ours", "previous": "ours, previous implementation", "thesis": "thesis"}
-
-
-def table_2_3(ours: dict, previous: dict) -> pd.DataFrame:
-    """Table 2.3 for reading: a row per method and source, X̄ and s² of each measure.
-
-    Steps are whole numbers (4160), the rest three significant figures (97.3, 8.91·10⁶).
-    """
-    values = table_2_3_values(ours, previous)
-    out = {"Method": [f"{m.upper()}, {SOURCES[s]}" for m, s in values.index]}
-    for key, (name, unit, _) in MEASURES.items():
-        mean_unit = f" ({unit})" if unit else ""
-        var_unit = f" ({unit}²)" if unit else ""
-        show_mean = whole if key == "steps" and values[key, "mean"].max() < 1e5 else sig
-        out[f"{name}: X̄{mean_unit}"] = [show_mean(v) for v in values[key, "mean"]]
-        out[f"s²{var_unit}"] = [sig(v) for v in values[key, "var"]]
-    return pd.DataFrame(out)
-
-
-# -- the Welch tests of §2.5 ------------------------------------------------------------------
-
-WELCH_MEASURES = {
-    "steps": "(a) cumulative steps to goal",
-    "seconds": "(b) cumulative run time",
-    "seconds_per_step": "(c) run time per step",
-    "cpu_seconds_per_step": "(c′) CPU time per step",
-}
-HYPOTHESES = {"two-sided": "μ_WA ≠ μ_LWR", "less": "μ_WA < μ_LWR", "greater": "μ_WA > μ_LWR"}
-
-
-def welch_tests(wa: pd.DataFrame, lwr: pd.DataFrame) -> pd.DataFrame:
-    """§2.5's Welch tests of WA against LWR on Table 2.3's per-experiment measures.
-
-    With the thesis's alternatives, and test (c) again on CPU rather than wall-clock time.
-
-    Index: the measures of :data:`WELCH_MEASURES`; columns ``alternative``, ``p`` (ours) and
-    ``p_thesis`` (NaN where the thesis has no test).
-    """
-    per_wa, per_lwr = stats.per_experiment(wa), stats.per_experiment(lwr)
-    rows = {}
-    for key, (alternative, p_thesis) in thesis.WELCH_2_5.items():
-        rows[key] = (alternative, stats.welch(per_wa[key], per_lwr[key], alternative), p_thesis)
-    rows["cpu_seconds_per_step"] = (
-        "less", stats.welch(cpu_seconds_per_step(wa), cpu_seconds_per_step(lwr), "less"),
-        float("nan"))
-    return pd.DataFrame.from_dict(rows, orient="index", columns=["alternative", "p", "p_thesis"])
-
-
-def welch_table(tests: pd.DataFrame) -> pd.DataFrame:
-    """The Welch tests for reading: measure, H₁, our p and the thesis's (a dash where none)."""
-    return pd.DataFrame({
-        "Measure": [WELCH_MEASURES[k] for k in tests.index],
-        "H₁": [HYPOTHESES[a] for a in tests.alternative],
-        "p, ours": [p_value(p) for p in tests.p],
-        "p, thesis (§2.5)": [p_value(p) for p in tests.p_thesis],
-    })
-
-
-# -- the run-0 table ---------------------------------------------------------------------------
-
-def summary_table(variants: dict, walk, floor) -> pd.DataFrame:
-    """Run 0, run 1 and learning speed of each experiment, for reading.
-
-    ``variants`` maps an experiment's name to its runs; ``walk`` is the exact uniform random
-    walk (``capped_mean``, ``p_reach``) and ``floor`` the best ε-greedy policy (``mean``), from
-    :mod:`hrl.analysis.lattice`. "never" where the curve never settles; a dash where a row has no value.
-    """
-    rows = []
-    for name, runs in variants.items():
-        s = run_summary(runs)
-        rows.append((label(name), whole(s["run0"]), whole(s["run0_reached"]), whole(s["run1"]),
-                     whole(s["late"]),
-                     "never" if s["learned_after"] is None else str(s["learned_after"]),
-                     whole(s["cumulative"])))
-    rows += [
-        ("Thesis (§2.5, Table 2.3a, WA)", f"< {whole(thesis.RUN0_UNDER)}", MISSING,
-         f"≈ {whole(thesis.RUN1_ABOUT)}", MISSING, f"≈ {thesis.LEARNED_AFTER_RUNS}",
-         whole(thesis.TABLE_2_3["steps"]["wa"][0])),
-        ("Uniform random walk (exact)", whole(walk.capped_mean), whole(100 * walk.p_reach),
-         MISSING, MISSING, MISSING, MISSING),
-        ("Best ε-greedy policy (exact)", MISSING, MISSING, MISSING, whole(floor.mean), MISSING,
-         whole(100 * floor.mean)),
-    ]
-    return pd.DataFrame(rows, columns=[
-        "Learner", "Run 0 (steps)", "Run 0 reached the goal (%)", "Run 1 (steps)",
-        "Runs 20–99 (mean steps)", "Learned after run", "Cumulative steps"])
-
-
-# -- the compiled core against the previous implementation ------------------------------------
-
-def core_table(comparisons: dict) -> pd.DataFrame:
-    """Table 2.A for reading, from experiment name → :func:`hrl.analysis.stats.compare_runs`."""
-    rows = []
-    for name, c in comparisons.items():
-        differ = c["identical_seeds"] < c["seeds"]
-        rows.append((label(name), whole(c["steps_old"]), whole(c["steps_new"]),
-                     f"{c['identical_seeds']} of {c['seeds']}", whole(100 * c["identical_runs"]),
-                     p_value(c["p"]) if differ else MISSING))
-    return pd.DataFrame(rows, columns=[
-        "Experiment", "Cumulative steps, previous", "Cumulative steps, compiled",
-        "Experiments identical run for run", "Runs identical (%)", "Welch p (equal means)"])
-
-
-def speedup(previous: pd.DataFrame, new: pd.DataFrame) -> float:
-    """How many times fewer wall-clock seconds per step ``new`` takes than ``previous``."""
-    return step_time(previous) / step_time(new)
-
-
-def lwr_fit_table(variants: dict, wa: pd.DataFrame) -> pd.DataFrame:
-    """Table 2.C for reading, from learner's label → runs.
-
-    Each learner's mean cumulative steps, its late runs (:func:`phases`) and Welch's two-sided
-    p against ``wa`` (a dash for WA itself).
-    """
-    cum_wa = stats.per_experiment(wa).steps
-    rows = []
-    for text, runs in variants.items():
-        cum = stats.per_experiment(runs).steps
-        ph = phases(runs)
-        rows.append((text, whole(cum.mean()), whole(ph["mid"]), whole(ph["end"]),
-                     whole(ph["end_cut"]),
-                     MISSING if runs is wa else p_value(stats.welch(cum_wa, cum))))
-    return pd.DataFrame(rows, columns=[
-        "Learner", "Cumulative steps", "Runs 20–59 (mean steps)", "Runs 60–99 (mean steps)",
-        "Runs 80–99 cut at 1000 steps (%)", "Welch p against WA"])
-
-
-# -- the benchmark ----------------------------------------------------------------------------
-
-def _medians(bench: pd.DataFrame) -> pd.Series:
-    return bench.set_index(["impl", "dim", "method", "op", "n_samples"])["median_us"]
-
-
-def benchmark_summary(bench: pd.DataFrame) -> dict:
-    """What the text says of the benchmark (``data/benchmarks/hedger.csv``).
-
-    ``worst``, ``growth``: for each (dim, method) the compiled core's worst agent step in µs and
-    its growth from the fewest to the most samples; ``speedup``: the median over 2D methods and
-    sizes of the previous implementation's step time over the compiled core's.
-    """
-    med = _medians(bench)
-    sizes = sorted(bench.n_samples.unique())
-    worst, growth = {}, {}
-    for dim, method in sorted(set(zip(bench.dim, bench.method, strict=True))):
-        steps = [med["compiled", dim, method, "step", n] for n in sizes]
-        worst[dim, method] = float(max(steps))
-        growth[dim, method] = float(steps[-1] / steps[0])
-    ratios = [med["previous", 2, m, "step", n] / med["compiled", 2, m, "step", n]
-              for m in sorted(bench[bench.dim == 2].method.unique()) for n in sizes]
-    return {"worst": worst, "growth": growth, "speedup": float(np.median(ratios))}
-
-
-def benchmark_table(bench: pd.DataFrame) -> pd.DataFrame:
-    """Table 2.B for reading.
-
-    The compiled core's median query and agent step, and the previous and reference
-    implementations' step with its ratio to the compiled core's.
-    """
-    med = _medians(bench)
-    rows = []
-    for (dim, method), group in bench.groupby(["dim", "method"], sort=True):
-        for n in sorted(group.n_samples.unique()):
-            step = med["compiled", dim, method, "step", n]
-            others = [f"{whole(med[impl, dim, method, 'step', n])} "
-                      f"({whole(med[impl, dim, method, 'step', n] / step)}×)"
-                      for impl in ("previous", "reference")]
-            rows.append((f"{dim}D", method.upper(), f"{n:,}",
-                         sig(med["compiled", dim, method, "query", n]), sig(step), *others))
-    return pd.DataFrame(rows, columns=[
-        "State", "Method", "Samples", "Query (µs)", "Agent step (µs)",
-        "Previous: step (µs)", "Reference: step (µs)"])
-
-
-# -- chapter 3: options ------------------------------------------------------------------------
-
-#: Chapter 3's learners, in the order of Table 3.3: the thesis's three, then our ablation.
-LEARNERS_3 = {"flat": "2d-flat-wa", "init": "2d-option-init", "uninit": "2d-option-uninit",
-              "greedy": "2d-option-init-greedy", "gauss": "2d-option-uninit-reward-gauss"}
 SIDES = {"greater": ">", "less": "<", "two-sided": "≠"}
 
 
@@ -561,21 +184,6 @@ def learner_welch_table(tests: pd.DataFrame, section: str) -> pd.DataFrame:
     })
 
 
-def chosen_when_offered(runs: pd.DataFrame) -> float:
-    """The share of the decisions at which an option was offered that chose it."""
-    return float(runs.option_calls.sum() / runs.option_offered.sum())
-
-
-def unmoved_share(runs: pd.DataFrame, cut_only: bool = True) -> float:
-    """The share of primitive steps that did not move (blocked moves).
-
-    In the runs cut at the step limit (``cut_only``), or in all runs.
-    """
-    if cut_only:
-        runs = runs[~runs.reached_goal.astype(bool)]
-    return float(runs.unmoved_steps.sum() / runs.steps.sum())
-
-
 def option_use(per: pd.DataFrame, runs: int) -> tuple[float, float]:
     """Option calls per run, and primitive steps per call, over all experiments.
 
@@ -583,37 +191,6 @@ def option_use(per: pd.DataFrame, runs: int) -> tuple[float, float]:
     """
     calls = per.option_calls.sum()
     return float(calls / (runs * len(per))), float(per.option_steps.sum() / calls)
-
-
-def pretraining_runs(steps: dict) -> pd.DataFrame:
-    """A runs table (seed, run, steps) from each experiment's pre-training steps per run."""
-    return pd.concat([pd.DataFrame({"seed": seed, "run": np.arange(len(s)), "steps": s})
-                      for seed, s in sorted(steps.items())], ignore_index=True)
-
-
-# -- chapter 4: sub-goal discovery -------------------------------------------------------------
-
-#: Chapter 4's learners, in the order of Table 4.2, then McGovern's method (ours).
-LEARNERS_4 = {"flat": "2d-flat-wa", "filter": "2d-discovery-filter",
-              "nofilter": "2d-discovery-nofilter", "mcgovern": "2d-discovery-mcgovern"}
-
-
-def near_share(subgoals: pd.DataFrame, centre, radius: float) -> float:
-    """The share of sub-goals within ``radius`` of ``centre`` (NaN if there are none)."""
-    if subgoals.empty:
-        return float("nan")
-    d = np.hypot(subgoals.x - centre[0], subgoals.y - centre[1])
-    return float((d <= radius).mean())
-
-
-def subgoal_counts(subgoals: pd.DataFrame, seeds) -> pd.Series:
-    """How many sub-goals each experiment made (0 for those that made none)."""
-    return subgoals.groupby("seed").size().reindex(sorted(seeds), fill_value=0)
-
-
-def first_subgoal_runs(subgoals: pd.DataFrame) -> pd.Series:
-    """The run at which each experiment made its first sub-goal."""
-    return subgoals.groupby("seed").run.min()
 
 
 def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
@@ -638,18 +215,6 @@ def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
     return pd.read_csv(path)
 
 
-def discovery_cost(runs: pd.DataFrame, from_run: int = 90) -> tuple[float, float]:
-    """Discovery's CPU milliseconds after a run, as medians.
-
-    Over the runs from ``from_run`` on that made no sub-goal, and over all runs that made one
-    (and taught its option).
-    """
-    runs = runs.sort_values(["seed", "run"])
-    made = runs.groupby("seed").subgoals.diff().fillna(runs.subgoals) > 0
-    ms = 1e3 * runs.discovery_cpu_seconds
-    return float(ms[~made & (runs.run >= from_run)].median()), float(ms[made].median())
-
-
 def identical_experiments(a: pd.DataFrame, b: pd.DataFrame) -> int:
     """How many experiments (seeds) took exactly the same steps in every run in ``a`` and ``b``."""
     sa = a.sort_values(["seed", "run"]).groupby("seed").steps.apply(tuple)
@@ -657,8 +222,6 @@ def identical_experiments(a: pd.DataFrame, b: pd.DataFrame) -> int:
     common = sa.index.intersection(sb.index)
     return int((sa[common] == sb[common]).sum())
 
-
-# -- the humanoid's learning runs (chapters 2-4 in 3D) ----------------------------------------
 
 def field_table_values(per: dict) -> pd.DataFrame:
     """Cumulative simulated time after all runs (hours), decisions and falls, per learner.
@@ -721,131 +284,6 @@ def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
         "p, cumulative time (ours)": [p_value(p) for p in tests.p_time],
         "p, decisions (ours)": [p_value(p) for p in tests.p_decisions],
         "Thesis": list(tests.thesis),
-    })
-
-
-def real_time_factor(runs: pd.DataFrame) -> float:
-    """Simulated seconds per wall-clock second over all of an experiment's runs."""
-    return float(runs.sim_seconds.sum() / runs.seconds.sum())
-
-
-def headings_spread(subgoals: pd.DataFrame) -> float:
-    """The circular standard deviation of the sub-goals' headings (degrees).
-
-    sqrt(−2 ln R̄) for the mean resultant length R̄ of the unit heading vectors: 0 when every
-    sub-goal faces one way, large when they face every way.
-    """
-    theta = np.radians(subgoals.heading_deg.to_numpy(float))
-    r = float(np.hypot(np.cos(theta).mean(), np.sin(theta).mean()))
-    return float(np.degrees(np.sqrt(-2.0 * np.log(r)))) if r > 1e-12 else float("inf")
-
-
-def _crosses(a: np.ndarray, b: np.ndarray, boxes) -> bool:
-    """Whether the segment a→b passes through the inside of any box (x0, x1, y0, y1).
-
-    Liang–Barsky clipping against each open box: running along an edge or touching a corner
-    does not count.
-    """
-    d = b - a
-    for x0, x1, y0, y1 in boxes:
-        lo, hi = 0.0, 1.0
-        for p, q in ((-d[0], a[0] - x0), (d[0], x1 - a[0]), (-d[1], a[1] - y0), (d[1], y1 - a[1])):
-            if p == 0:
-                if q <= 0:  # parallel to this side and not strictly inside its slab
-                    break
-            elif p < 0:
-                lo = max(lo, q / p)
-            else:
-                hi = min(hi, q / p)
-        else:
-            if lo < hi - 1e-9:
-                return True
-    return False
-
-
-def field_shortest_way(field, start=None) -> float:
-    """The shortest way (m) of a point from ``start`` (x, y) to the goal area, round the obstacles.
-
-    A taut string bends only at the obstacles' free corners (not those against the outer
-    walls), so the way is the shortest path over the start and those corners (each leg clear
-    of the obstacles), then straight towards the goal corner as far as the goal circle. The
-    robot's width is left out, so a real walk is longer. ``start`` is the start area's centre
-    by default.
-    """
-    if start is None:
-        x0, x1, y0, y1 = field.start_area
-        start = ((x0 + x1) / 2, (y0 + y1) / 2)
-    goal, radius = np.asarray(field.corner_f2, dtype=float), field.goal_radius
-    boxes = field.obstacles
-    nodes = [np.asarray(start, dtype=float)] + [  # corners against the outer walls are shut
-        np.array([x, y]) for x0, x1, y0, y1 in boxes for x in (x0, x1) for y in (y0, y1)
-        if 0 < x < field.size and 0 < y < field.size]
-
-    def to_goal(p):
-        d = float(np.linalg.norm(p - goal))
-        if d <= radius:
-            return 0.0
-        edge = goal + radius * (p - goal) / d
-        return np.inf if _crosses(p, edge, boxes) else d - radius
-
-    # Dijkstra over the few nodes
-    best, left = [0.0] + [np.inf] * (len(nodes) - 1), set(range(len(nodes)))
-    while left:
-        i = min(left, key=best.__getitem__)
-        left.remove(i)
-        for j in left:
-            if not _crosses(nodes[i], nodes[j], boxes):
-                best[j] = min(best[j], best[i] + float(np.linalg.norm(nodes[j] - nodes[i])))
-    return min(b + to_goal(p) for b, p in zip(best, nodes, strict=True))
-
-
-def field_start_ways(field, step: float = 0.05) -> np.ndarray:
-    """:func:`field_shortest_way` from each point of a grid of ``step`` m over the start area."""
-    x0, x1, y0, y1 = field.start_area
-    xs = np.linspace(x0, x1, max(2, round((x1 - x0) / step) + 1))
-    ys = np.linspace(y0, y1, max(2, round((y1 - y0) / step) + 1))
-    return np.array([field_shortest_way(field, (x, y)) for x in xs for y in ys])
-
-
-def option_distance(options: pd.DataFrame) -> float:
-    """How far one primitive option moves the robot (m), over the options that did not fall.
-
-    The mean over the four gaits of each gait's mean distance along its direction.
-
-    ``options``: one row per option, with columns ``gait``, ``along`` and ``fell``.
-    """
-    kept = options[~options.fell.astype(bool)]
-    return float(kept.groupby("gait").along.mean().mean())
-
-
-def field_cost_values(runs: dict) -> pd.DataFrame:
-    """What each humanoid experiment cost, and how often the robot fell.
-
-    Experiments, simulated and wall-clock hours and their ratio, falls per 100 options and the
-    share of falls that needed an assisted stand-up.
-
-    ``runs``: key → runs table of a 3D experiment.
-    """
-    rows = {}
-    for key, r in runs.items():
-        falls = r.falls.sum()
-        rows[key] = (r.seed.nunique(), r.sim_seconds.sum() / 3600, r.seconds.sum() / 3600,
-                     real_time_factor(r), 100 * falls / r.steps.sum(),
-                     100 * r.assisted_standups.sum() / falls if falls else float("nan"))
-    return pd.DataFrame.from_dict(rows, orient="index", columns=[
-        "n", "sim_hours", "wall_hours", "ratio", "falls_per_100", "assisted_share"])
-
-
-def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """The humanoid experiments' cost for reading."""
-    return pd.DataFrame({
-        "Learner": [labels[k] for k in values.index],
-        "Experiments": [whole(v) for v in values.n],
-        "Simulated hours": [whole(v) for v in values.sim_hours],
-        "Computing hours": [sig(v) for v in values.wall_hours],
-        "Simulated / computing time": [whole(v) for v in values.ratio],
-        "Falls per 100 options": [sig(v) for v in values.falls_per_100],
-        "Falls needing an assisted stand-up (%)": [sig(v) for v in values.assisted_share],
     })
 
 

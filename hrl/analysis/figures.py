@@ -211,7 +211,7 @@ def subgoal_map(config: TwoRoomConfig, panels: dict, centre=None, radius: float 
 def draw_field(ax, field) -> None:
     """Draws the humanoid's 5 × 5 m field (Fig. 2.2 from above): walls, obstacles, start, goal.
 
-    ``field``: an :class:`hrl.envs.field3d.config.FieldConfig`.
+    ``field``: an :class:`hrl.envs.field3d.geometry.FieldConfig`.
     """
     ax.add_patch(Rectangle((0, 0), field.size, field.size, fill=False, lw=2, ec="black"))
     x0, x1, y0, y1 = field.start_area
@@ -233,7 +233,7 @@ def field_paths(field, paths: dict, arrow: float = 0.3):
     """The humanoid's paths on its field, one line per run, an arrow at the start and the end.
 
     Args:
-        field: the field's geometry (:class:`hrl.envs.field3d.config.FieldConfig`).
+        field: the field's geometry (:class:`hrl.envs.field3d.geometry.FieldConfig`).
         paths: label → poses (n, 3): x, y (m) and heading (rad, 0 facing +y, counter-clockwise)
             after each decision, the start first.
         arrow: the length (m) of the arrows showing the heading.
@@ -254,7 +254,7 @@ def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
     """Fig. 4.9: where the humanoid's sub-goals lie on the field and which way they face.
 
     Args:
-        field: the field's geometry (:class:`hrl.envs.field3d.config.FieldConfig`).
+        field: the field's geometry (:class:`hrl.envs.field3d.geometry.FieldConfig`).
         panels: title → sub-goals (columns x, y, heading_deg: 0 facing +y, counter-clockwise).
         arrow: the length (m) of the arrow drawn from each sub-goal along its heading.
     """

@@ -17,13 +17,18 @@ _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 MISSING = "–"
 
 
+def missing(x) -> bool:
+    """Whether ``x`` is None or not a number: it prints as ``MISSING``."""
+    return x is None or (isinstance(x, float) and math.isnan(x))
+
+
 def sig(x: float, digits: int = 3) -> str:
     """``x`` to ``digits`` significant figures, as the thesis prints it.
 
     Plain notation from 0.1 up to 10⁴ (97.3, 4160, 0.275), otherwise a mantissa and a power of
     ten with a middle dot (8.91·10⁶, 2.26·10⁻²). Not-a-number and None print as ``MISSING``.
     """
-    if x is None or (isinstance(x, float) and math.isnan(x)):
+    if missing(x):
         return MISSING
     x = float(x)
     if digits < 1:
@@ -47,14 +52,14 @@ def sig(x: float, digits: int = 3) -> str:
 
 def whole(x: float) -> str:
     """A count or a mean of counts as a whole number (Table 2.3a prints 4160)."""
-    if x is None or (isinstance(x, float) and math.isnan(x)):
+    if missing(x):
         return MISSING
     return f"{float(x):.0f}"
 
 
 def plain(x) -> str:
     """A parameter as it is written, with no digits added (0.2, 0.99, 5, 30, 1000)."""
-    if x is None or (isinstance(x, float) and math.isnan(x)):
+    if missing(x):
         return MISSING
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise TypeError(f"plain() prints numbers, got {x!r}")
@@ -63,11 +68,45 @@ def plain(x) -> str:
 
 def p_value(p: float) -> str:
     """A p-value to two significant figures, as §2.5 and §3.5 print them (0.82, 6.5·10⁻⁶)."""
-    if p is None or (isinstance(p, float) and math.isnan(p)):
+    if missing(p):
         return MISSING
     if p >= 0.001:
         return f"{float(p):.2g}"
     return sig(p, 2)
+
+
+def fixed(x: float, places: int) -> str:
+    """``x`` with ``places`` decimals and a true minus sign (−0.25)."""
+    if missing(x):
+        return MISSING
+    return f"{x:.{places}f}".replace("-", "−")
+
+
+def setting(x: float) -> str:
+    """A setting as printed: 2.5, 10, 1.3, 36 (no trailing zeros), a true minus sign."""
+    return f"{float(x):g}".replace("-", "−")
+
+
+def pm(mean: float, sd: float, places: int = 3) -> str:
+    """``mean ± sd`` with ``places`` decimals."""
+    if missing(mean):
+        return MISSING
+    return f"{fixed(mean, places)} ± {fixed(sd, places)}"
+
+
+def percent(x: float, places: int = 1) -> str:
+    """A share as a percentage with ``places`` decimals (0.125: 12.5%)."""
+    if missing(x):
+        return MISSING
+    return f"{100 * x:.{places}f}%"
+
+
+def phase(phi: float) -> str:
+    """A phase in rad as the thesis prints it: 0, π/2, π, −π/2; otherwise three decimals."""
+    for value, text in ((0.0, "0"), (math.pi / 2, "π/2"), (math.pi, "π"), (-math.pi / 2, "−π/2")):
+        if abs(phi - value) < 1e-9:
+            return text
+    return fixed(phi, 3)
 
 
 def markdown(frame: pd.DataFrame) -> str:
@@ -81,7 +120,7 @@ def markdown(frame: pd.DataFrame) -> str:
         for value in frame[column]:
             if not isinstance(value, str):
                 raise TypeError(f"column {column!r} holds {value!r} ({type(value).__name__}); "
-                                "format every cell as text (hrl.analysis.tables.sig, whole, p_value)")
+                                "format every cell as text (sig, whole, p_value, ...)")
     frame = frame.apply(lambda column: column.str.replace("|", r"\|", regex=False))
     frame.columns = [str(c).replace("|", r"\|") for c in frame.columns]
     return frame.to_markdown(index=False, disable_numparse=True)

@@ -1,3 +1,5 @@
-"""The engine that runs every job: the runner, the cache under ``data/`` (manifests, code
-identity, verification, recertification) and the command line.
+"""The engine that runs every job.
+
+The runner, the cache under ``data/`` (manifests, code identity, verification,
+recertification) and the command line.
 """

@@ -4,8 +4,9 @@ A module's digest is the SHA-256 of its syntax tree with every docstring removed
 docstrings and formatting leave it unchanged and any change to what the code does changes it.
 A job's identity hashes the digests of its import closure: the modules its
 :meth:`~hrl.jobs.Job.code_roots` name, every ``hrl`` module they import (at the top or inside a
-function: read from the source, not from what happens to be loaded), the packages that hold
-them, and so on. The registry is left out: a job's frozen configuration, which the manifest
+function: read from the source, not from what happens to be loaded; an import for annotations
+under ``if TYPE_CHECKING:`` never runs and does not count), the packages that hold them, and so
+on. The registry is left out: a job's frozen configuration, which the manifest
 compares in full, is all of it that reaches a result. Third-party code is covered by the pinned
 package versions the manifest records.
 """
@@ -46,13 +47,30 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
+def _type_checking(node: ast.AST) -> bool:
+    test = getattr(node, "test", None)
+    return isinstance(node, ast.If) and (
+        (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
+        or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"))
+
+
+def _without_type_checking(tree: ast.AST) -> ast.AST:
+    """The tree without ``if TYPE_CHECKING:`` blocks: imports for annotations never run."""
+    for node in ast.walk(tree):
+        for field in ("body", "orelse"):
+            block = getattr(node, field, None)
+            if isinstance(block, list):
+                setattr(node, field, [n for n in block if not _type_checking(n)])
+    return tree
+
+
 @functools.lru_cache(maxsize=512)
 def _parsed(path: Path, mtime_ns: int, size: int) -> tuple[str, tuple[str, ...]]:
     source = path.read_text(encoding="utf-8")
     tree = _strip_docstrings(ast.parse(source, filename=str(path)))
     digest = hashlib.sha256(ast.dump(tree, annotate_fields=True).encode()).hexdigest()
     found = []
-    for node in ast.walk(tree):
+    for node in ast.walk(_without_type_checking(tree)):
         if isinstance(node, ast.Import):
             found += [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:

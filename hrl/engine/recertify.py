@@ -73,15 +73,19 @@ def _cached_rows(folder: Path, runs: int | None) -> dict[int, pd.DataFrame]:
 
 def plan(manifest: dict, stale: dict[int, str], runs: int | None
          ) -> tuple[list[tuple[int, int | None]], list[int]]:
-    """The units to rerun: (seed, runs) for every stale seed, the cheapest of each old identity
-    whole; and those seeds rerun whole.
+    """The units to rerun, as (seed, runs), and the seeds among them rerun whole.
+
+    Every stale seed's first ``runs`` runs, and the cheapest seed of each earlier identity
+    whole (every seed whole where ``runs`` is None).
     """
+    if runs is None:
+        return [(s, None) for s in sorted(stale)], sorted(stale)
     whole = []
     for made in sorted(set(stale.values())):
         group = [s for s, h in stale.items() if h == made]
         whole.append(min(group, key=lambda s: (manifest["seeds"][str(s)].get("wall_seconds",
                                                                                np.inf), s)))
-    return [(s, None if runs is None or s in whole else runs) for s in sorted(stale)], whole
+    return [(s, None if s in whole else runs) for s in sorted(stale)], whole
 
 
 def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None,

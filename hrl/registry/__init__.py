@@ -1,6 +1,7 @@
-"""The named jobs, as plain data: one frozen configuration per thesis experiment, its labelled
-ablations built from one default, and (in :mod:`hrl.registry.measurements`) the humanoid's
-measurements.
+"""The named jobs, as plain data.
+
+One frozen configuration per thesis experiment, its labelled ablations built from one default,
+and (in :mod:`hrl.registry.field3d`) the humanoid's measurements.
 
 An experiment is a :class:`hrl.jobs.learning.Experiment`; the registry only names and configures
 them, so it is not part of any result's code identity (the manifest compares the frozen config

@@ -12,10 +12,11 @@ import pytest  # noqa: E402
 from dm_control import mjcf  # noqa: E402
 from dm_env import test_utils  # noqa: E402
 
-from hrl.envs import HumanoidField  # noqa: E402
-from hrl.envs.field3d import arena, gait, measure, sim, standup, task, walker  # noqa: E402
+from hrl.envs.field3d import gait, geometry, sim, standup, walker  # noqa: E402
 from hrl.envs.field3d.body import SETTLE_TIME, Body  # noqa: E402
-from hrl.envs.field3d.env import HumanoidFieldConfig  # noqa: E402
+from hrl.envs.field3d.config import HumanoidFieldConfig  # noqa: E402
+from hrl.envs.field3d.env import HumanoidField  # noqa: E402
+from hrl.jobs.field3d import measure  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -148,16 +149,16 @@ def test_option_displacement_by_hand():
 
 
 def test_corners_in_torso_frame_by_hand():
-    config = arena.FieldConfig()
+    config = geometry.FieldConfig()
     # At (1, 2) facing +y: f1 = (0, 5) is 1 m left, 3 m ahead; f2 = (5, 5) is 4 m right.
-    np.testing.assert_allclose(task.field_state(config, 1.0, 2.0, 0.0), [-1, 3, 4, 3])
+    np.testing.assert_allclose(geometry.field_state(config, 1.0, 2.0, 0.0), [-1, 3, 4, 3])
     # Facing +x (heading -π/2): ahead is +x, right is -y.
-    np.testing.assert_allclose(task.field_state(config, 1.0, 2.0, -np.pi / 2),
+    np.testing.assert_allclose(geometry.field_state(config, 1.0, 2.0, -np.pi / 2),
                                [-3, -1, -3, 4], atol=1e-12)
 
 
 def test_field_geometry():
-    config = arena.FieldConfig()
+    config = geometry.FieldConfig()
     (a, b) = config.obstacles
     assert a[3] - a[2] == pytest.approx(5 / 3) and b[3] - b[2] == pytest.approx(5 / 3)
     assert b[2] - a[3] == pytest.approx(5 / 3)  # the doorway
@@ -315,7 +316,7 @@ def test_env_start_reward_and_bad_action():
     x, y, heading = env.pose()
     x0, x1, y0, y1 = env.config.field.start_area
     assert x0 <= x <= x1 and y0 <= y <= y1 and abs(heading) < 0.05
-    np.testing.assert_allclose(ts.observation, task.field_state(env.config.field, x, y, heading))
+    np.testing.assert_allclose(ts.observation, geometry.field_state(env.config.field, x, y, heading))
     ts = env.step(0)
     assert env.sim_time == pytest.approx(2.0) and ts.reward == 0.0
     for bad in (4, -1, 1.5):

@@ -15,7 +15,7 @@ import numpy as np
 from dm_control import mjcf
 
 from hrl.envs.field3d import walker as walker_lib
-from hrl.envs.field3d.config import FieldConfig
+from hrl.envs.field3d.geometry import FieldConfig
 
 #: RGBA of the start and goal areas (Fig. 2.2: light green and red).
 START_RGBA = (0.6, 0.95, 0.6, 0.6)

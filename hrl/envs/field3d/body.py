@@ -25,7 +25,7 @@ from dm_control import mjcf
 
 from hrl.envs.field3d import gait as gait_lib
 from hrl.envs.field3d import sim, standup, walker
-from hrl.envs.field3d.config import FALL_TILT_DEG
+from hrl.envs.field3d.geometry import FALL_TILT_DEG
 
 #: Seconds the robot stands in its stance after being placed, before it moves.
 SETTLE_TIME = 0.5

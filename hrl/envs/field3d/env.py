@@ -13,13 +13,17 @@ with the gait's measurements.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import dm_env
 import numpy as np
 from dm_env import specs
 
 from hrl.envs.field3d import arena, gait, task, walker
 from hrl.envs.field3d.body import Body
-from hrl.envs.field3d.config import HumanoidFieldConfig
+
+if TYPE_CHECKING:  # the config builds this environment: no import of it here
+    from hrl.envs.field3d.config import HumanoidFieldConfig
 
 #: The actions' gaits, in the order of the action indices.
 ACTION_GAITS = gait.GAIT_NAMES
@@ -30,14 +34,15 @@ class HumanoidField(dm_env.Environment):
 
     Args:
         seed: seeds the generator that draws the start positions.
-        config: the task's settings.
+        config: the task's settings (:class:`hrl.envs.field3d.config.HumanoidFieldConfig`,
+            which builds the task with ``make``).
     """
 
     action_names = ACTION_GAITS
 
-    def __init__(self, seed: int | np.random.SeedSequence | np.random.Generator | None = None,
-                 config: HumanoidFieldConfig | None = None):
-        self._config = config or HumanoidFieldConfig()
+    def __init__(self, seed: int | np.random.SeedSequence | np.random.Generator | None,
+                 config: HumanoidFieldConfig):
+        self._config = config
         self._gait_params = gait.gait_parameters(self._config.variant)
         body = walker.walker_config(self._config.variant)
         root = arena.build_field(self._config.field, body)

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from hrl.envs.field3d.config import FALL_TILT_DEG
+from hrl.envs.field3d.geometry import FALL_TILT_DEG
 from hrl.envs.field3d.walker import SERVO_GAMMA, VELOCITY_LIMIT, root_qpos_index
 
 #: The state MuJoCo saves and restores.

@@ -14,7 +14,7 @@ import numpy as np
 from dm_control import mujoco as dm_mujoco
 
 from hrl.envs.field3d import sim, walker
-from hrl.envs.field3d.config import GOAL_REWARD, FieldConfig, field_state
+from hrl.envs.field3d.geometry import GOAL_REWARD, FieldConfig, field_state
 
 
 class FieldPhysics(dm_mujoco.Physics):

@@ -13,8 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hrl.envs.field3d import config as field_config
 from hrl.envs.field3d import gait as gait_lib
+from hrl.envs.field3d import geometry
 from hrl.envs.field3d.body import Body, Move
 
 #: Unit direction of each gait in the robot's frame (x right, y forward).
@@ -61,7 +61,7 @@ def option_displacement(start: tuple[float, float, float], end: tuple[float, flo
     direction = dx * right + dy * forward
     left_of = np.array([-direction[1], direction[0]])
     delta = np.array([x1 - x0, y1 - y0])
-    return float(delta @ direction), float(delta @ left_of), float(field_config.wrap_angle(h1 - h0))
+    return float(delta @ direction), float(delta @ left_of), float(geometry.wrap_angle(h1 - h0))
 
 
 def record(move: Move) -> OptionRecord:

@@ -1,4 +1,4 @@
-"""Tests of chapter 1's tables (hrl.envs.field3d.summary): numbers by hand, and properties."""
+"""Tests of chapter 1's tables (hrl.analysis.ch1): numbers by hand, and properties."""
 
 import os
 
@@ -9,9 +9,11 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from dm_control import mjcf  # noqa: E402
 
-from hrl import tables  # noqa: E402
-from hrl.envs.field3d import gait, measure, summary, walker  # noqa: E402
-from hrl.experiments import store  # noqa: E402
+from hrl.analysis import ch1 as summary  # noqa: E402
+from hrl.analysis import tables  # noqa: E402
+from hrl.engine import store  # noqa: E402
+from hrl.envs.field3d import gait, walker  # noqa: E402
+from hrl.jobs.field3d import measure  # noqa: E402
 
 
 def cached(name):

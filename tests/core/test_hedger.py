@@ -1,6 +1,6 @@
 """Tests of HEDGER (hrl/hedger.py): neighbour search, hull test, WA, LWR, Algorithms 1 and 2.
 
-Every reference here is computed independently of hrl.hedger (brute-force numpy, np.linalg.pinv,
+Every reference here is computed independently of hrl.core.hedger (brute-force numpy, np.linalg.pinv,
 np.linalg.lstsq or numbers worked out by hand), so that a wrong formula fails.
 """
 
@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from hrl.hedger import (
+from hrl.core.hedger import (
     RANK_RTOL,
     HedgerParams,
     QFunction,

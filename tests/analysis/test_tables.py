@@ -1,7 +1,7 @@
 import pandas as pd
 import pytest
 
-from hrl.tables import MISSING, markdown, p_value, plain, sig, whole
+from hrl.analysis.tables import MISSING, markdown, p_value, plain, sig, whole
 
 
 @pytest.mark.parametrize("x, text", [

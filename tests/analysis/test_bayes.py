@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from hrl import bayes, thesis
+from hrl.analysis import bayes, thesis
 
 
 def blood_test():

@@ -9,7 +9,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from dm_control import mjcf  # noqa: E402
 
-from hrl.envs.field3d import arena, gait, sim, summary, walker  # noqa: E402
+from hrl.analysis import ch1 as summary  # noqa: E402
+from hrl.envs.field3d import arena, gait, sim, walker  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from hrl.agent import AgentParams
-from hrl.discovery import (
+from hrl.core.agent import AgentParams
+from hrl.core.discovery import (
     Discovery,
     DiscoveryParams,
     bag_evidence,
@@ -15,8 +15,9 @@ from hrl.discovery import (
     log_not_any,
     zeta,
 )
-from hrl.experiments import get, run_seed
-from hrl.hedger import HedgerParams
+from hrl.core.hedger import HedgerParams
+from hrl.jobs.learning import run_seed
+from hrl.registry import get
 
 NEVER = 1e9  # a threshold no running average reaches: no option is made
 
@@ -175,7 +176,8 @@ def test_bad_discovery_params():
 def test_subgoals_csv_is_derived_from_the_seed_files(tmp_path):
     import dataclasses
 
-    from hrl.experiments import run, store
+    from hrl.engine import store
+    from hrl.engine.runner import run
     small = dataclasses.replace(get("2d-discovery-filter"), name="disc", runs=15, seeds=2)
     run(small, [0, 1], out=tmp_path, progress=False)
     path = tmp_path / "disc" / "subgoals.csv"

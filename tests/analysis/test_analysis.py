@@ -9,9 +9,10 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from hrl import analysis, stats, thesis
-from hrl.experiments import EXPERIMENTS, get
-from hrl.tables import MISSING, markdown, p_value
+from hrl.analysis import ch2, ch3, ch4, common, stats, thesis
+from hrl.analysis.tables import MISSING, markdown, p_value
+from hrl.envs.field3d import geometry
+from hrl.registry import EXPERIMENTS, get
 
 
 def make_runs(steps, reached=None, seconds=None, cpu=None):
@@ -29,37 +30,37 @@ def make_runs(steps, reached=None, seconds=None, cpu=None):
 
 
 def test_every_experiment_has_a_readable_label():
-    assert set(analysis.LABELS) == set(EXPERIMENTS)
-    labels = list(analysis.LABELS.values())
+    assert set(common.LABELS) == set(EXPERIMENTS)
+    labels = list(common.LABELS.values())
     assert len(set(labels)) == len(labels)
     assert not any("2d-" in text or "_" in text for text in labels)
     with pytest.raises(KeyError, match="no reader's label"):
-        analysis.label("2d-flat-unknown")
+        common.label("2d-flat-unknown")
 
 
 def test_window_mean_and_cut_share_by_hand():
     runs = make_runs([[1000, 10, 20], [1000, 1000, 40]])
-    assert analysis.window_mean(runs, 1) == pytest.approx((10 + 20 + 1000 + 40) / 4)
-    assert analysis.window_mean(runs, 0, 1) == 1000
-    assert analysis.cut_share(runs) == pytest.approx(100 * 3 / 6)
-    assert analysis.cut_share(runs, 1, 2) == pytest.approx(50)
-    assert analysis.cut_share_per_run(runs).tolist() == pytest.approx([100, 50, 0])
+    assert common.window_mean(runs, 1) == pytest.approx((10 + 20 + 1000 + 40) / 4)
+    assert common.window_mean(runs, 0, 1) == 1000
+    assert common.cut_share(runs) == pytest.approx(100 * 3 / 6)
+    assert common.cut_share(runs, 1, 2) == pytest.approx(50)
+    assert common.cut_share_per_run(runs).tolist() == pytest.approx([100, 50, 0])
     with pytest.raises(ValueError):
-        analysis.window_mean(runs, 5)
+        common.window_mean(runs, 5)
 
 
 def test_learned_after_by_hand():
     # one experiment; windows of 2: means 750, 275, 50, 50 -> learned from run 2
     runs = make_runs([[1000, 500, 50, 50, 50]])
-    assert analysis.learned_after(runs, threshold=100, window=2) == 2
+    assert common.learned_after(runs, threshold=100, window=2) == 2
     # a relapse at run 3 (window means 750, 275, 125, 125): learned only... never
     runs = make_runs([[1000, 500, 50, 200, 50]])
-    assert analysis.learned_after(runs, threshold=100, window=2) is None
+    assert common.learned_after(runs, threshold=100, window=2) is None
     # everything below the threshold: learned from run 0
-    assert analysis.learned_after(make_runs([[10] * 12]), threshold=100) == 0
+    assert common.learned_after(make_runs([[10] * 12]), threshold=100) == 0
     # the curve is the mean over experiments: (150 + 50) / 2 = 100 <= 100
     runs = make_runs([[1000, 150, 150, 150], [1000, 50, 50, 50]])
-    assert analysis.learned_after(runs, threshold=100, window=1) == 1
+    assert common.learned_after(runs, threshold=100, window=1) == 1
 
 
 def brute_learned_after(curve, threshold, window):
@@ -76,7 +77,7 @@ def test_learned_after_against_brute_force():
         n_runs, window = int(rng.integers(5, 30)), int(rng.integers(1, 5))
         steps = rng.integers(5, 250, size=(3, n_runs))
         curve = steps.mean(axis=0)
-        got = analysis.learned_after(make_runs(steps), threshold=100, window=window)
+        got = common.learned_after(make_runs(steps), threshold=100, window=window)
         assert got == brute_learned_after(curve, 100, window)
 
 
@@ -86,12 +87,12 @@ def test_run_summary_and_late_runs_by_hand():
     steps[:, 1] = [200, 600]
     steps[0, 20:] = [1000, 1000, 1000, 30, 30]  # experiment 0: 3 of 5 late runs cut
     runs = make_runs(steps)
-    s = analysis.run_summary(runs)
+    s = ch2.run_summary(runs)
     assert s["run0"] == 700 and s["run1"] == 400 and s["run0_reached"] == 50
     assert s["late"] == pytest.approx((3 * 1000 + 7 * 30) / 10)
     assert s["late_cut"] == pytest.approx(30)
     assert s["cumulative"] == pytest.approx(steps.sum(axis=1).mean())
-    late = analysis.late_runs(runs)
+    late = ch2.late_runs(runs)
     assert late == {"cut": pytest.approx(30), "reached_mean": 30.0, "reached_median": 30.0,
                     "stuck": 1}
 
@@ -100,7 +101,7 @@ def test_phases_by_hand():
     steps = np.full((1, 100), 10)
     steps[0, 20:60] = 200
     steps[0, 90:] = 1000
-    ph = analysis.phases(make_runs(steps))
+    ph = ch2.phases(make_runs(steps))
     assert ph["mid"] == 200
     assert ph["end"] == pytest.approx((30 * 10 + 10 * 1000) / 40)
     assert ph["end_cut"] == pytest.approx(50)
@@ -108,42 +109,41 @@ def test_phases_by_hand():
 
 def test_run1_outcomes():
     runs = make_runs([[500, 1000], [1000, 20], [30, 40], [40, 1000]])
-    assert analysis.run1_outcomes(runs) == ([2], [0, 3])
+    assert ch2.run1_outcomes(runs) == ([2], [0, 3])
 
 
 def test_step_times_and_standard_error():
     runs = make_runs([[100, 300]], seconds=[[1.0, 1.0]], cpu=[[0.5, 1.5]])
-    assert analysis.step_time(runs) == pytest.approx(2 / 400)
-    assert analysis.cpu_seconds_per_step(runs).tolist() == pytest.approx([2 / 400])
+    assert ch2.step_time(runs) == pytest.approx(2 / 400)
+    assert ch2.cpu_seconds_per_step(runs).tolist() == pytest.approx([2 / 400])
     fast = make_runs([[100, 300]], seconds=[[0.1, 0.1]])
-    assert analysis.speedup(runs, fast) == pytest.approx(10)
-    assert analysis.standard_error([1, 2, 3]) == pytest.approx(1 / np.sqrt(3))
+    assert ch2.speedup(runs, fast) == pytest.approx(10)
+    assert common.standard_error([1, 2, 3]) == pytest.approx(1 / np.sqrt(3))
 
 
 def test_table_2_1_is_the_thesis_s():
-    rows = analysis.table_2_1_values(get("2d-flat-wa"))
+    rows = ch2.table_2_1_values(get("2d-flat-wa"))
     assert all(ours == theirs for _, ours, theirs in rows[:-1])
     assert rows[-1][2] is None
-    table = analysis.table_2_1(get("2d-flat-wa"))
+    table = ch2.table_2_1(get("2d-flat-wa"))
     assert table.Ours.tolist()[:3] == ["0.2", "0.99", "0.1"]
     assert table["Thesis (Table 2.1)"].iloc[-1] == "not stated"
     markdown(table)
 
 
 def test_table_2_2_is_the_thesis_s_and_follows_the_config():
-    from hrl.envs.field3d import task
-    from hrl.experiments.registry import FIELD3D_FLAT
+    from hrl.registry import FIELD3D_FLAT
 
-    rows = {text: (ours, theirs) for text, ours, theirs in analysis.table_2_2_values(FIELD3D_FLAT)}
+    rows = {text: (ours, theirs) for text, ours, theirs in ch2.table_2_2_values(FIELD3D_FLAT)}
     assert rows["Max. neighbour distance d_max (m)"] == (5.0, 5.0)
     assert rows["Bandwidth h (m)"] == (2.5, 2.5)
-    assert rows["Reward at the goal"] == (task.GOAL_REWARD, 1000.0)
+    assert rows["Reward at the goal"] == (geometry.GOAL_REWARD, 1000.0)
     assert rows["Goal radius: reward if |f₂| < this (m)"] == (2.0, 2.0)
     assert rows["Run cut after (simulated s)"] == (3600.0, 3600.0)
     assert rows["Default value of an unknown prediction q_default"][1] is None
     assert all(ours == theirs for ours, theirs in rows.values() if theirs is not None)
     # only d_max and h differ from Table 2.1's
-    t21 = {text: theirs for text, _, theirs in analysis.table_2_1_values(get("2d-flat-wa"))}
+    t21 = {text: theirs for text, _, theirs in ch2.table_2_1_values(get("2d-flat-wa"))}
     assert {t for t, (_, theirs) in rows.items() if t21.get(t, theirs) != theirs} == {
         "Max. neighbour distance d_max (m)", "Bandwidth h (m)"}
     # a changed configuration shows up in "Ours", not in the thesis's column
@@ -151,7 +151,7 @@ def test_table_2_2_is_the_thesis_s_and_follows_the_config():
         FIELD3D_FLAT, hedger=dataclasses.replace(FIELD3D_FLAT.hedger, h=3.0),
         env=dataclasses.replace(FIELD3D_FLAT.env, time_limit=1800.0, field=dataclasses.replace(
             FIELD3D_FLAT.env.field, goal_radius=1.5)))
-    table = analysis.table_2_2(changed).set_index("Parameter")
+    table = ch2.table_2_2(changed).set_index("Parameter")
     assert table.loc["Bandwidth h (m)"].tolist() == ["3", "2.5"]
     assert table.loc["Goal radius: reward if |f₂| < this (m)"].tolist() == ["1.5", "2"]
     assert table.loc["Run cut after (simulated s)"].tolist() == ["1800", "3600"]
@@ -171,7 +171,7 @@ def two_methods():
 
 def test_table_2_3_values_by_hand():
     wa, lwr = two_methods()
-    values = analysis.table_2_3_values({"wa": wa, "lwr": lwr}, {"wa": lwr, "lwr": wa})
+    values = ch2.table_2_3_values({"wa": wa, "lwr": lwr}, {"wa": lwr, "lwr": wa})
     # WA's cumulative steps per experiment: 300, 700, 1500
     assert values.loc[("wa", "ours"), ("steps", "mean")] == pytest.approx(2500 / 3)
     assert values.loc[("wa", "ours"), ("steps", "var")] == pytest.approx(
@@ -193,7 +193,7 @@ def test_table_2_3_values_by_hand():
 
 def test_table_2_3_prints_as_the_thesis():
     wa, lwr = two_methods()
-    table = analysis.table_2_3({"wa": wa, "lwr": lwr}, {"wa": wa, "lwr": lwr})
+    table = ch2.table_2_3({"wa": wa, "lwr": lwr}, {"wa": wa, "lwr": lwr})
     thesis_wa = table[table.Method == "WA, thesis"].iloc[0].tolist()
     assert thesis_wa == ["WA, thesis", "4160", "8.91·10⁶", "97.3", "5250", "22.6", "305"]
     assert table[table.Method == "WA, ours"].iloc[0, 1] == "833"
@@ -206,7 +206,7 @@ def test_table_2_3_prints_as_the_thesis():
 
 def test_welch_tests_against_scipy():
     wa, lwr = two_methods()
-    tests = analysis.welch_tests(wa, lwr)
+    tests = ch2.welch_tests(wa, lwr)
     per_wa, per_lwr = stats.per_experiment(wa), stats.per_experiment(lwr)
     for key, (alternative, p_thesis) in thesis.WELCH_2_5.items():
         expected = sps.ttest_ind(per_wa[key], per_lwr[key], equal_var=False,
@@ -217,7 +217,7 @@ def test_welch_tests_against_scipy():
     cpu = sps.ttest_ind([1e-3, 0.8 / 700, 1e-3], [2e-3, 2.5e-3, 3.8 / 1900], equal_var=False,
                         alternative="less").pvalue
     assert tests.loc["cpu_seconds_per_step", "p"] == pytest.approx(cpu)
-    table = analysis.welch_table(tests)
+    table = ch2.welch_table(tests)
     assert table["p, thesis (§2.5)"].tolist() == ["0.82", "0.18", "2.2·10⁻¹¹", MISSING]
     assert table["H₁"].tolist()[:2] == ["μ_WA ≠ μ_LWR", "μ_WA < μ_LWR"]
 
@@ -230,7 +230,7 @@ def test_summary_table_has_no_blank_or_internal_name():
     variants = {"2d-flat-wa": make_runs(steps), "2d-flat-lwr": make_runs(fast)}
     walk = SimpleNamespace(capped_mean=800.4, p_reach=0.44)
     floor = SimpleNamespace(mean=21.93)
-    table = analysis.summary_table(variants, walk, floor)
+    table = ch2.summary_table(variants, walk, floor)
     assert table["Learned after run"].tolist()[:2] == ["never", "5"]
     assert table.iloc[0].tolist() == ["WA", "750", "50", "500", "500", "never", "15250"]
     assert table.iloc[-2].tolist()[:3] == ["Uniform random walk (exact)", "800", "44"]
@@ -246,7 +246,7 @@ def test_core_and_lwr_fit_tables():
         "2d-flat-lwr": {"steps_old": 4950.6, "steps_new": 3364.1, "identical_seeds": 3,
                         "seeds": 30, "identical_runs": 0.318, "p": 0.0551},
     }
-    table = analysis.core_table(comparisons)
+    table = ch2.core_table(comparisons)
     assert table.iloc[0].tolist() == ["WA", "100", "100", "30 of 30", "100", MISSING]
     assert table.iloc[1].tolist() == ["LWR", "4951", "3364", "3 of 30", "32", "0.055"]
     wa = make_runs(np.full((3, 100), 100) + np.arange(3)[:, None])
@@ -254,7 +254,7 @@ def test_core_and_lwr_fit_tables():
     steps[:, 80:] = 1000
     steps[0, 0] = 400
     late = make_runs(steps)
-    fits = analysis.lwr_fit_table({"LWR": late, "WA": wa}, wa)
+    fits = ch2.lwr_fit_table({"LWR": late, "WA": wa}, wa)
     cum_late = stats.per_experiment(late).steps
     assert fits.iloc[0].tolist() == [
         "LWR", "28100", "100", "550", "100",
@@ -278,7 +278,7 @@ def bench_frame():
 
 
 def test_benchmark_summary_by_hand():
-    s = analysis.benchmark_summary(bench_frame())
+    s = ch2.benchmark_summary(bench_frame())
     assert s["worst"] == {(2, "lwr"): 30.0, (2, "wa"): 50.0, (4, "wa"): 90.0}
     assert s["growth"][2, "wa"] == pytest.approx(1.25)
     assert s["growth"][4, "wa"] == pytest.approx(1.5)
@@ -287,7 +287,7 @@ def test_benchmark_summary_by_hand():
 
 
 def test_benchmark_table_prints_ratios():
-    table = analysis.benchmark_table(bench_frame())
+    table = ch2.benchmark_table(bench_frame())
     first = table.iloc[0].tolist()
     assert first == ["2D", "LWR", "1,000", "9.00", "20.0", "200 (10×)", "200 (10×)"]
     assert len(table) == 6
@@ -304,38 +304,38 @@ def _option_runs(steps, decisions, calls, option_steps):
 def test_cumulative_counts_a_flat_learners_steps_as_decisions():
     flat = pd.DataFrame({"seed": [0, 0, 1], "run": [0, 1, 0], "steps": [5, 3, 4],
                          "seconds": [1.0, 1.0, 1.0]})
-    per = analysis.cumulative(flat)
+    per = common.cumulative(flat)
     assert per.decisions.tolist() == [8, 4] and per.option_calls.tolist() == [0, 0]
 
 
 def test_table_3_3_and_welch_3_5_hand_worked():
-    per = {"flat": analysis.cumulative(_option_runs([500, 500, 700, 700], [500, 500, 700, 700],
+    per = {"flat": common.cumulative(_option_runs([500, 500, 700, 700], [500, 500, 700, 700],
                                                     [0] * 4, [0] * 4)),
-           "init": analysis.cumulative(_option_runs([100, 100, 200, 200], [60, 60, 150, 150],
+           "init": common.cumulative(_option_runs([100, 100, 200, 200], [60, 60, 150, 150],
                                                     [2, 2, 1, 1], [42, 42, 51, 51])),
-           "uninit": analysis.cumulative(_option_runs([300, 300, 300, 500], [200, 200, 250, 350],
+           "uninit": common.cumulative(_option_runs([300, 300, 300, 500], [200, 200, 250, 350],
                                                       [1, 1, 1, 1], [101, 101, 51, 151]))}
-    values = analysis.learner_table_values(per, thesis.TABLE_3_3)
+    values = common.learner_table_values(per, thesis.TABLE_3_3)
     # init: cumulative steps 200 and 400: mean 300, variance 20000; decisions 120, 300
     assert values.loc["init"].tolist()[:4] == [300.0, 20000.0, 210.0, 16200.0]
     assert values.loc["init", "thesis_mean"] == 1280.0
-    table = analysis.learner_table(values, {"flat": "Flat", "init": "Init", "uninit": "Uninit"})
+    table = common.learner_table(values, {"flat": "Flat", "init": "Init", "uninit": "Uninit"})
     assert table.iloc[1].tolist() == ["Init", "300", "2.00·10⁴", "210", "1.62·10⁴", "1280",
                                       "5.21·10⁵"]
-    tests = analysis.learner_welch_tests(per, thesis.WELCH_3_5)
+    tests = common.learner_welch_tests(per, thesis.WELCH_3_5)
     assert tests[["a", "b", "alternative"]].values.tolist() == [
         ["flat", "init", "greater"], ["flat", "uninit", "greater"], ["init", "uninit", "less"]]
     expected = sps.ttest_ind([1000, 1400], [200, 400], equal_var=False,
                              alternative="greater").pvalue
     assert tests.p_steps[0] == pytest.approx(expected, rel=1e-12)
     assert tests.p_thesis.tolist() == [6.5e-6, 0.020, 1.1e-6]
-    assert analysis.learner_welch_table(tests, "§3.5").iloc[0, 0] == "μ_flat > μ_init"
+    assert common.learner_welch_table(tests, "§3.5").iloc[0, 0] == "μ_flat > μ_init"
     # init calls: 4 + 2 = 6 over 2 experiments x 2 runs; 84 + 102 = 186 steps in 6 calls
-    assert analysis.option_use(per["init"], 2) == (1.5, 31.0)
+    assert common.option_use(per["init"], 2) == (1.5, 31.0)
 
 
 def test_pretraining_runs_table():
-    table = analysis.pretraining_runs({1: np.array([7, 3]), 0: np.array([9, 5])})
+    table = ch3.pretraining_runs({1: np.array([7, 3]), 0: np.array([9, 5])})
     assert table.values.tolist() == [[0, 0, 9], [0, 1, 5], [1, 0, 7], [1, 1, 3]]
     assert stats.curve(table)["mean"].tolist() == [8.0, 4.0]
 
@@ -344,19 +344,19 @@ def test_chosen_when_offered_and_unmoved_share():
     runs = pd.DataFrame({"option_calls": [1, 3], "option_offered": [4, 4],
                          "steps": [1000, 20], "unmoved_steps": [600, 2],
                          "reached_goal": [False, True]})
-    assert analysis.chosen_when_offered(runs) == 0.5
-    assert analysis.unmoved_share(runs) == 0.6
-    assert analysis.unmoved_share(runs, cut_only=False) == pytest.approx(602 / 1020)
+    assert ch3.chosen_when_offered(runs) == 0.5
+    assert ch3.unmoved_share(runs) == 0.6
+    assert ch3.unmoved_share(runs, cut_only=False) == pytest.approx(602 / 1020)
 
 
 def test_subgoal_summaries_hand_worked():
     goals = pd.DataFrame({"seed": [0, 0, 2], "run": [5, 9, 3], "x": [50.0, 20.0, 55.0],
                           "y": [25.0, 40.0, 30.0]})
     # distances to (50, 25): 0, 33.5, 7.07: two of three within 10 m
-    assert analysis.near_share(goals, (50.0, 25.0), 10.0) == pytest.approx(2 / 3)
-    assert analysis.subgoal_counts(goals, range(3)).tolist() == [2, 0, 1]
-    assert analysis.first_subgoal_runs(goals).to_dict() == {0: 5, 2: 3}
-    assert np.isnan(analysis.near_share(goals.iloc[:0], (0.0, 0.0), 1.0))
+    assert ch4.near_share(goals, (50.0, 25.0), 10.0) == pytest.approx(2 / 3)
+    assert ch4.subgoal_counts(goals, range(3)).tolist() == [2, 0, 1]
+    assert ch4.first_subgoal_runs(goals).to_dict() == {0: 5, 2: 3}
+    assert np.isnan(ch4.near_share(goals.iloc[:0], (0.0, 0.0), 1.0))
 
 
 def test_discovery_cost_separates_runs_that_made_a_subgoal():
@@ -364,7 +364,7 @@ def test_discovery_cost_separates_runs_that_made_a_subgoal():
                          "subgoals": [0, 1, 1, 1, 0, 0, 1, 1],
                          "discovery_cpu_seconds": [0.001, 0.1, 0.003, 0.005,
                                                    0.002, 0.002, 0.2, 0.004]})
-    bookkeeping, teaching = analysis.discovery_cost(runs)
+    bookkeeping, teaching = ch4.discovery_cost(runs)
     # runs >= 90 without a new sub-goal: 3, 5 and 4 ms; runs that made one: 100 and 200 ms
     assert bookkeeping == pytest.approx(4.0) and teaching == pytest.approx(150.0)
 
@@ -373,7 +373,7 @@ def test_identical_experiments():
     a = pd.DataFrame({"seed": [0, 0, 1, 1], "run": [0, 1, 0, 1], "steps": [5, 3, 4, 4]})
     b = a.copy()
     b.loc[3, "steps"] = 9
-    assert analysis.identical_experiments(a, b) == 1 and analysis.identical_experiments(a, a) == 2
+    assert common.identical_experiments(a, b) == 1 and common.identical_experiments(a, a) == 2
 
 
 # -- the humanoid's learning runs --------------------------------------------------------------
@@ -389,20 +389,20 @@ def _field_runs(hours_by_seed, decisions=10, falls=1, spread=0):
 
 
 def test_field_table_values_by_hand():
-    per = {"flat": analysis.cumulative(_field_runs([1.0, 3.0])),
-           "to-door": analysis.cumulative(_field_runs([1.0, 1.0, 1.0], decisions=5))}
-    v = analysis.field_table_values(per)
+    per = {"flat": common.cumulative(_field_runs([1.0, 3.0])),
+           "to-door": common.cumulative(_field_runs([1.0, 1.0, 1.0], decisions=5))}
+    v = common.field_table_values(per)
     assert v.loc["flat"].tolist() == [2, 2.0, 2.0, 20.0, 0.0, 2.0]
     assert v.loc["to-door", "hours_var"] == 0.0 and v.loc["to-door", "decisions_mean"] == 10.0
-    table = analysis.field_table(v, {"flat": "Flat", "to-door": "To-door"})
+    table = common.field_table(v, {"flat": "Flat", "to-door": "To-door"})
     assert table["X̄ (h)"].tolist() == ["2.00", "1.00"]
 
 
 def test_time_saved_against_scipy():
     rng = np.random.default_rng(0)
     a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)
-    saved = analysis.time_saved(analysis.cumulative(_field_runs(a)),
-                                analysis.cumulative(_field_runs(b)))
+    saved = common.time_saved(common.cumulative(_field_runs(a)),
+                                common.cumulative(_field_runs(b)))
     assert saved["hours"] == pytest.approx(a.mean() - b.mean())
     assert saved["share"] == pytest.approx((a.mean() - b.mean()) / a.mean())
     ci = sps.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
@@ -412,47 +412,47 @@ def test_time_saved_against_scipy():
 def test_field_welch_tests_against_scipy():
     rng = np.random.default_rng(1)
     a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)
-    per = {"flat": analysis.cumulative(_field_runs(a, spread=1)),
-           "opt": analysis.cumulative(_field_runs(b, spread=2))}
-    t = analysis.field_welch_tests(per, [("flat", "opt", "greater", "about 3 h faster")])
+    per = {"flat": common.cumulative(_field_runs(a, spread=1)),
+           "opt": common.cumulative(_field_runs(b, spread=2))}
+    t = common.field_welch_tests(per, [("flat", "opt", "greater", "about 3 h faster")])
     expected = sps.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue
     assert t.p_time[0] == pytest.approx(expected)
-    table = analysis.field_welch_table(t, {"flat": "Flat", "opt": "To-door"})
+    table = common.field_welch_table(t, {"flat": "Flat", "opt": "To-door"})
     assert table.iloc[0, 0] == "μ(Flat) > μ(To-door)" and table.iloc[0, 3] == "about 3 h faster"
 
 
 def test_real_time_factor_and_heading_spread():
     runs = pd.DataFrame({"sim_seconds": [300.0, 900.0], "seconds": [1.0, 3.0]})
-    assert analysis.real_time_factor(runs) == 300.0
+    assert ch2.real_time_factor(runs) == 300.0
     same = pd.DataFrame({"heading_deg": [30.0, 30.0, 30.0]})
-    assert analysis.headings_spread(same) == pytest.approx(0.0, abs=1e-6)
+    assert ch4.headings_spread(same) == pytest.approx(0.0, abs=1e-6)
     # two headings 90 degrees apart: R = cos 45 deg, spread = sqrt(-2 ln R) rad
     pair = pd.DataFrame({"heading_deg": [-45.0, 45.0]})
-    assert analysis.headings_spread(pair) == pytest.approx(
+    assert ch4.headings_spread(pair) == pytest.approx(
         np.degrees(np.sqrt(-2 * np.log(np.cos(np.pi / 4)))))
-    assert analysis.headings_spread(pd.DataFrame({"heading_deg": [0.0, 180.0]})) == np.inf
+    assert ch4.headings_spread(pd.DataFrame({"heading_deg": [0.0, 180.0]})) == np.inf
 
 
 def test_field_shortest_way_by_hand():
-    from hrl.envs.field3d.arena import FieldConfig
+    from hrl.envs.field3d.geometry import FieldConfig
     field = FieldConfig()
     # obstacles at x in [2.45, 2.55] below y = 5/3 and above y = 10/3; goal circle r = 2 at (5, 5)
     # From (2.05, 2.9) the line to (5, 5) is at y = 3.18 and 3.26 on the obstacles' faces:
     # straight through the doorway.
-    assert analysis.field_shortest_way(field, (2.05, 2.9)) == pytest.approx(
+    assert ch2.field_shortest_way(field, (2.05, 2.9)) == pytest.approx(
         np.hypot(2.95, 2.1) - 2.0)
     # From the start area's centre (1.225, 2.5) the straight line leaves the doorway at
     # y = 3.377 > 10/3: the way bends round the upper obstacle's far corner (2.55, 10/3).
     corner = np.array([2.55, 10 / 3])
     expected = np.hypot(*(corner - (1.225, 2.5))) + np.hypot(*(corner - (5, 5))) - 2.0
-    assert analysis.field_shortest_way(field) == pytest.approx(expected)
+    assert ch2.field_shortest_way(field) == pytest.approx(expected)
     # From high up in the left room: down to the near corner, along the obstacle's end to the
     # far one, then on.
     near = np.array([2.45, 10 / 3])
     expected = np.hypot(*(near - (2.0, 4.5))) + 0.1 + np.hypot(*(corner - (5, 5))) - 2.0
-    assert analysis.field_shortest_way(field, (2.0, 4.5)) == pytest.approx(expected)
+    assert ch2.field_shortest_way(field, (2.0, 4.5)) == pytest.approx(expected)
     # inside the goal circle: no way left
-    assert analysis.field_shortest_way(field, (4.0, 4.0)) == 0.0
+    assert ch2.field_shortest_way(field, (4.0, 4.0)) == 0.0
 
 
 def test_field_shortest_way_against_a_grid_search():
@@ -462,7 +462,7 @@ def test_field_shortest_way_against_a_grid_search():
     from scipy.sparse import lil_matrix
     from scipy.sparse.csgraph import dijkstra
 
-    from hrl.envs.field3d.arena import FieldConfig
+    from hrl.envs.field3d.geometry import FieldConfig
     field, step = FieldConfig(), 0.05
     xs = np.arange(0, 5 + step / 2, step)
     points = np.array([(x, y) for x in xs for y in xs])
@@ -478,7 +478,7 @@ def test_field_shortest_way_against_a_grid_search():
             continue
         for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
             m = index.get((i + di, j + dj))
-            if m is not None and not inside[m] and not analysis._crosses(
+            if m is not None and not inside[m] and not ch2._crosses(
                     points[k], points[m], field.obstacles):
                 graph[k, m] = graph[m, k] = step * np.hypot(di, dj)
         d = np.hypot(*(points[k] - (5, 5)))
@@ -486,39 +486,39 @@ def test_field_shortest_way_against_a_grid_search():
             graph[k, goal] = 1e-12
     grid = dijkstra(graph.tocsr(), directed=False, indices=goal)
     for start in [(0.4, 0.4), (1.2, 2.5), (2.05, 4.6), (2.0, 1.0), (0.5, 4.5), (2.0, 4.5)]:
-        ours = analysis.field_shortest_way(field, start)
+        ours = ch2.field_shortest_way(field, start)
         theirs = grid[index[(round(start[0] / step), round(start[1] / step))]]
         assert ours <= theirs + 1e-9
         assert theirs <= 1.09 * ours + step
 
 
 def test_field_start_ways_cover_the_start_area():
-    from hrl.envs.field3d.arena import FieldConfig
+    from hrl.envs.field3d.geometry import FieldConfig
     field = FieldConfig()
-    ways = analysis.field_start_ways(field, step=0.05)
+    ways = ch2.field_start_ways(field, step=0.05)
     assert len(ways) == 34 * 85  # x 0.4..2.05 and y 0.4..4.6 in steps of 0.05, ends included
     # the nearest start: on the start area's right edge, level with the doorway's upper end
-    assert ways.min() == pytest.approx(min(analysis.field_shortest_way(field, (2.05, y))
+    assert ways.min() == pytest.approx(min(ch2.field_shortest_way(field, (2.05, y))
                                            for y in np.linspace(0.4, 4.6, 85)))
-    assert ways.max() == pytest.approx(analysis.field_shortest_way(field, (0.4, 0.4)))
+    assert ways.max() == pytest.approx(ch2.field_shortest_way(field, (0.4, 0.4)))
 
 
 def test_option_distance_by_hand():
     options = pd.DataFrame({"gait": ["forward", "forward", "left", "left", "left"],
                             "along": [0.2, 0.4, 0.1, 0.3, 5.0], "fell": [0, 0, 0, 0, 1]})
-    assert analysis.option_distance(options) == pytest.approx((0.3 + 0.2) / 2)
+    assert ch2.option_distance(options) == pytest.approx((0.3 + 0.2) / 2)
 
 
 def test_field_cost_values_by_hand():
     r = pd.DataFrame({"seed": [0, 0, 1], "steps": [10, 20, 20], "seconds": [1.0, 1.0, 2.0],
                       "sim_seconds": [1800.0, 3600.0, 1800.0], "falls": [1, 1, 2],
                       "assisted_standups": [0, 1, 0]})
-    v = analysis.field_cost_values({"flat": r}).loc["flat"]
+    v = ch2.field_cost_values({"flat": r}).loc["flat"]
     assert v.tolist() == pytest.approx([2, 2.0, 4 / 3600, 1800.0, 8.0, 25.0])
 
 
 def test_humanoid_note_says_when_results_are_preliminary():
-    assert analysis.humanoid_note({"Flat": 12, "To-door": 10}, 10) == \
+    assert common.humanoid_note({"Flat": 12, "To-door": 10}, 10) == \
         "Experiments behind these results: Flat 12, To-door 10."
-    note = analysis.humanoid_note({"Flat": 12, "To-door": 4}, 10)
+    note = common.humanoid_note({"Flat": 12, "To-door": 4}, 10)
     assert note.startswith("Preliminary") and "To-door 4" in note and "at least 10" in note

@@ -11,9 +11,12 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from hrl.envs.field3d import gait, measure, standup, walker  # noqa: E402
-from hrl.envs.field3d import measurements as M  # noqa: E402
-from hrl.experiments import registry, store  # noqa: E402
+from hrl import registry  # noqa: E402
+from hrl.engine import store  # noqa: E402
+from hrl.envs.field3d import gait, standup, walker  # noqa: E402
+from hrl.jobs.field3d import measure  # noqa: E402
+from hrl.jobs.field3d import tasks as M  # noqa: E402
+from hrl.registry.field3d import MEASUREMENTS  # noqa: E402
 
 CALIBRATION_KEYS = ("step_scale", "sagittal_scale", "hip_pitch_offset", "foot_scale",
                     "servo_gain")
@@ -55,15 +58,15 @@ def test_combined_score_by_hand():
 
 # ------------------------------------------------------------------------------ the tasks
 def test_grids_hold_every_setting_once_and_skip_moot_phases():
-    lateral = M.MEASUREMENTS["field3d-calibration-lateral"].task
+    lateral = MEASUREMENTS["field3d-calibration-lateral"].task
     settings = lateral.settings()
     # 5 scales x 6 hip pitches x (overlay 0 with phase 0, four overlays x two phases)
     assert len(settings) == lateral.units == 5 * 6 * (1 + 4 * 2) == 270
     assert len({tuple(s.items()) for s in settings}) == 270
     assert all(s["turn_phase"] == 0.0 for s in settings if s["turn_overlay"] == 0.0)
     assert all(dict(M.SAGITTAL_CHOICE).items() <= s.items() for s in settings)
-    assert M.MEASUREMENTS["field3d-calibration-sagittal"].task.units == 4 * 6 * 3 * 2 * 2
-    assert M.MEASUREMENTS["field3d-calibration-longchain"].task.units == 32
+    assert MEASUREMENTS["field3d-calibration-sagittal"].task.units == 4 * 6 * 3 * 2 * 2
+    assert MEASUREMENTS["field3d-calibration-longchain"].task.units == 32
 
 
 def test_split_setting_refuses_unknown_keys():
@@ -87,7 +90,7 @@ def test_roll_frames_and_motion_by_hand():
 
 
 def test_roll_search_stages_start_from_the_previous_best_with_their_additions():
-    search = M.MEASUREMENTS["field3d-standup-search"].task
+    search = MEASUREMENTS["field3d-standup-search"].task
     assert search.units == 4 and search.start(0) is None
     tuck = search.start(1)
     assert {k: tuck[k] for k in tuck if k.startswith("c_")} == {
@@ -108,7 +111,7 @@ def test_front_motion_sets_the_tuck():
 
 def test_every_measurement_is_registered_with_a_plain_config():
     found = registry.measurements()
-    assert list(found) == list(M.MEASUREMENTS) and all(n.startswith("field3d-") for n in found)
+    assert list(found) == list(MEASUREMENTS) and all(n.startswith("field3d-") for n in found)
     for name, m in found.items():
         assert registry.get(name) is m and m.seeds == m.task.units > 0
         assert json.loads(json.dumps(m.config()))["task_type"] == type(m.task).__name__
@@ -163,7 +166,7 @@ def best(rows, keys):
 
 
 def test_the_calibration_chain_holds_in_the_cached_stages():
-    tasks = {n: M.MEASUREMENTS[f"field3d-calibration-{n}"].task
+    tasks = {n: MEASUREMENTS[f"field3d-calibration-{n}"].task
              for n in ("sagittal", "lateral", "combined", "longchain")}
     s1, s2, s3, s4 = (cached(f"calibration-{n}") for n in tasks)
     assert best(s1, CALIBRATION_KEYS) == dict(tasks["lateral"].base) == dict(M.SAGITTAL_CHOICE)
@@ -183,11 +186,11 @@ def test_the_calibration_chain_holds_in_the_cached_stages():
     assert {k: v for k, v in chosen.items() if k != "turn_phase"} == {
         k: pytest.approx(preset[k]) for k in chosen if k != "turn_phase"}
     assert chosen == dict(M.CALIBRATED)
-    assert dict(M.MEASUREMENTS["field3d-timestep-check"].task.setting) == chosen
+    assert dict(MEASUREMENTS["field3d-timestep-check"].task.setting) == chosen
 
 
 def test_the_roll_search_chain_holds_in_the_cached_stages():
-    search = M.MEASUREMENTS["field3d-standup-search"].task
+    search = MEASUREMENTS["field3d-standup-search"].task
     rows = cached("standup-search")
     bests = []
     for unit, (name, n_eval, *_) in enumerate(search.stages):
@@ -206,10 +209,10 @@ def test_the_roll_search_chain_holds_in_the_cached_stages():
 
 def test_the_cached_gait_report_covers_its_settings():
     options = cached("open-ground")
-    task = M.MEASUREMENTS["field3d-open-ground"].task
+    task = MEASUREMENTS["field3d-open-ground"].task
     assert len(options) == len(task.variants) * task.chains * task.options
     standups = cached("standups")
-    groups = M.MEASUREMENTS["field3d-standups"].task.groups
+    groups = MEASUREMENTS["field3d-standups"].task.groups
     for variant in task.variants:
         for motions, start, count in groups:
             how = "pushed while walking" if start == "push" else f"dropped on {start}"
@@ -226,7 +229,7 @@ def test_the_cached_gait_report_covers_its_settings():
 def test_rerunning_a_cached_unit_gives_its_rows(name, unit):
     # The measurements' caches are what the committed code makes, like the experiments': the
     # unit's rows again, as runs.csv holds them, have the digest its manifest vouches for.
-    from hrl.experiments import run_seed
+    from hrl.jobs.learning import run_seed
     rows, _ = run_seed(registry.get(name), unit)
     assert len(rows) > 0
     _, lines = store.csv_lines(rows)

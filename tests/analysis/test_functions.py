@@ -4,8 +4,9 @@ metrics of eqs. A.7–A.10 and the kernels of eqs. A.11–A.12."""
 import numpy as np
 import pytest
 
-from hrl import functions as fn
-from hrl import hedger, thesis
+from hrl.analysis import functions as fn
+from hrl.analysis import thesis
+from hrl.core import hedger
 
 
 def test_sine_wave_is_eq_a4_at_hand_worked_points():

@@ -13,9 +13,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hrl.cli import main
-from hrl.experiments import get, run, store
-from hrl.experiments.runner import Interrupted, parse_seeds, rows_equal
+from hrl.engine import store
+from hrl.engine.cli import main
+from hrl.engine.runner import Interrupted, parse_seeds, run
+from hrl.engine.store import rows_equal
+from hrl.registry import get
 
 SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
 
@@ -182,7 +184,7 @@ def test_stray_temporary_files_are_removed(cache, capsys):
 
 
 def test_a_folder_removed_while_writing_stops_the_run(tmp_path, monkeypatch):
-    import hrl.experiments.runner as runner
+    import hrl.engine.runner as runner
     real = runner._Writer.add
     calls = []
 
@@ -245,7 +247,7 @@ def _alive(pid):
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
-    cmd = [sys.executable, "-m", "hrl.cli", "run", "2d-flat-wa", "--seeds", "0-11",
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-11",
            "--jobs", "2", "--quiet", "--out", str(tmp_path)]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     manifest = tmp_path / "2d-flat-wa" / "manifest.json"
@@ -276,7 +278,7 @@ def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
 
 
 def test_workers_die_with_their_parent(tmp_path):
-    cmd = [sys.executable, "-m", "hrl.cli", "run", "2d-flat-wa", "--seeds", "0-11",
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-11",
            "--jobs", "2", "--quiet", "--out", str(tmp_path)]
     proc = subprocess.Popen(cmd, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60

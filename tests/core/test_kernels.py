@@ -13,9 +13,9 @@ import zlib
 import numpy as np
 import pytest
 
-from hrl import hedger as H
-from hrl import kernels as K
-from hrl.hedger import HedgerParams, QFunction
+from hrl.core import hedger as H
+from hrl.core import kernels as K
+from hrl.core.hedger import HedgerParams, QFunction
 
 
 def seed_of(*case) -> int:

@@ -4,12 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from hrl.agent import Agent, AgentParams, Learner, run_episode, smdp_return
+from hrl.core.agent import Agent, AgentParams, Learner, run_episode, smdp_return
+from hrl.core.hedger import HedgerParams
+from hrl.core.options import Subgoal, SubgoalOption, gauss, inside, pretrain, primitives
 from hrl.envs.two_room import RIGHT, UP, TwoRoom, TwoRoomConfig
-from hrl.experiments import get, run_seed
-from hrl.experiments.registry import FIELD3D_FLAT, TO_DOOR_INITIATION, to_door
-from hrl.hedger import HedgerParams
-from hrl.options import Subgoal, SubgoalOption, gauss, inside, pretrain, primitives
+from hrl.jobs.learning import run_seed
+from hrl.registry import FIELD3D_FLAT, TO_DOOR_INITIATION, get, to_door
 
 TO_DOOR = to_door()
 

@@ -5,14 +5,14 @@ from collections import deque
 import numpy as np
 import pytest
 
-from hrl.envs.two_room import LEFT, RIGHT, TwoRoom, TwoRoomConfig, in_goal, next_position
-from hrl.lattice import (
+from hrl.analysis.lattice import (
     epsilon_greedy_floor,
     lattice_chain,
     optimal_policy,
     random_walk_on_chain,
     random_walk_stats,
 )
+from hrl.envs.two_room import LEFT, RIGHT, TwoRoom, TwoRoomConfig, in_goal, next_position
 
 DEFAULT = TwoRoomConfig()
 
@@ -229,7 +229,7 @@ def test_random_walk_matches_monte_carlo(config, episodes):
 
 
 def chain_key(offset, config):
-    """What fixes the chain (independently of hrl.lattice's own grouping): where the offset lies
+    """What fixes the chain (independently of hrl.analysis.lattice's own grouping): where the offset lies
     relative to every edge mod 5 m, and which lattice points are in the goal."""
     step = config.step_size
     x0, x1, y0, y1 = config.start_area

@@ -10,7 +10,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from hrl.envs.field3d import percept, walker  # noqa: E402
+from hrl.analysis import percept  # noqa: E402
+from hrl.envs.field3d import walker  # noqa: E402
+from hrl.envs.field3d.config import HumanoidFieldConfig  # noqa: E402
 from hrl.envs.field3d.env import HumanoidField  # noqa: E402
 
 #: A shortened message in the server's form (two joints, one flag), as the thesis's Fig. 1.2.
@@ -27,7 +29,7 @@ SERVER_EXCERPT = """(
 @pytest.fixture(scope="module")
 def walking():
     """A field after one forward option (2 s of walking), and its percept."""
-    env = HumanoidField(seed=3)
+    env = HumanoidField(seed=3, config=HumanoidFieldConfig())
     env.reset()
     env.step(0)
     return env, percept.read_field(env)
@@ -96,7 +98,7 @@ def test_message_laid_out_as_fig_1_2(walking):
 
 
 def test_standing_feet_carry_the_robots_weight():
-    env = HumanoidField(seed=0)
+    env = HumanoidField(seed=0, config=HumanoidFieldConfig())
     env.reset()
     p = percept.read_field(env)
     model = env.physics.model.ptr
@@ -114,7 +116,7 @@ def test_standing_feet_carry_the_robots_weight():
 
 
 def test_foot_in_the_air_sends_no_frp():
-    env = HumanoidField(seed=0)
+    env = HumanoidField(seed=0, config=HumanoidFieldConfig())
     env.reset()
     model, data = env.physics.model.ptr, env.physics.data.ptr
     data.qpos[walker.root_qpos_index(model) + 2] += 0.5  # lift the robot off the floor

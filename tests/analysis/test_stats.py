@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from hrl.stats import (
+from hrl.analysis.stats import (
     compare_runs,
     curve,
     mean_variance,
@@ -88,7 +88,7 @@ def test_per_experiment_sums_decisions_and_option_use():
 
 
 def test_band_quantile_is_students_t_for_the_number_of_seeds():
-    from hrl.stats import band_quantile
+    from hrl.analysis.stats import band_quantile
     # printed tables of Student's t: t(0.975, 29) = 2.045, t(0.975, 1) = 12.706
     assert abs(band_quantile(30) - 2.045) < 1e-3
     assert abs(band_quantile(2) - 12.706) < 1e-3
@@ -111,7 +111,7 @@ def test_welch_statistic_fails_when_a_formula_is_off():
 
 
 def test_welch_statistic_on_chapter_2s_cumulative_steps_equals_scipy():
-    from hrl.experiments import store
+    from hrl.engine import store
     wa, lwr = (per_experiment(store.load_runs(name)).steps
                for name in ("2d-flat-wa", "2d-flat-lwr"))
     t, r = welch_statistic(wa, lwr)
@@ -121,8 +121,8 @@ def test_welch_statistic_on_chapter_2s_cumulative_steps_equals_scipy():
 
 
 def test_welch_from_summary_equals_scipy_and_reproduces_section_2_5():
-    from hrl import thesis
-    from hrl.stats import p_from_t, welch_from_summary
+    from hrl.analysis import thesis
+    from hrl.analysis.stats import p_from_t, welch_from_summary
     rng = np.random.default_rng(2)
     x, y = rng.normal(3, 2, 9), rng.normal(1, 5, 14)
     assert welch_from_summary(x.mean(), x.var(ddof=1), 9, y.mean(), y.var(ddof=1), 14) == \
@@ -143,7 +143,7 @@ def test_welch_from_summary_equals_scipy_and_reproduces_section_2_5():
 
 
 def test_student_statistic_equals_scipy_and_hand_formula():
-    from hrl.stats import student_statistic
+    from hrl.analysis.stats import student_statistic
     rng = np.random.default_rng(4)
     x, y = rng.normal(0, 1, 7), rng.normal(0.5, 2, 11)
     t, r = student_statistic(x, y)

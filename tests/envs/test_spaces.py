@@ -7,16 +7,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hrl.agent import AgentParams
-from hrl.discovery import Discovery, DiscoveryParams
-from hrl.envs.field3d import arena, task
-from hrl.envs.field3d.env import HumanoidFieldConfig
+from hrl.core.agent import AgentParams
+from hrl.core.discovery import Discovery, DiscoveryParams
+from hrl.core.options import Subgoal, SubgoalOption
+from hrl.engine import store
+from hrl.envs.field3d import geometry
+from hrl.envs.field3d.config import HumanoidFieldConfig
 from hrl.envs.two_room import TwoRoomConfig
-from hrl.experiments import get, store
-from hrl.experiments.registry import FIELD3D_HEDGER, Experiment, to_door_3d
-from hrl.options import Subgoal, SubgoalOption
+from hrl.jobs.learning import Experiment
+from hrl.registry import FIELD3D_HEDGER, get, to_door_3d
 
-FIELD = arena.FieldConfig()
+FIELD = geometry.FieldConfig()
 CONFIG = HumanoidFieldConfig()
 
 
@@ -28,35 +29,35 @@ def poses(n, seed=0):
 
 def test_field_pose_inverts_field_state():
     p = poses(200)
-    states = np.array([task.field_state(FIELD, *q) for q in p])
-    np.testing.assert_allclose(task.field_pose(FIELD, states), p, atol=1e-12)
-    np.testing.assert_allclose(task.field_pose(FIELD, states[3]), p[3], atol=1e-12)
+    states = np.array([geometry.field_state(FIELD, *q) for q in p])
+    np.testing.assert_allclose(geometry.field_pose(FIELD, states), p, atol=1e-12)
+    np.testing.assert_allclose(geometry.field_pose(FIELD, states[3]), p[3], atol=1e-12)
 
 
 def test_field_pose_by_hand():
     # standing at the field's centre facing +y: f1 = (-2.5, 2.5), f2 = (2.5, 2.5)
-    np.testing.assert_allclose(task.field_pose(FIELD, [-2.5, 2.5, 2.5, 2.5]), [2.5, 2.5, 0.0],
+    np.testing.assert_allclose(geometry.field_pose(FIELD, [-2.5, 2.5, 2.5, 2.5]), [2.5, 2.5, 0.0],
                                atol=1e-15)
     # at (1, 1) facing -x (heading +90 deg), +y is to the right: f1 = (0, 5) is 4 m to the
     # right and 1 m ahead, f2 = (5, 5) 4 m to the right and 4 m behind
-    np.testing.assert_allclose(task.field_pose(FIELD, [4.0, 1.0, 4.0, -4.0]),
+    np.testing.assert_allclose(geometry.field_pose(FIELD, [4.0, 1.0, 4.0, -4.0]),
                                [1.0, 1.0, math.pi / 2], atol=1e-12)
 
 
 def test_spaces_and_their_descriptions():
     p = poses(5, seed=1)
-    states = np.array([task.field_state(FIELD, *q) for q in p])
-    np.testing.assert_allclose(task.to_space(FIELD, "field", states), p[:, :2], atol=1e-12)
-    pose = task.to_space(FIELD, "pose", states)
+    states = np.array([geometry.field_state(FIELD, *q) for q in p])
+    np.testing.assert_allclose(geometry.to_space(FIELD, "field", states), p[:, :2], atol=1e-12)
+    pose = geometry.to_space(FIELD, "pose", states)
     np.testing.assert_allclose(pose[:, 2:], np.column_stack([np.cos(p[:, 2]), np.sin(p[:, 2])]),
                                atol=1e-12)
     for space, points in (("state", states), ("pose", pose)):
-        d = task.describe(FIELD, space, points)
+        d = geometry.describe(FIELD, space, points)
         np.testing.assert_allclose(np.column_stack([d["f1x"], d["f1y"], d["f2x"], d["f2y"]]),
                                    states, atol=1e-12)
         np.testing.assert_allclose(d["heading_deg"], np.degrees(p[:, 2]), atol=1e-9)
-    assert list(task.describe(FIELD, "field", p[:, :2])) == ["x", "y"]
-    assert task.describe(FIELD, "state", np.zeros((0, 4)))["x"].shape == (0,)
+    assert list(geometry.describe(FIELD, "field", p[:, :2])) == ["x", "y"]
+    assert geometry.describe(FIELD, "state", np.zeros((0, 4)))["x"].shape == (0,)
     with pytest.raises(ValueError, match="'corners'.*state, field, pose"):
         CONFIG.project("corners")
     with pytest.raises(ValueError, match="'field'.*only 'state'"):
@@ -73,7 +74,7 @@ def test_to_door_3d_is_table_3_2():
     assert option.learner.q.state_dim == 4   # its policy learns over the 4D states
 
     def state(x, y, heading):
-        return task.field_state(FIELD, x, y, heading)
+        return geometry.field_state(FIELD, x, y, heading)
 
     for x, y, h in poses(100, seed=2):
         s = state(x, y, h)
@@ -109,7 +110,7 @@ def test_discovery_in_the_field_space_makes_options_over_the_states():
     made = []
     for path in ([(1.0, 1.0, 0.3), (2.0, 2.5, -0.2), (4.0, 4.0, 0.1)],
                  [(1.0, 4.0, 2.0), (2.0, 2.5, 1.0), (4.2, 4.2, 0.0)]):
-        states = np.array([task.field_state(FIELD, *q) for q in path])
+        states = np.array([geometry.field_state(FIELD, *q) for q in path])
         made = d.after_run(states, np.zeros(2, dtype=int), np.array([0.0, 1000.0]), True, 0.99)
     assert d.concepts.shape[1] == 2            # concepts are field positions
     assert np.isclose(d.concepts, [4.2, 4.2]).all(axis=1).any()
@@ -119,8 +120,8 @@ def test_discovery_in_the_field_space_makes_options_over_the_states():
     option = d.new_options[0]
     assert option.spec.space == "field" and option.learner.q.state_dim == 4
     assert len(option.learner.q) == 2          # taught one step of each run, in 4D states
-    assert option.available(task.field_state(FIELD, 1.0, 3.0, -2.0))  # I: x = 1, 1 <= y <= 4
-    assert not option.available(task.field_state(FIELD, 3.0, 3.0, 0.0))
+    assert option.available(geometry.field_state(FIELD, 1.0, 3.0, -2.0))  # I: x = 1, 1 <= y <= 4
+    assert not option.available(geometry.field_state(FIELD, 3.0, 3.0, 0.0))
 
 
 def test_the_3d_experiments_are_the_thesiss():
@@ -154,7 +155,7 @@ def test_fig_4_9_draws_each_subgoal_facing_its_heading():
     matplotlib.use("Agg")
     from matplotlib.quiver import Quiver
 
-    from hrl import figures
+    from hrl.analysis import figures
     points = pd.DataFrame({"x": [1.0, 3.0], "y": [2.0, 4.0], "heading_deg": [0.0, 90.0]})
     fig = figures.field_subgoal_map(FIELD, {"a": points, "b": points.iloc[:0]}, arrow=0.5)
     ax = fig.axes[0]
@@ -172,7 +173,7 @@ def test_the_humanoids_paths_are_drawn_from_their_poses():
     matplotlib.use("Agg")
     from matplotlib.quiver import Quiver
 
-    from hrl import figures
+    from hrl.analysis import figures
     pose = np.array([[1.0, 1.0, 0.0], [1.5, 2.0, 0.1], [2.0, 3.0, -np.pi / 2]])
     fig = figures.field_paths(FIELD, {"run 0": pose}, arrow=1.0)
     ax = fig.axes[0]

@@ -7,12 +7,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hrl import analysis
-from hrl.cli import main
-from hrl.experiments import EXPERIMENTS, get, parse_seeds, run, run_seed, store
-from hrl.experiments.registry import Measurement, measurements
-from hrl.experiments.runner import greedy_map, rows_equal
-from hrl.hedger import HedgerParams, QFunction
+from hrl.analysis import common
+from hrl.core.hedger import HedgerParams, QFunction
+from hrl.engine import store
+from hrl.engine.cli import main
+from hrl.engine.runner import parse_seeds, run
+from hrl.engine.store import rows_equal
+from hrl.jobs.learning import greedy_map, run_seed
+from hrl.jobs.measurement import Measurement
+from hrl.registry import EXPERIMENTS, get, measurements
 
 SHORT = dataclasses.replace(get("2d-flat-wa"), name="short", runs=4, seeds=3)
 
@@ -53,7 +56,7 @@ def test_rerun_reproduces_cached_rows(name):
 def test_rerun_reproduces_cached_humanoid_rows(name):
     # The humanoid's cache too: its first three runs of seed 0 again, physics and stand-ups
     # included, exactly (times aside).
-    cached = analysis.load_humanoid(name)
+    cached = common.load_humanoid(name)
     rows, arrays = run_seed(get(name), 0, runs=3)
     assert rows_equal(rows, cached[(cached.seed == 0) & (cached.run < 3)])
     np.testing.assert_array_equal(arrays["trajectory_1"],
@@ -124,12 +127,12 @@ def test_the_engine_runs_measurements_unit_by_unit(tmp_path):
 def test_running_an_experiment_never_imports_presentation_modules():
     # What the source hash leaves out must not be able to change a result: a whole seed (and
     # the command line) runs without importing it.
-    code = ("import sys; from hrl.cli import main; from hrl.experiments import get, run_seed; "
+    code = ("import sys; from hrl.engine.cli import main; from hrl.registry import get; from hrl.jobs.learning import run_seed; "
             "run_seed(get('2d-option-init'), 0, runs=2); get('3d-flat'); "
             "print(','.join(sorted(m for m in sys.modules if m.startswith('hrl'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip().split(",")
-    assert "hrl.options" in out and "hrl.experiments.runner" in out
+    assert "hrl.core.options" in out and "hrl.engine.runner" in out
     loaded = {m.removeprefix("hrl.").replace(".", "/") + ".py" for m in out}
     assert "envs/field3d/env.py" in loaded
     assert not loaded & set(store.PRESENTATION), loaded & set(store.PRESENTATION)

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from hrl.agent import Agent, AgentParams, Experience, Learner, greedy_action, run_episode
+from hrl.core.agent import Agent, AgentParams, Experience, Learner, greedy_action, run_episode
+from hrl.core.hedger import HedgerParams
+from hrl.core.options import primitives
 from hrl.envs.two_room import RIGHT, TwoRoom, TwoRoomConfig
-from hrl.hedger import HedgerParams
-from hrl.options import primitives
 
 
 def test_greedy_ties_broken_uniformly():

@@ -1,0 +1,51 @@
+"""What chapter 4 computes from the cached sub-goals: where, when, and at what cost."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+#: Chapter 4's learners, in the order of Table 4.2, then McGovern's method (ours).
+LEARNERS_4 = {"flat": "2d-flat-wa", "filter": "2d-discovery-filter",
+              "nofilter": "2d-discovery-nofilter", "mcgovern": "2d-discovery-mcgovern"}
+
+
+def near_share(subgoals: pd.DataFrame, centre, radius: float) -> float:
+    """The share of sub-goals within ``radius`` of ``centre`` (NaN if there are none)."""
+    if subgoals.empty:
+        return float("nan")
+    d = np.hypot(subgoals.x - centre[0], subgoals.y - centre[1])
+    return float((d <= radius).mean())
+
+
+def subgoal_counts(subgoals: pd.DataFrame, seeds) -> pd.Series:
+    """How many sub-goals each experiment made (0 for those that made none)."""
+    return subgoals.groupby("seed").size().reindex(sorted(seeds), fill_value=0)
+
+
+def first_subgoal_runs(subgoals: pd.DataFrame) -> pd.Series:
+    """The run at which each experiment made its first sub-goal."""
+    return subgoals.groupby("seed").run.min()
+
+
+def discovery_cost(runs: pd.DataFrame, from_run: int = 90) -> tuple[float, float]:
+    """Discovery's CPU milliseconds after a run, as medians.
+
+    Over the runs from ``from_run`` on that made no sub-goal, and over all runs that made one
+    (and taught its option).
+    """
+    runs = runs.sort_values(["seed", "run"])
+    made = runs.groupby("seed").subgoals.diff().fillna(runs.subgoals) > 0
+    ms = 1e3 * runs.discovery_cpu_seconds
+    return float(ms[~made & (runs.run >= from_run)].median()), float(ms[made].median())
+
+
+def headings_spread(subgoals: pd.DataFrame) -> float:
+    """The circular standard deviation of the sub-goals' headings (degrees).
+
+    sqrt(−2 ln R̄) for the mean resultant length R̄ of the unit heading vectors: 0 when every
+    sub-goal faces one way, large when they face every way.
+    """
+    theta = np.radians(subgoals.heading_deg.to_numpy(float))
+    r = float(np.hypot(np.cos(theta).mean(), np.sin(theta).mean()))
+    return float(np.degrees(np.sqrt(-2.0 * np.log(r)))) if r > 1e-12 else float("inf")

@@ -1,0 +1,104 @@
+"""A job's code identity follows what its code does, and only the code it imports."""
+
+import shutil
+
+import pytest
+
+from hrl.engine import identity
+from hrl.jobs.measurement import Measurement
+from hrl.registry import get
+
+
+@pytest.fixture
+def tree(tmp_path, monkeypatch):
+    """A copy of the library's sources, which identities are then computed from."""
+    copy = tmp_path / "hrl"
+    shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
+    return copy
+
+
+def edit(path, old, new):
+    text = path.read_text()
+    assert old in text, f"{old!r} not in {path}"
+    path.write_text(text.replace(old, new, 1))
+
+
+def test_docstrings_comments_and_formatting_leave_a_digest_unchanged(tree):
+    before = identity.module_digest("hrl.core.agent")
+    path = tree / "core" / "agent.py"
+    text = path.read_text()
+    # a docstring of the module, a comment, blank lines and a line wrapped differently
+    text = text.replace('"""', '"""Reworded. ', 1).replace("\nimport ", "\n# a comment\n\nimport ", 1)
+    path.write_text(text)
+    assert identity.module_digest("hrl.core.agent") == before
+    edit(path, "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
+    assert identity.module_digest("hrl.core.agent") != before
+
+
+def test_a_function_docstring_is_not_code_but_a_string_constant_is(tree):
+    path = tree / "envs" / "two_room.py"
+    before = identity.module_digest("hrl.envs.two_room")
+    edit(path, '"""The position after ``action`` from ``p``', '"""Where ``action`` takes ``p``')
+    assert identity.module_digest("hrl.envs.two_room") == before
+    edit(path, "q = p + config.step_size * DIRECTIONS[action]",
+         "q = p + 1.0 * config.step_size * DIRECTIONS[action]")
+    assert identity.module_digest("hrl.envs.two_room") != before
+
+
+def test_a_job_hashes_its_import_closure_only():
+    flat2d, flat3d = get("2d-flat-wa"), get("3d-flat")
+    closure2d = identity.closure(flat2d.code_roots())
+    closure3d = identity.closure(flat3d.code_roots())
+    # the learning loop and its algorithms in both, with the packages that hold them
+    for module in ("hrl", "hrl.core", "hrl.core.agent", "hrl.core.hedger", "hrl.core.kernels",
+                   "hrl.core.options", "hrl.core.discovery", "hrl.jobs", "hrl.jobs.learning"):
+        assert module in closure2d and module in closure3d
+    # each its own world: the 2D world has nothing of the humanoid's, and neither imports the
+    # registry, the engine or presentation
+    assert "hrl.envs.two_room" in closure2d and "hrl.envs.two_room" not in closure3d
+    assert {"hrl.envs.field3d.env", "hrl.envs.field3d.body", "hrl.envs.field3d.config"} <= set(
+        closure3d)
+    assert not any(m.startswith("hrl.envs.field3d") for m in closure2d)
+    for closure in (closure2d, closure3d):
+        assert not any(m.startswith(("hrl.registry", "hrl.engine", "hrl.analysis"))
+                       for m in closure)
+    assert identity.identity(flat2d) != identity.identity(flat3d)
+    # experiments of one world share their code: their configs tell them apart
+    assert identity.identity(flat2d) == identity.identity(get("2d-discovery-filter"))
+
+
+def test_function_level_imports_count():
+    # the field config builds the simulation with an import inside make(): still in the closure
+    assert "hrl.envs.field3d.env" in identity.imports("hrl.envs.field3d.config")
+    assert "hrl.envs.field3d.body" in identity.closure(["hrl.envs.field3d.config"])
+
+
+def test_editing_a_module_changes_only_the_jobs_that_import_it(tree):
+    flat2d, flat3d = get("2d-flat-wa"), get("3d-flat")
+    speed = get("field3d-speed")
+    before = {j.name: identity.identity(j) for j in (flat2d, flat3d, speed)}
+    edit(tree / "envs" / "field3d" / "body.py", "from __future__ import annotations\n",
+         "from __future__ import annotations\n\n_UNUSED = 0\n")
+    after = {j.name: identity.identity(j) for j in (flat2d, flat3d, speed)}
+    assert after["2d-flat-wa"] == before["2d-flat-wa"]
+    assert after["3d-flat"] != before["3d-flat"] and after["field3d-speed"] != before[
+        "field3d-speed"]
+    # the registry and presentation are in no job's identity
+    for module in ("registry/__init__.py", "analysis/ch2.py", "engine/runner.py"):
+        edit(tree / module, "from __future__ import annotations\n",
+             "from __future__ import annotations\n\n_UNUSED = 0\n")
+    assert {j.name: identity.identity(j) for j in (flat2d, flat3d, speed)} == after
+
+
+def test_a_measurement_hashes_its_task_module():
+    speed = get("field3d-speed")
+    assert isinstance(speed, Measurement)
+    closure = identity.closure(speed.code_roots())
+    assert "hrl.jobs.field3d.tasks" in closure and "hrl.envs.field3d.body" in closure
+    assert "hrl.jobs.learning" not in closure and "hrl.core.hedger" not in closure
+
+
+def test_an_unknown_module_is_named():
+    with pytest.raises(ValueError, match="hrl.nothing"):
+        identity.closure(["hrl.nothing"])

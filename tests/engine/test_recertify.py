@@ -1,0 +1,162 @@
+"""A cached seed stays valid while its code behaves the same, shown by an exact rerun.
+
+Each test makes a small cache (3 seeds x 5 runs of the 2D flat learner), then changes a copy of
+the library's sources, from which the job's identity is computed, and where the change alters
+behaviour, the running code too.
+"""
+
+import dataclasses
+import os
+import shutil
+import signal
+
+import numpy as np
+import pytest
+
+from hrl.engine import identity, recertify, runner, store
+from hrl.engine.runner import run
+from hrl.envs import two_room
+from hrl.registry import get
+
+SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
+
+
+@pytest.fixture
+def cache(tmp_path):
+    run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
+    return tmp_path
+
+
+@pytest.fixture
+def tree(tmp_path, monkeypatch):
+    copy = tmp_path / "src" / "hrl"
+    shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
+    return copy
+
+
+def edit(path, old, new):
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+
+
+def manifest_bytes(out):
+    return (out / SMALL.name / store.MANIFEST).read_bytes()
+
+
+def test_a_docstring_or_comment_edit_leaves_the_cache_valid(cache, tree):
+    edit(tree / "core" / "agent.py", '"""', '"""Said otherwise. ')
+    edit(tree / "envs" / "two_room.py", "\nimport ", "\n# a comment\nimport ")
+    assert store.verify(SMALL, cache) == []
+    assert store.load_runs(SMALL, cache).shape[0] == 15
+
+
+def test_a_code_edit_is_refused_until_recertified(cache, tree, capsys):
+    made = identity.identity(SMALL)
+    edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
+    now = identity.identity(SMALL)
+    assert now != made
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and "seeds 0-2 made by other code" in problems[0]
+    assert f"hrl recertify small --out {cache}" in problems[0]
+    with pytest.raises(store.CacheError, match="not certified"):
+        store.load_runs(SMALL, cache)
+    with pytest.raises(store.CacheError, match="not certified"):
+        run(SMALL, [0, 1, 2], out=cache, progress=False)
+    # the rerun of the first 2 runs of every seed and seed 0 (the cheapest) in full agrees
+    wall = {s: r["wall_seconds"] for s, r in store.load_manifest("small", cache)["seeds"].items()}
+    cheapest = int(min(wall, key=lambda s: (wall[s], int(s))))
+    records = recertify.recertify(SMALL, runs=2, out=cache, progress=False)
+    assert len(records) == 1
+    record = records[0]
+    assert (record["from"], record["to"], record["runs"]) == (made, now, 2)
+    assert record["seeds"] == [0, 1, 2] and record["seeds_in_full"] == [cheapest]
+    assert {"numpy", "python"} <= set(record["packages"]) and record["date"]
+    assert store.verify(SMALL, cache) == []
+    manifest = store.load_manifest("small", cache)
+    assert manifest["certifications"][-1] == record and now in manifest["identities"]
+    assert store.provenance(manifest, now).startswith(
+        "certified for the current code: the first 2 runs of every seed rerun exactly, seed ")
+    # recertifying again has nothing to do; a further seed is made by the current code
+    assert recertify.recertify(SMALL, runs=2, out=cache, progress=False) == []
+    bigger = dataclasses.replace(SMALL, seeds=4)
+    run(bigger, [3], out=cache, progress=False)
+    assert store.verify(bigger, cache) == []
+    # a second edit chains: made -> now -> later
+    edit(tree / "core" / "agent.py", "_UNUSED = 0\n", "_UNUSED = 1\n")
+    assert "seeds 0-3 made by other code" in store.verify(bigger, cache)[0]
+    recertify.recertify(bigger, runs=2, out=cache, progress=False, jobs=2)
+    assert store.verify(bigger, cache) == []
+
+
+def test_a_behavioural_change_is_refused_with_the_first_differing_row(cache, tree,
+                                                                       monkeypatch):
+    # the 2D world's step a tenth longer, in code: the identity changes and so do the rows
+    edit(tree / "envs" / "two_room.py", "q = p + config.step_size * DIRECTIONS[action]",
+         "q = p + 1.1 * config.step_size * DIRECTIONS[action]")
+    step = two_room.next_position
+    monkeypatch.setattr(two_room, "next_position", lambda p, a, c: step(
+        p, a, dataclasses.replace(c, step_size=1.1 * c.step_size)))
+    before = manifest_bytes(cache)
+    with pytest.raises(recertify.NotCertified,
+                       match=r"seed 0 rerun .* differs from the cache: seed 0, run 0, column "
+                             r"[a-z_]+: cached '\d+', rerun '\d+'; nothing certified"):
+        recertify.recertify(SMALL, runs=2, out=cache, progress=False)
+    assert manifest_bytes(cache) == before
+    assert "not certified" in store.verify(SMALL, cache)[0]
+
+
+def test_arrays_are_compared_too(cache, tree, monkeypatch):
+    # rows equal, a stored trajectory not: refused, naming the array
+    from hrl.jobs import learning
+
+    edit(tree / "jobs" / "learning.py", "import dataclasses\n", "import dataclasses\n_X = 0\n")
+    real = learning.run_seed
+
+    def shifted(experiment, seed, runs=None):
+        rows, arrays = real(experiment, seed, runs)
+        arrays["trajectory_0"] = arrays["trajectory_0"] + np.float32(1)
+        return rows, arrays
+
+    monkeypatch.setattr(learning, "run_seed", shifted)
+    with pytest.raises(recertify.NotCertified, match="array trajectory_0"):
+        recertify.recertify(SMALL, runs=2, out=cache, progress=False)
+
+
+def test_a_damaged_cache_is_not_recertified(cache, tree):
+    edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
+    path = cache / SMALL.name / store.RUNS
+    path.write_text(path.read_text().replace("\n1,2,", "\n1,2,9", 1))
+    before = manifest_bytes(cache)
+    with pytest.raises(store.CacheError, match="must be sound"):
+        recertify.recertify(SMALL, out=cache, progress=False)
+    assert manifest_bytes(cache) == before
+
+
+def test_an_interrupted_recertification_leaves_the_manifest(cache, tree, monkeypatch):
+    edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
+    before = manifest_bytes(cache)
+    real, calls = runner._unit, []
+
+    def unit(job, task):  # Ctrl-C while the second seed reruns
+        calls.append(task)
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+        return real(job, task)
+
+    monkeypatch.setattr(runner, "_unit", unit)
+    with pytest.raises(runner.Interrupted) as stop:
+        recertify.recertify(SMALL, runs=2, out=cache, progress=False)
+    assert stop.value.exit_code == 130 and "hrl recertify" in stop.value.message()
+    assert manifest_bytes(cache) == before
+
+
+def test_plan_reruns_the_cheapest_seed_of_each_identity_whole():
+    manifest = {"seeds": {"0": {"wall_seconds": 5.0}, "1": {"wall_seconds": 2.0},
+                          "2": {"wall_seconds": 1.0}, "3": {"wall_seconds": 9.0}}}
+    todo, whole = recertify.plan(manifest, {0: "a", 1: "a", 2: "b", 3: "b"}, 15)
+    assert whole == [1, 2]
+    assert todo == [(0, 15), (1, None), (2, None), (3, 15)]
+    # units that are not made of runs are all rerun whole
+    assert recertify.plan(manifest, {0: "a", 3: "a"}, None) == ([(0, None), (3, None)], [0, 3])

@@ -1,0 +1,108 @@
+"""The library's folders are its architecture: each role uses only the roles below it.
+
+core (the algorithms) < envs (simulators) < jobs (what one unit computes) < registry (plain
+data) < engine (runner, store, command line) < analysis (presentation). The imports are read
+from the sources with ``ast`` (at the top of a module or inside a function), so a lazy import
+counts as much as any other.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from hrl.engine import identity, store
+
+ROLES = ("core", "envs", "jobs", "registry", "engine", "analysis")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def modules() -> list[str]:
+    found = []
+    for path in sorted(identity.PACKAGE_DIR.rglob("*.py")):
+        parts = path.relative_to(identity.PACKAGE_DIR.parent).with_suffix("").parts
+        found.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+    return found
+
+
+def role(module: str) -> int:
+    parts = module.split(".")
+    return ROLES.index(parts[1]) if len(parts) > 1 else -1
+
+
+def test_every_module_has_a_role():
+    assert [m for m in modules() if role(m) < 0] == ["hrl"]
+
+
+def test_no_module_imports_a_role_above_its_own():
+    wrong = [(m, i) for m in modules() for i in identity.imports(m)
+             if role(i) > role(m)]
+    assert wrong == [], "\n".join(f"{m} imports {i}" for m, i in wrong)
+
+
+def test_no_import_circle():
+    graph = {m: {i for i in identity.imports(m) if i != m} for m in modules()}
+    state: dict[str, int] = {}
+
+    def visit(m, path):
+        state[m] = 1
+        for i in sorted(graph[m]):
+            if state.get(i) == 1:
+                raise AssertionError("import circle: " + " -> ".join([*path, m, i]))
+            if i not in state:
+                visit(i, [*path, m])
+        state[m] = 2
+
+    for m in modules():
+        if m not in state:
+            visit(m, [])
+
+
+def test_the_walk_sees_what_it_must():
+    # a module-level and a function-level import, and a package's own __init__
+    assert "hrl.core.hedger" in identity.imports("hrl.core.agent")
+    assert "hrl.registry" in identity.imports("hrl.engine.store")  # inside a function
+    assert role("hrl.analysis.ch2") > role("hrl.engine.store") > role("hrl.registry")
+
+
+BLOCK = """
+import importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('mujoco', 'dm_control'):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+sys.meta_path.insert(0, Block())
+import importlib.util
+importlib.util.find_spec = lambda name, *a: None if name.split('.')[0] in (
+    'mujoco', 'dm_control') else _find(name, *a)
+"""
+
+
+def without_3d(*args: str) -> subprocess.CompletedProcess:
+    code = ("import importlib.util; _find = importlib.util.find_spec\n" + BLOCK
+            + "import sys; from hrl.engine.cli import main; sys.exit(main(sys.argv[1:]))")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                          env=env, cwd=ROOT)
+
+
+def test_2d_runs_without_the_3d_extra(tmp_path):
+    listed = without_3d("list")
+    assert listed.returncode == 0, listed.stderr
+    assert "2d-flat-wa" in listed.stdout and "3d-flat" in listed.stdout
+    assert "need the 3d extra" in listed.stderr
+    ran = without_3d("run", "2d-flat-wa", "--seeds", "0", "--out", str(tmp_path), "--quiet")
+    assert ran.returncode == 0, ran.stderr
+    rows = pd.read_csv(tmp_path / "2d-flat-wa" / "runs.csv")
+    cached = store.load_runs("2d-flat-wa")
+    assert store.first_difference(cached[cached.seed == 0], rows) is None
+    refused = without_3d("run", "3d-flat", "--seeds", "0", "--out", str(tmp_path))
+    assert refused.returncode == 2
+    assert refused.stderr.strip().splitlines() == [
+        "hrl: error: 3d-flat needs the 3d extra (mujoco, dm_control not installed): "
+        "pip install -e '.[3d]'"]
+    measurement = without_3d("run", "field3d-speed", "--out", str(tmp_path))
+    assert measurement.returncode == 2 and len(measurement.stderr.strip().splitlines()) == 1
+    assert "3d extra" in measurement.stderr
