@@ -19,7 +19,8 @@ import numpy as np
 import pandas as pd
 
 from hrl.analysis import tables
-from hrl.envs.field3d import gait, measure, walker
+from hrl.envs.field3d import gait, walker
+from hrl.jobs.field3d import measure
 
 #: The 2008 Nao's published values and the calibrated ones, under readable names with units.
 BODY_AND_GAIT_PARAMETERS: tuple[tuple[str, str], ...] = (

@@ -76,15 +76,20 @@ def _recertify(args) -> int:
     for name in args.names:
         job = get(name)
         records = recertify.recertify(job, runs=args.runs, jobs=args.jobs, out=out,
-                                      progress=not args.quiet)
+                                      progress=not args.quiet, baseline=args.baseline)
         if not records:
             print(f"{name}: every seed is already the current code's own or certified for it")
         for r in records:
-            what = f"the first {r['runs']} runs of" if r["runs"] else "every unit of"
-            print(f"{name}: certified {r['from'][:12]} -> {r['to'][:12]}: {what} seeds "
-                  f"{store.seed_ranges(r['seeds'])} rerun exactly, seeds "
-                  f"{store.seed_ranges(r['seeds_in_full'])} in full "
-                  f"({r['cpu_seconds']:.0f} CPU seconds)")
+            def seeds(s):
+                return f"seed{'s' if len(s) > 1 else ''} {store.seed_ranges(s)}"
+
+            what = (f"the first {r['runs']} runs of {seeds(r['seeds'])}, "
+                    f"{seeds(r['seeds_in_full'])} in full," if r["runs"]
+                    else f"{seeds(r['seeds'])} in full,")
+            against = ("as cached" if r["against"] == "cache"
+                       else f"as the code at {r['baseline_commit'][:7]} reruns them here")
+            print(f"{name}: certified {r['from'][:12]} -> {r['to'][:12]}: {what} rerun "
+                  f"by the current code exactly {against} ({r['cpu_seconds']:.0f} CPU seconds)")
     return 0
 
 
@@ -142,6 +147,10 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
     c.add_argument("--out", default=None,
                    help="parent folder of the results (default: the repository's data/)")
+    c.add_argument("--baseline", metavar="COMMIT", default=None,
+                   help="compare with the reruns of the code at this git commit (the code that "
+                        "made the seeds) on this machine, not with the cache: for a cache made "
+                        "on another machine that this one cannot reproduce even with that code")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(func=_recertify)
     return p

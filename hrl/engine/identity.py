@@ -16,6 +16,7 @@ from __future__ import annotations
 import ast
 import functools
 import hashlib
+import importlib.util
 from pathlib import Path
 
 #: The library's root folder; tests point it at a copy to see what an edit does to identities.
@@ -26,10 +27,19 @@ LEFT_OUT = ("hrl.registry",)
 
 
 def module_file(name: str) -> Path | None:
-    """The source file of ``hrl`` module ``name`` (a package's ``__init__.py``), or None."""
+    """The source file of module ``name`` (a package's ``__init__.py``), or None.
+
+    ``hrl`` modules are read under :data:`PACKAGE_DIR`; a module of another package (a job
+    defined outside the library) where Python would import it from.
+    """
     parts = name.split(".")
     if parts[0] != PACKAGE:
-        return None
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            return None
+        origin = getattr(spec, "origin", None)
+        return Path(origin) if origin and origin.endswith(".py") else None
     base = PACKAGE_DIR.joinpath(*parts[1:])
     for path in (base.with_suffix(".py"), base / "__init__.py"):
         if path.is_file():
@@ -120,7 +130,8 @@ def closure(roots) -> list[str]:
         if name in seen or name.startswith(LEFT_OUT):
             continue
         seen.add(name)
-        todo += [m for m in (*imports(name), *_packages(name)) if m not in seen]
+        todo += [m for m in (*imports(name), *_packages(name))
+                 if m not in seen and m.split(".")[0] == PACKAGE]
     return sorted(seen)
 
 

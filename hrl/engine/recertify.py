@@ -10,12 +10,24 @@ when, and with which package versions; the loaders, ``hrl verify`` and ``hrl run
 those seeds. On any difference it refuses, naming the first differing seed, run and column, and
 changes nothing. A measurement's units are not made of runs: each is rerun whole.
 
+Where the cache cannot be reproduced on this machine at all, by the very code that made it (a
+computation whose last bits depend on the CPU, amplified by the humanoid's physics), the rerun
+can be compared with the earlier code's own rerun on this machine instead (``baseline``: a git
+commit of that code, whose identity must be the seeds'): that shows the change of code kept the
+behaviour, and the certification says so and that the cache came from another machine.
+
 The manifest is written once, at the end, atomically: an interrupted recertification leaves it
 as it was.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
+import json
+import os
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -88,9 +100,38 @@ def plan(manifest: dict, stale: dict[int, str], runs: int | None
     return [(s, None if s in whole else runs) for s in sorted(stale)], whole
 
 
+#: Run inside a checkout of earlier code (``baseline``): one unit's rows and arrays, and that
+#: code's identity and the job's config. It reads either layout of the library: the one by role,
+#: and the one before it (``hrl.experiments``, up to commit a9a3d16), whose identity was a hash
+#: of the library's bytes.
+BASELINE_UNIT = r"""
+import json, sys
+import numpy as np
+name, seed, runs, rows_path, arrays_path = sys.argv[1:6]
+seed, runs = int(seed), None if runs == "whole" else int(runs)
+try:
+    from hrl.engine.identity import identity
+    from hrl.registry import get
+    job = get(name)
+    rows, arrays = job.run(seed, runs)
+    made_by = identity(job)
+except ImportError:
+    from hrl.experiments import get, run_seed, store
+    job = get(name)
+    rows, arrays = run_seed(job, seed) if runs is None else run_seed(job, seed, runs)
+    made_by = store.code_hash(job)
+rows.to_csv(rows_path, index=False)
+np.savez(arrays_path, **arrays)
+print(json.dumps({"identity": made_by, "config": job.config()}))
+"""
+
+
 def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None,
-              progress: bool = True) -> list[dict]:
+              progress: bool = True, baseline: str | None = None) -> list[dict]:
     """Certifies ``job``'s cached seeds for the current code, or raises :class:`NotCertified`.
+
+    ``baseline``: a git commit of the code that made the seeds; the current code's reruns are
+    then compared with that code's reruns on this machine rather than with the cache.
 
     Returns the certifications appended to the manifest (one per earlier identity), none when
     every seed is already the current code's own or certified for it.
@@ -116,8 +157,21 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                                    + "\n  ".join(other))
         unit_runs = None if job.runs is None or runs >= job.runs else runs
         todo, whole = plan(manifest, stale, unit_runs)
-        wall, cpu = _rerun(job, todo, jobs, folder, out, current, progress)
-        common = {"to": current, "runs": unit_runs, "date": store.now(),
+        method = {"against": "cache"}
+        if baseline is None:
+            expected = _from_cache(folder, todo)
+        else:
+            expected, made_by, commit = _from_baseline(job, todo, jobs, baseline, progress)
+            if set(stale.values()) != {made_by}:
+                raise NotCertified(f"{job.name}: the code at {baseline} has identity "
+                                   f"{made_by[:12]}, but the seeds were made by "
+                                   f"{', '.join(sorted(h[:12] for h in set(stale.values())))}; "
+                                   "give the commit that made them")
+            method = {"against": "earlier code", "baseline_commit": commit,
+                      "machine": store.machine()}
+        wall, cpu = _rerun(job, todo, jobs, expected, out, current, progress,
+                           "the cache" if baseline is None else f"the code at {baseline}")
+        common = {"to": current, "runs": unit_runs, **method, "date": store.now(),
                   "packages": store.package_versions(), "code": store.git_version(),
                   "wall_seconds": round(wall, 3), "cpu_seconds": round(cpu, 3)}
         records = [{"from": made, **common,
@@ -130,13 +184,74 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         return records
 
 
-def _rerun(job: Job, todo, jobs: int, folder: Path, out, current: str, progress: bool
-           ) -> tuple[float, float]:
-    """Reruns ``todo`` and compares each unit with the cache; its wall and CPU seconds."""
+def _from_cache(folder: Path, todo) -> dict:
+    """What each unit of ``todo`` must give: its cached rows (as text) and arrays."""
     runs_of = dict(todo)
     prefix = {k for k in runs_of.values() if k is not None}
     cached = _cached_rows(folder, next(iter(prefix))) if prefix else {}
     full = _cached_rows(folder, None)
+    return {seed: ((full if k is None else cached)[seed], store_arrays(folder, seed))
+            for seed, k in todo}
+
+
+def _from_baseline(job: Job, todo, jobs: int, commit: str, progress: bool
+                   ) -> tuple[dict, str, str]:
+    """Each unit of ``todo`` rerun by the code at git ``commit`` on this machine.
+
+    Returns the units' rows and arrays, that code's identity, and the commit in full.
+    """
+    repo = identity.PACKAGE_DIR.parent
+    sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"], cwd=repo,
+                         capture_output=True, text=True)
+    if sha.returncode:
+        raise ValueError(f"--baseline {commit}: not a commit of {repo} ({sha.stderr.strip()})")
+    sha = sha.stdout.strip()
+    with tempfile.TemporaryDirectory(prefix="hrl-baseline-") as tmp:
+        tree = Path(tmp) / "tree"
+        subprocess.run(["git", "worktree", "add", "--detach", "--quiet", str(tree), sha],
+                       cwd=repo, check=True, capture_output=True)
+        try:
+            env = dict(os.environ, PYTHONPATH=str(tree), HRL_DATA_DIR=str(store.DATA_DIR))
+
+            def one(task):
+                seed, runs = task
+                rows_path, arrays_path = Path(tmp) / f"{seed}.csv", Path(tmp) / f"{seed}.npz"
+                done = subprocess.run(
+                    [sys.executable, "-c", BASELINE_UNIT, job.name, str(seed),
+                     "whole" if runs is None else str(runs), str(rows_path), str(arrays_path)],
+                    cwd=tmp, env=env, capture_output=True, text=True)
+                if done.returncode:
+                    raise NotCertified(f"{job.name}: seed {seed} under the code at {commit} "
+                                       f"failed: {done.stderr.strip().splitlines()[-1:]}")
+                said = json.loads(done.stdout.strip().splitlines()[-1])
+                if said["config"] != job.config():
+                    raise NotCertified(f"{job.name}: the code at {commit} configures it "
+                                       "otherwise than the registry; nothing to compare")
+                rows = pd.read_csv(rows_path, dtype=str, na_filter=False)
+                with np.load(arrays_path) as f:
+                    return seed, rows, dict(f), said["identity"]
+
+            bar = tqdm(total=len(todo), desc=f"baseline {job.name}", unit="seed",
+                       disable=not progress)
+            expected, made = {}, set()
+            with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
+                for seed, rows, arrays, made_by in pool.map(one, todo):
+                    expected[seed] = (rows, arrays)
+                    made.add(made_by)
+                    bar.update(1)
+            bar.close()
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=repo,
+                           capture_output=True)
+    if len(made) != 1:
+        raise NotCertified(f"{job.name}: the code at {commit} gave identities {sorted(made)}")
+    return expected, made.pop(), sha
+
+
+def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progress: bool,
+           against: str = "the cache") -> tuple[float, float]:
+    """Reruns ``todo`` and compares each unit with ``expected``; its wall and CPU seconds."""
+    runs_of = dict(todo)
     bar = tqdm(total=len(todo), desc=f"recertify {job.name}", unit="seed", disable=not progress)
     wall = cpu = 0.0
     with runner._signals():
@@ -144,21 +259,21 @@ def _rerun(job: Job, todo, jobs: int, folder: Path, out, current: str, progress:
             job.prepare()  # once here; forked workers inherit it
             for seed, rows, arrays, seconds, _, cpu_seconds in runner.results(job, todo, jobs):
                 k = runs_of[seed]
-                difference = store.first_difference((full if k is None else cached)[seed], rows)
-                if difference is None:
-                    difference = array_difference(store_arrays(folder, seed), arrays, k)
+                want_rows, want_arrays = expected[seed]
+                difference = (store.first_difference(want_rows, rows)
+                              or array_difference(want_arrays, arrays, k))
                 if difference is not None:
                     raise NotCertified(
                         f"{job.name}: seed {seed} rerun under the current code "
-                        f"({current[:12]}) differs from the cache: {difference}; nothing "
+                        f"({current[:12]}) differs from {against}: {difference}; nothing "
                         f"certified, the manifest unchanged. Remake it with "
                         f"`{store._command(job.name, out, '--fresh')}` if the change is meant")
                 wall += seconds
                 cpu += cpu_seconds
                 bar.update(1)
         except runner._Signal as sig:
-            raise runner.Interrupted(sig.signum, folder, job.name, [], [s for s, _ in todo],
-                                     command="hrl recertify") from None
+            raise runner.Interrupted(sig.signum, out or store.DATA_DIR, job.name, [],
+                                     [s for s, _ in todo], command="hrl recertify") from None
         finally:
             bar.close()
     return wall, cpu

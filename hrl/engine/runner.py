@@ -68,6 +68,9 @@ class Interrupted(Exception):
     def message(self) -> str:
         """One line: what stopped the run, what was kept, how to resume."""
         what = signal.Signals(self.signum).name
+        if self.command != "hrl run":
+            return (f"interrupted by {what}: nothing done to {self.folder}; run the same "
+                    f"`{self.command}` command again")
         kept = f"seeds {store.seed_ranges(self.kept)}" if self.kept else "no new seed"
         return (f"interrupted by {what}: {self.name} kept {kept} in {self.folder}; "
                 f"{len(self.todo)} left, resume with the same `{self.command}` command")

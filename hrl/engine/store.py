@@ -123,7 +123,11 @@ def provenance(manifest: dict, current: str) -> str:
                 else "every unit")
         full = c.get("seeds_in_full") or []
         whole = f", seed{'s' if len(full) > 1 else ''} {seed_ranges(full)} in full" if full else ""
-        parts.append(f"{what} rerun exactly{whole} ({c.get('date', '?')[:10]})")
+        how = ("as cached" if c.get("against", "cache") == "cache" else
+               f"as the earlier code (commit {c.get('baseline_commit', '?')[:7]}) reruns them "
+               f"on one machine ({c.get('machine', {}).get('cpu', '?')}; the cache was made on "
+               f"{manifest.get('machine', {}).get('cpu', 'another')})")
+        parts.append(f"{what}{whole} rerun exactly {how} ({c.get('date', '?')[:10]})")
     return "certified for the current code: " + "; ".join(parts)
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hrl.engine import store
+from hrl.engine import identity, store
 from hrl.engine.cli import main
 from hrl.engine.runner import Interrupted, parse_seeds, run
 from hrl.engine.store import rows_equal
@@ -149,16 +149,26 @@ def test_edited_config_is_refused_until_fresh(cache):
     assert_repaired(out, rows)
 
 
-def test_mixed_code_is_refused(cache):
+def test_seeds_of_other_code_are_refused(cache):
     out, _ = cache
     path = folder(out) / "manifest.json"
     manifest = json.loads(path.read_text())
-    manifest["seeds"]["2"]["code"]["source_sha256"] = "0" * 64
+    manifest["seeds"]["2"]["code"]["identity"] = "0" * 64
     path.write_text(json.dumps(manifest))
-    with pytest.raises(store.CacheError, match="seeds made by other code \\(source 000000000000"):
+    with pytest.raises(store.CacheError, match="seed 2 made by other code \\(identity "
+                                               "000000000000, now [0-9a-f]{12}\\) and not "
+                                               "certified for it: `hrl recertify small"):
         store.load_runs(SMALL, out)
-    with pytest.raises(store.CacheError, match="one folder never mixes them"):
+    with pytest.raises(store.CacheError, match="not certified for it"):
         rerun(out)
+    # a certification from that identity to the current one makes the seed acceptable again
+    manifest["certifications"] = [{"from": "0" * 64, "to": "1" * 64},
+                                  {"from": "1" * 64, "to": identity.identity(SMALL)}]
+    path.write_text(json.dumps(manifest))
+    assert store.verify(SMALL, out) == []
+    manifest["certifications"] = [{"from": "0" * 64, "to": "1" * 64}]  # a chain that stops short
+    path.write_text(json.dumps(manifest))
+    assert "seed 2 made by other code" in store.verify(SMALL, out)[0]
     assert main(["verify", "2d-flat-wa", "--out", str(out)]) == 1  # not cached there at all
 
 

@@ -77,7 +77,7 @@ def test_a_code_edit_is_refused_until_recertified(cache, tree, capsys):
     manifest = store.load_manifest("small", cache)
     assert manifest["certifications"][-1] == record and now in manifest["identities"]
     assert store.provenance(manifest, now).startswith(
-        "certified for the current code: the first 2 runs of every seed rerun exactly, seed ")
+        "certified for the current code: the first 2 runs of every seed, seed ")
     # recertifying again has nothing to do; a further seed is made by the current code
     assert recertify.recertify(SMALL, runs=2, out=cache, progress=False) == []
     bigger = dataclasses.replace(SMALL, seeds=4)
@@ -148,7 +148,8 @@ def test_an_interrupted_recertification_leaves_the_manifest(cache, tree, monkeyp
     monkeypatch.setattr(runner, "_unit", unit)
     with pytest.raises(runner.Interrupted) as stop:
         recertify.recertify(SMALL, runs=2, out=cache, progress=False)
-    assert stop.value.exit_code == 130 and "hrl recertify" in stop.value.message()
+    assert stop.value.exit_code == 130 and "nothing done" in stop.value.message()
+    assert "`hrl recertify` command again" in stop.value.message()
     assert manifest_bytes(cache) == before
 
 

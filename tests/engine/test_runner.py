@@ -9,7 +9,7 @@ import pytest
 
 from hrl.analysis import common
 from hrl.core.hedger import HedgerParams, QFunction
-from hrl.engine import store
+from hrl.engine import identity, store
 from hrl.engine.cli import main
 from hrl.engine.runner import parse_seeds, run
 from hrl.engine.store import rows_equal
@@ -77,21 +77,9 @@ def test_flat_agent_is_the_options_agent_with_primitives_only():
             np.testing.assert_array_equal(arrays[key], old[key])
 
 
-def test_source_hash_covers_every_library_file_but_presentation():
-    files = store.library_files()
-    every = {p.relative_to(store.PACKAGE_DIR).as_posix()
-             for p in store.PACKAGE_DIR.rglob("*.py")}
-    assert set(files) == every - set(store.PRESENTATION)
-    assert {"agent.py", "options.py", "experiments/runner.py", "envs/field3d/env.py",
-            "envs/field3d/body.py"} <= set(files)
-    assert store.source_hash() == store.source_hash(files) != store.source_hash(files[1:])
-    # an experiment's code leaves out what only measurements run; a measurement's has it all
-    assert set(store.library_files(measurement=False)) == set(files) - set(store.MEASUREMENT_ONLY)
-    assert set(store.MEASUREMENT_ONLY) <= every
-    assert store.code_hash(get("2d-flat-wa")) == store.source_hash(
-        store.library_files(measurement=False))
-    assert store.code_hash(Measurement("m", "a measurement", CountTask(2))) == store.source_hash()
+def test_measurements_and_experiments_are_named_apart():
     assert not set(measurements()) & set(EXPERIMENTS)
+    assert all(m.startswith("field3d-") for m in measurements())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,19 +112,19 @@ def test_the_engine_runs_measurements_unit_by_unit(tmp_path):
     assert "seed 2: its rows" in " ".join(store.verify(m, tmp_path))
 
 
-def test_running_an_experiment_never_imports_presentation_modules():
-    # What the source hash leaves out must not be able to change a result: a whole seed (and
-    # the command line) runs without importing it.
-    code = ("import sys; from hrl.engine.cli import main; from hrl.registry import get; from hrl.jobs.learning import run_seed; "
+def test_running_an_experiment_never_imports_presentation_or_the_registry_into_its_job():
+    # A whole seed (and the command line) runs without importing presentation; the job's code
+    # identity is what its seed run imports, and the registry is only read for its config.
+    code = ("import sys; from hrl.engine.cli import main; from hrl.registry import get; "
+            "from hrl.jobs.learning import run_seed; "
             "run_seed(get('2d-option-init'), 0, runs=2); get('3d-flat'); "
             "print(','.join(sorted(m for m in sys.modules if m.startswith('hrl'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip().split(",")
     assert "hrl.core.options" in out and "hrl.engine.runner" in out
-    loaded = {m.removeprefix("hrl.").replace(".", "/") + ".py" for m in out}
-    assert "envs/field3d/env.py" in loaded
-    assert not loaded & set(store.PRESENTATION), loaded & set(store.PRESENTATION)
-    assert not loaded & set(store.MEASUREMENT_ONLY), loaded & set(store.MEASUREMENT_ONLY)
+    assert not [m for m in out if m.startswith("hrl.analysis")]
+    # the humanoid's config is read without loading its simulation
+    assert "hrl.envs.field3d.config" in out and "hrl.envs.field3d.env" not in out
 
 
 def test_serial_and_parallel_agree_and_resume(tmp_path):
@@ -163,7 +151,9 @@ def test_serial_and_parallel_agree_and_resume(tmp_path):
     assert sorted(store.load_runs(SHORT, tmp_path / "serial").seed.unique()) == [0, 1, 2]
     assert after["config"] == SHORT.config()
     assert {"numpy", "scipy", "python"} <= set(after["packages"])
-    assert len(after["seeds"]["2"]["code"]["source_sha256"]) == 64
+    assert after["seeds"]["2"]["code"]["identity"] == identity.identity(SHORT)
+    assert set(after["identities"][identity.identity(SHORT)]) == set(
+        identity.closure(SHORT.code_roots()))
 
 
 def test_resume_refuses_other_config(tmp_path):

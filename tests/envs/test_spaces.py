@@ -97,7 +97,8 @@ def test_an_option_in_a_space_needs_its_map():
 
 def test_experiments_refuse_a_space_their_world_lacks():
     with pytest.raises(ValueError, match="'pose'.*only 'state'"):
-        Experiment(name="x", description="x", discovery=DiscoveryParams(space="pose"))
+        Experiment(name="x", description="x", env=TwoRoomConfig(),
+                   discovery=DiscoveryParams(space="pose"))
     with pytest.raises(ValueError, match="'corners'"):
         Experiment(name="x", description="x", env=CONFIG,
                    options=(dataclasses.replace(to_door_3d(), space="corners"),))
