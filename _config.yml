@@ -16,6 +16,7 @@ only_build_toc_files: true
 exclude_patterns:
   - _build
   - .venv
+  - .venv-core
   - data
   - tests
   - hrl

@@ -1,7 +1,7 @@
 """Cost per primitive step of the options agent against the flat agent, on whole experiments.
 
 Each named experiment (default: chapter 2's flat WA learner and chapter 3's two to-door
-variants) runs the same seeds through the one engine (``hrl.experiments.run_seed``), the
+variants) runs the same seeds through the one engine (``hrl.jobs.learning.run_seed``), the
 experiments interleaved seed by seed so that the machine's load falls on all alike. A seed's
 cost per primitive step is its CPU seconds over its primitive steps, learning included (for the
 options agent: the top level's decisions and updates, the option's choices, terminations and its
@@ -16,18 +16,17 @@ counted.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
-import os
-import platform
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from hrl.experiments import get, run_seed, store
-from hrl.hedger import warm_up
+from hrl.core.hedger import warm_up
+from hrl.engine import store
+from hrl.jobs.learning import run_seed
+from hrl.registry import get
 
 DEFAULT = ("2d-flat-wa", "2d-option-init", "2d-option-uninit")
 COLUMNS = ("library", "experiment", "seeds", "steps", "decisions", "cpu_seconds",
@@ -35,9 +34,13 @@ COLUMNS = ("library", "experiment", "seeds", "steps", "decisions", "cpu_seconds"
 
 
 #: Runs one seed of one experiment in a fresh process of the library found at sys.argv[1].
-CHILD = ("import sys; sys.path.insert(0, sys.argv[1]); "
-         "from hrl.experiments import get, run_seed; from hrl.hedger import warm_up; warm_up(); "
-         "rows, _ = run_seed(get(sys.argv[2]), int(sys.argv[3])); "
+CHILD = ("import sys; sys.path.insert(0, sys.argv[1])\n"
+         "try:\n"  # the library laid out by role, or as it was before (hrl.experiments)
+         "    from hrl.registry import get; from hrl.jobs.learning import run_seed\n"
+         "    from hrl.core.hedger import warm_up\n"
+         "except ImportError:\n"
+         "    from hrl.experiments import get, run_seed; from hrl.hedger import warm_up\n"
+         "warm_up(); rows, _ = run_seed(get(sys.argv[2]), int(sys.argv[3])); "
          "print(rows.cpu_seconds.sum(), rows.steps.sum(), rows.decisions.sum())")
 
 
@@ -116,11 +119,7 @@ def main(argv=None) -> None:
                                             else str(r[c]) for c in COLUMNS) for r in rows]
     store.atomic_write(out, lambda p: p.write_text("\n".join(lines) + "\n"))
     manifest = dict(script="benchmarks/bench_agent.py",
-                    argv=sys.argv[1:] if argv is None else argv,
-                    date=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-                    code=store.git_version(), source_sha256=store.source_hash(),
-                    packages=store.package_versions(), machine=store.machine(),
-                    load_average=os.getloadavg(), python=platform.python_version(),
+                    argv=sys.argv[1:] if argv is None else argv, **store.environment(),
                     units="CPU microseconds per primitive step, learning included")
     store.atomic_write(out.with_suffix(".json"),
                        lambda p: p.write_text(json.dumps(manifest, indent=2) + "\n"))

@@ -6,7 +6,7 @@ stand-ups' clamped servo stepping a whole agent cycle per call. *Before* rebuild
 they were (no flags, the drawn areas in the world body) and steps the stand-ups one physics step
 per Python call; it is the library's state before commit "field3d: faster simulation". Every
 stand, option and stand-up goes through :class:`hrl.envs.field3d.body.Body`, and the gait
-statistics and stand-ups run the measurements' own tasks (``hrl/envs/field3d/measurements.py``).
+statistics and stand-ups run the measurements' own tasks (``hrl/jobs/field3d/tasks.py``).
 
 Measured, before and after interleaved round by round so that the machine's load falls on both:
 
@@ -53,10 +53,14 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from hrl.envs.field3d import arena, measure, measurements, sim, standup, walker
+from hrl.engine import store
+from hrl.envs.field3d import arena, sim, standup, walker
 from hrl.envs.field3d.body import Body
-from hrl.envs.field3d.env import HumanoidField, HumanoidFieldConfig
-from hrl.experiments import store
+from hrl.envs.field3d.config import HumanoidFieldConfig
+from hrl.envs.field3d.env import HumanoidField
+from hrl.jobs.field3d import measure
+from hrl.jobs.field3d import tasks as measurements
+from hrl.registry.field3d import MEASUREMENTS
 
 VARIANT = "calibrated"
 SETTINGS = ("before", "after")
@@ -157,7 +161,7 @@ def cached_rows(name: str, task, seed: int, options: int | None = None
     except (store.CacheError, FileNotFoundError) as err:
         reason = str(err).splitlines()
         return None, " ".join(line.strip() for line in reason[1:] or reason)
-    if measurements.MEASUREMENTS[name].task != task:
+    if MEASUREMENTS[name].task != task:
         return None, f"the registry's {name} is not the task the bench runs"
     return runs, ""
 

@@ -10,9 +10,10 @@ Definitions (printed with the results):
 
 Implementations, timed in one run and interleaved call by call on the same data:
 
-* ``compiled``: ``hrl.hedger.QFunction``, the compiled kernels of ``hrl.kernels`` (the default);
+* ``compiled``: ``hrl.core.hedger.QFunction``, the compiled kernels of ``hrl.core.kernels``
+  (the default);
 * ``reference``: ``QFunction(compiled=False)``, the numpy reference: brute-force distances to
-  every sample of the query's action, then the pure functions of ``hrl.hedger``;
+  every sample of the query's action, then the pure functions of ``hrl.core.hedger``;
 * ``previous`` (with ``--compare FILE``): another version of ``hedger.py``, e.g. the numpy
   implementation before the compiled core (a cKDTree bulk and a brute-force tail).
 
@@ -32,23 +33,18 @@ the options).
 from __future__ import annotations
 
 import argparse
-import datetime
 import importlib.util
 import json
 import os
-import platform
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
-import scipy
 
-import hrl.hedger as H
-from hrl.agent import greedy_action
-from hrl.experiments import store
+import hrl.core.hedger as H
+from hrl.core.agent import greedy_action
+from hrl.engine import store
 
 N_ACTIONS = 4
 #: Per state dimension: the box the states are drawn from, the length of a move, and HEDGER's
@@ -133,19 +129,6 @@ def summary(impl, dim, method, n, op, us: np.ndarray) -> dict:
 
 # ----------------------------------------------------------------------------------------------
 # Output.
-
-
-def git_commit() -> str:
-    try:
-        root = Path(__file__).resolve().parent.parent
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "hrl/hedger.py",
-                                "hrl/kernels.py"],
-                               capture_output=True, text=True, check=True).stdout.strip()
-        return out + ("+dirty(hrl/hedger.py or hrl/kernels.py)" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def print_table(rows: list[dict]) -> None:
@@ -265,13 +248,8 @@ def main(argv=None) -> None:
     store.atomic_write(out, lambda p: p.write_text(text))
     manifest = dict(
         script="benchmarks/bench_hedger.py", argv=sys.argv[1:] if argv is None else argv,
-        date=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        git_commit=git_commit(), hedger=H.__file__,
+        **store.environment(), hedger=H.__file__,
         compare=(args.compare and {"label": args.compare_label, "file": args.compare}),
-        numpy=np.__version__, scipy=scipy.__version__, numba=numba.__version__,
-        python=platform.python_version(), machine=platform.machine(),
-        processor=platform.processor(), node=platform.node(), platform=platform.platform(),
-        cpu_count=os.cpu_count(), load_average=os.getloadavg(),
         openblas_coretype=os.environ.get("OPENBLAS_CORETYPE"),
         definitions={"query": "one (state, action) prediction (QFunction.predict, batch of 1)",
                      "step": "predict_all over the 4 actions + greedy_action + one "

@@ -2,7 +2,8 @@
 
 Each text notebook under book/ that holds code is converted to a notebook in a temporary folder
 and executed with its working directory in book/, where the book's build runs it. A cell that
-raises fails the test.
+raises fails the test. The book's build executes them all as well, so the default test run leaves
+them out: ``pytest -m chapters`` runs them.
 """
 
 from pathlib import Path
@@ -24,6 +25,7 @@ def test_chapters_found():
     assert [p.name for p in CHAPTERS if p.name.startswith("ch")], "no chapter with code found"
 
 
+@pytest.mark.chapters
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.stem)
 def test_chapter_executes(chapter, tmp_path):
     source = tmp_path / f"{chapter.stem}.ipynb"

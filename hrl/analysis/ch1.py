@@ -6,7 +6,8 @@ gait report, the stand-up rates) and draw them. Every table function takes what 
 model, or the rows of a measurement as ``store.load_runs`` gives them) and returns a frame of
 text cells with readable headers and units, for :func:`hrl.analysis.tables.markdown`. Numbers are
 printed as the thesis prints them (three significant figures through :mod:`hrl.analysis.tables`); a
-value that does not exist prints as :data:`hrl.analysis.tables.MISSING` and the chapter's caption says
+value that does not exist prints as :data:`~hrl.analysis.tables.MISSING` and the chapter's caption
+says
 why.
 """
 
@@ -19,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from hrl.analysis import tables
+from hrl.analysis.tables import fixed, percent, phase, pm, setting
 from hrl.envs.field3d import gait, walker
 from hrl.jobs.field3d import measure
 
@@ -54,8 +56,8 @@ def joint_table(model) -> pd.DataFrame:
         lo, hi = np.rad2deg(model.joint("nao/" + name).range)
         t_lo, t_hi = walker.THESIS_TABLE_RANGES_DEG[name]
         rows.append({"No.": str(number), "Name": name, "Description": description,
-                     "Range, ours (deg)": f"{tables.fixed(lo, 0)} .. {tables.fixed(hi, 0)}",
-                     "Range, thesis (deg)": f"{tables.setting(t_lo)} .. {tables.setting(t_hi)}"})
+                     "Range, ours (deg)": f"{fixed(lo, 0)} .. {fixed(hi, 0)}",
+                     "Range, thesis (deg)": f"{setting(t_lo)} .. {setting(t_hi)}"})
     return _frame(rows)
 
 
@@ -67,11 +69,11 @@ def stepping_table(params: gait.GaitParameters) -> pd.DataFrame:
     rows = []
     for (joint, a, period, phi, c), (_, a2, _, _, c2), (_, _, _, _, c3) in zip(
             gait.STEPPING_TABLE, ours, sideways, strict=True):
-        c_ours = tables.setting(c2) if c2 == c3 else f"{tables.setting(c2)} ({tables.setting(c3)} sideways)"
+        c_ours = setting(c2) if c2 == c3 else f"{setting(c2)} ({setting(c3)} sideways)"
         rows.append({"Joint": f"{joint} ({LEG_JOINTS[joint]})",
-                     "A, thesis (deg)": tables.setting(a), "A, ours (deg)": tables.setting(a2),
-                     "T (s)": tables.setting(period), "φ (rad)": tables.phase(phi),
-                     "C, thesis (deg)": tables.setting(c), "C, ours (deg)": c_ours})
+                     "A, thesis (deg)": setting(a), "A, ours (deg)": setting(a2),
+                     "T (s)": setting(period), "φ (rad)": phase(phi),
+                     "C, thesis (deg)": setting(c), "C, ours (deg)": c_ours})
     return _frame(rows)
 
 
@@ -85,12 +87,12 @@ def overlay_table(params: gait.GaitParameters) -> pd.DataFrame:
         for (joint, a, period, phi, c), (_, a2, _, _, _) in zip(
                 gait.DIRECTION_TABLES[name], ours, strict=False):
             rows.append({"Gait": f"({letter}) {name}", "Joint": f"{joint} ({LEG_JOINTS[joint]})",
-                         "A, thesis (deg)": tables.setting(a), "A, ours (deg)": tables.setting(a2),
-                         "T (s)": tables.setting(period), "φ (rad)": tables.phase(phi), "C (deg)": tables.setting(c)})
+                         "A, thesis (deg)": setting(a), "A, ours (deg)": setting(a2),
+                         "T (s)": setting(period), "φ (rad)": phase(phi), "C (deg)": setting(c)})
         for joint, a2, period, phi, c in extra:  # the hip yaw-pitch overlay, if any
             rows.append({"Gait": f"({letter}) {name}", "Joint": f"{joint} ({LEG_JOINTS[joint]})",
-                         "A, thesis (deg)": tables.MISSING, "A, ours (deg)": tables.setting(a2),
-                         "T (s)": tables.setting(period), "φ (rad)": tables.phase(phi), "C (deg)": tables.setting(c)})
+                         "A, thesis (deg)": tables.MISSING, "A, ours (deg)": setting(a2),
+                         "T (s)": setting(period), "φ (rad)": phase(phi), "C (deg)": setting(c)})
     return _frame(rows)
 
 
@@ -108,8 +110,8 @@ def parameter_table() -> pd.DataFrame:
     for key, label in BODY_AND_GAIT_PARAMETERS:
         lit, cal = values["literal"][key], values["calibrated"][key]
         rows.append({"Parameter": label,
-                     "Thesis / 2008 Nao": tables.setting(round(lit, 2)),
-                     "Calibrated": tables.setting(round(cal, 2))})
+                     "Thesis / 2008 Nao": setting(round(lit, 2)),
+                     "Calibrated": setting(round(cal, 2))})
     return _frame(rows)
 
 
@@ -122,14 +124,14 @@ def sagittal_table(stage1: pd.DataFrame, n: int = 8) -> pd.DataFrame:
     """Stage 1's ``n`` best settings (field3d-calibration-sagittal), best first."""
     rows = []
     for _, r in _best(stage1, n).iterrows():
-        rows.append({"Stepping, sagittal scale": f"{tables.setting(r.step_scale)}, "
-                                                 f"{tables.setting(r.sagittal_scale)}",
-                     "Hip pitch C (deg)": tables.setting(r.hip_pitch_offset),
-                     "Sole scale": tables.setting(r.foot_scale),
-                     "Servo gain (N·m·s/rad)": tables.setting(r.servo_gain),
-                     "Forward, backward (m)": f"{tables.fixed(r.forward_along_mean, 3)}, "
-                                              f"{tables.fixed(r.backward_along_mean, 3)}",
-                     "Falls": tables.percent(r.fall_rate, 0), "Score (m)": tables.fixed(r.score, 3)})
+        rows.append({"Stepping, sagittal scale": f"{setting(r.step_scale)}, "
+                                                 f"{setting(r.sagittal_scale)}",
+                     "Hip pitch C (deg)": setting(r.hip_pitch_offset),
+                     "Sole scale": setting(r.foot_scale),
+                     "Servo gain (N·m·s/rad)": setting(r.servo_gain),
+                     "Forward, backward (m)": f"{fixed(r.forward_along_mean, 3)}, "
+                                              f"{fixed(r.backward_along_mean, 3)}",
+                     "Falls": percent(r.fall_rate, 0), "Score (m)": fixed(r.score, 3)})
     return _frame(rows)
 
 
@@ -137,16 +139,16 @@ def lateral_table(stage2: pd.DataFrame, n: int = 8) -> pd.DataFrame:
     """Stage 2's ``n`` best settings (field3d-calibration-lateral), best first."""
     rows = []
     for _, r in _best(stage2, n).iterrows():
-        overlay = (tables.setting(r.turn_overlay) if r.turn_overlay == 0
-                   else f"{tables.setting(r.turn_overlay)}, φ = {tables.phase(r.turn_phase)}")
-        rows.append({"Sideways scale": tables.setting(r.lateral_scale),
-                     "Sideways hip pitch C (deg)": tables.setting(r.lateral_hip_pitch_offset),
+        overlay = (setting(r.turn_overlay) if r.turn_overlay == 0
+                   else f"{setting(r.turn_overlay)}, φ = {phase(r.turn_phase)}")
+        rows.append({"Sideways scale": setting(r.lateral_scale),
+                     "Sideways hip pitch C (deg)": setting(r.lateral_hip_pitch_offset),
                      "Hip yaw-pitch overlay A (deg)": overlay,
-                     "Left, right (m)": f"{tables.fixed(r.left_along_mean, 3)}, "
-                                        f"{tables.fixed(r.right_along_mean, 3)}",
-                     "Turn left, right (deg)": f"{tables.fixed(r.left_turn_mean, 1)}, "
-                                               f"{tables.fixed(r.right_turn_mean, 1)}",
-                     "Falls": tables.percent(r.fall_rate, 0), "Score (m)": tables.fixed(r.score, 3)})
+                     "Left, right (m)": f"{fixed(r.left_along_mean, 3)}, "
+                                        f"{fixed(r.right_along_mean, 3)}",
+                     "Turn left, right (deg)": f"{fixed(r.left_turn_mean, 1)}, "
+                                               f"{fixed(r.right_turn_mean, 1)}",
+                     "Falls": percent(r.fall_rate, 0), "Score (m)": fixed(r.score, 3)})
     return _frame(rows)
 
 
@@ -154,17 +156,17 @@ def long_chain_table(stage4: pd.DataFrame, n: int = 12) -> pd.DataFrame:
     """Stage 4's ``n`` best settings (field3d-calibration-longchain), best first."""
     rows = []
     for _, r in _best(stage4, n).iterrows():
-        along = ", ".join(tables.fixed(r[f"{g}_along_mean"], 2) for g in gait.GAIT_NAMES)
+        along = ", ".join(fixed(r[f"{g}_along_mean"], 2) for g in gait.GAIT_NAMES)
         rows.append({"Stepping, sagittal, sideways scale":
-                     ", ".join(tables.setting(r[k]) for k in ("step_scale", "sagittal_scale",
+                     ", ".join(setting(r[k]) for k in ("step_scale", "sagittal_scale",
                                                       "lateral_scale")),
-                     "Sideways hip pitch C (deg)": tables.setting(r.lateral_hip_pitch_offset),
+                     "Sideways hip pitch C (deg)": setting(r.lateral_hip_pitch_offset),
                      "Forward, backward, left, right (m)": along,
-                     "Mean absolute turn left, right (deg)": f"{tables.fixed(r.left_abs_turn_mean, 1)}, "
-                                                      f"{tables.fixed(r.right_abs_turn_mean, 1)}",
-                     "Falls: all, right": f"{tables.percent(r.fall_rate)}, "
-                                          f"{tables.percent(r.right_fall_rate)}",
-                     "Margin to the nearest target": tables.percent(measure.target_margin(r), 0)})
+                     "Mean absolute turn left, right (deg)": f"{fixed(r.left_abs_turn_mean, 1)}, "
+                                                      f"{fixed(r.right_abs_turn_mean, 1)}",
+                     "Falls: all, right": f"{percent(r.fall_rate)}, "
+                                          f"{percent(r.right_fall_rate)}",
+                     "Margin to the nearest target": percent(measure.target_margin(r), 0)})
     return _frame(rows)
 
 
@@ -227,22 +229,22 @@ def timestep_table(check: pd.DataFrame) -> pd.DataFrame:
     ``check``: its rows :func:`with_units` (for the load average).
     """
     check = check.sort_values("timestep")
-    steps = [f"{tables.setting(round(1000 * t, 2))} ms" for t in check.timestep]
+    steps = [f"{setting(round(1000 * t, 2))} ms" for t in check.timestep]
     measures: list[tuple[str, list[str]]] = []
     for g in gait.GAIT_NAMES:
-        measures.append((f"{g}: along (m)", [tables.pm(r[f"{g}_along_mean"], r[f"{g}_along_sd"])
+        measures.append((f"{g}: along (m)", [pm(r[f"{g}_along_mean"], r[f"{g}_along_sd"])
                                             for _, r in check.iterrows()]))
     for g in gait.GAIT_NAMES:
-        measures.append((f"{g}: mean absolute turn (deg)", [tables.fixed(r[f"{g}_abs_turn_mean"], 1)
+        measures.append((f"{g}: mean absolute turn (deg)", [fixed(r[f"{g}_abs_turn_mean"], 1)
                                                     for _, r in check.iterrows()]))
     measures += [
-        ("Falls", [tables.percent(x) for x in check.fall_rate]),
-        ("Stand-ups from the back, front", [f"{tables.percent(b, 0)}, {tables.percent(f, 0)}" for b, f in
+        ("Falls", [percent(x) for x in check.fall_rate]),
+        ("Stand-ups from the back, front", [f"{percent(b, 0)}, {percent(f, 0)}" for b, f in
                                             zip(check.standup_back_success,
                                                 check.standup_front_success, strict=True)]),
         ("Simulated s per CPU s", [tables.whole(x) for x in
                                    check.simulated_seconds / check.cpu_seconds]),
-        ("Load average", [tables.fixed(x, 2) for x in check.load_average]),
+        ("Load average", [fixed(x, 2) for x in check.load_average]),
     ]
     return _frame([{"Measure": label, **dict(zip(steps, cells, strict=True))}
                    for label, cells in measures])
@@ -251,9 +253,9 @@ def timestep_table(check: pd.DataFrame) -> pd.DataFrame:
 # ------------------------------------------------------------------------- the stand-ups
 def front_grid_table(grid: pd.DataFrame) -> pd.DataFrame:
     """The front motion's grid (field3d-standup-front-grid): the tuck's ankle, hip yaw-pitch."""
-    return _frame([{"Ankle pitch in the tuck (deg)": tables.setting(r.tuck_ankle_pitch),
-                    "Hip yaw-pitch in the tuck (deg)": tables.setting(r.tuck_hip_yaw_pitch),
-                    "Lying poses": tables.whole(r.poses), "Got up": tables.percent(r.success, 0)}
+    return _frame([{"Ankle pitch in the tuck (deg)": setting(r.tuck_ankle_pitch),
+                    "Hip yaw-pitch in the tuck (deg)": setting(r.tuck_hip_yaw_pitch),
+                    "Lying poses": tables.whole(r.poses), "Got up": percent(r.success, 0)}
                    for _, r in grid.iterrows()])
 
 
@@ -268,8 +270,8 @@ def search_table(search: pd.DataFrame) -> pd.DataFrame:
     for stage, d in search.groupby("stage", sort=False):
         rows.append({"Stage": SEARCH_STAGES.get(stage, stage),
                      "Motions tried": tables.whole(len(d)),
-                     "Best share left face down": tables.percent(d.frac.max(), 0),
-                     "Best score": tables.fixed(d.score.max(), 3)})
+                     "Best share left face down": percent(d.frac.max(), 0),
+                     "Best score": fixed(d.score.max(), 3)})
     return _frame(rows)
 
 
@@ -324,7 +326,7 @@ def standup_summary(ups: pd.DataFrame) -> pd.DataFrame:
                      "Motions": MOTIONS.get(motions, motions), "Start": how,
                      "Attempts": tables.whole(len(d)),
                      "Got up": tables.whole(int(d.success.sum())),
-                     "Rate": tables.percent(d.success.mean(), 0),
+                     "Rate": percent(d.success.mean(), 0),
                      "Mean time (s)": tables.sig(float(d.seconds.mean()))})
     return _frame(rows)
 
@@ -363,11 +365,11 @@ def gait_report_table(report: pd.DataFrame, targets: Mapping[str, float]) -> pd.
     for g in gait.GAIT_NAMES:
         for _, r in report.iterrows():
             rows.append({"Gait": g, "Body and gait": VARIANTS.get(r.variant, r.variant),
-                         "Target along (m)": f"≥ {tables.setting(targets[g])}",
-                         "Along (m)": tables.pm(r[f"{g}_along_mean"], r[f"{g}_along_sd"]),
-                         "Across (m)": tables.pm(r[f"{g}_across_mean"], r[f"{g}_across_sd"]),
-                         "Mean absolute turn (deg)": tables.fixed(r[f"{g}_abs_turn_mean"], 1),
-                         "Falls": tables.percent(r[f"{g}_fall_rate"])})
+                         "Target along (m)": f"≥ {setting(targets[g])}",
+                         "Along (m)": pm(r[f"{g}_along_mean"], r[f"{g}_along_sd"]),
+                         "Across (m)": pm(r[f"{g}_across_mean"], r[f"{g}_across_sd"]),
+                         "Mean absolute turn (deg)": fixed(r[f"{g}_abs_turn_mean"], 1),
+                         "Falls": percent(r[f"{g}_fall_rate"])})
     return _frame(rows)
 
 
@@ -430,8 +432,8 @@ def report_measures_table(report: pd.DataFrame) -> pd.DataFrame:
         for _, r in report.iterrows():
             x = float(r[key])
             row[VARIANTS.get(r.variant, r.variant).capitalize()] = (
-                tables.percent(x) if how == "percent" else tables.whole(x) if how == "whole"
-                else tables.fixed(x, int(how)))
+                percent(x) if how == "percent" else tables.whole(x) if how == "whole"
+                else fixed(x, int(how)))
         rows.append(row)
     return _frame(rows)
 
@@ -454,7 +456,7 @@ def quiet_speeds(speed: pd.DataFrame) -> pd.DataFrame:
         def median(column, q=quiet):
             return tables.whole(q[column].median()) if len(q) else tables.MISSING
 
-        rows.append({"Physics step": f"{tables.setting(round(1000 * step, 2))} ms",
+        rows.append({"Physics step": f"{setting(round(1000 * step, 2))} ms",
                      "Quiet repeats": tables.whole(len(quiet)),
                      "Simulated s per wall s (median)": median("sim_speed"),
                      "Simulated s per CPU s (median)": median("sim_speed_cpu")})
@@ -466,10 +468,10 @@ def speed_table(speed: pd.DataFrame) -> pd.DataFrame:
     return _frame([{"Body and gait": VARIANTS.get(r.variant, r.variant),
                     "Finished (UTC)": str(r.finished)[:16].replace("T", " "),
                     "Repeat": tables.whole(r["repeat"]),
-                    "Physics step": f"{tables.setting(round(1000 * r.timestep, 2))} ms",
+                    "Physics step": f"{setting(round(1000 * r.timestep, 2))} ms",
                     "Simulated s per wall s": tables.whole(r.sim_speed),
                     "Simulated s per CPU s": tables.whole(r.sim_speed_cpu),
-                    "Load average": tables.fixed(r.load_average, 2)}
+                    "Load average": fixed(r.load_average, 2)}
                    for _, r in speeds(speed).iterrows()])
 
 

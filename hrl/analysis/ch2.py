@@ -276,7 +276,8 @@ def summary_table(variants: dict, walk, floor) -> pd.DataFrame:
 
     ``variants`` maps an experiment's name to its runs; ``walk`` is the exact uniform random
     walk (``capped_mean``, ``p_reach``) and ``floor`` the best ε-greedy policy (``mean``), from
-    :mod:`hrl.analysis.lattice`. "never" where the curve never settles; a dash where a row has no value.
+    :mod:`hrl.analysis.lattice`. "never" where the curve never settles; a dash where a row has no
+    value.
     """
     rows = []
     for name, runs in variants.items():

@@ -42,6 +42,19 @@ LABELS = {
     "3d-option-uninit": "Uninitialised to-door option (3D)",
     "3d-discovery-filter": "Discovery, filter (3D)",
     "3d-discovery-pose": "Discovery, filter, concepts in field pose (3D)",
+    "field3d-gait-cycle": "One gait cycle's joint angles",
+    "field3d-calibration-sagittal": "Calibration, stage 1 (forward and backward)",
+    "field3d-calibration-lateral": "Calibration, stage 2 (sideways)",
+    "field3d-calibration-combined": "Calibration, stage 3 (four gaits)",
+    "field3d-calibration-longchain": "Calibration, stage 4 (long chains)",
+    "field3d-timestep-check": "Physics step check",
+    "field3d-standup-front-grid": "Front stand-up, tuck grid",
+    "field3d-standup-search": "Roll from the back, search",
+    "field3d-renders": "Renders",
+    "field3d-open-ground": "Options on open ground",
+    "field3d-wall": "Walking into the wall",
+    "field3d-standups": "Stand-ups after drops and pushes",
+    "field3d-speed": "Simulation speed",
 }
 
 
@@ -51,7 +64,7 @@ def label(name: str) -> str:
         return LABELS[name]
     except KeyError:
         raise KeyError(f"no reader's label for experiment {name!r}; add one to "
-                       "hrl.analysis.LABELS") from None
+                       "hrl.analysis.common.LABELS") from None
 
 
 def _window(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> pd.DataFrame:
@@ -216,11 +229,16 @@ def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
 
 
 def identical_experiments(a: pd.DataFrame, b: pd.DataFrame) -> int:
-    """How many experiments (seeds) took exactly the same steps in every run in ``a`` and ``b``."""
-    sa = a.sort_values(["seed", "run"]).groupby("seed").steps.apply(tuple)
-    sb = b.sort_values(["seed", "run"]).groupby("seed").steps.apply(tuple)
-    common = sa.index.intersection(sb.index)
-    return int((sa[common] == sb[common]).sum())
+    """How many experiments (seeds) both ``a`` and ``b`` hold agree run for run exactly.
+
+    Every column they share but the time measurements, compared as the cache's checks compare
+    a rerun (:func:`hrl.engine.store.first_difference`).
+    """
+    from hrl.engine import store
+
+    columns = [c for c in a.columns if c in b.columns]
+    return sum(store.first_difference(a.loc[a.seed == s, columns], b.loc[b.seed == s, columns])
+               is None for s in sorted(set(a.seed) & set(b.seed)))
 
 
 def field_table_values(per: dict) -> pd.DataFrame:
@@ -301,6 +319,63 @@ def load_humanoid(name: str, minimum: int = 2) -> pd.DataFrame:
     experiment = get(name)
     return store.load_runs(dataclasses.replace(
         experiment, required_seeds=min(minimum, experiment.seeds)))
+
+
+def cache_status(name: str) -> str:
+    """How experiment or measurement ``name``'s cached seeds stand to the current code.
+
+    "made by the current code", or how they were certified for it (which runs of which seeds
+    were rerun exactly, against the cache or against the earlier code), as
+    :func:`hrl.engine.store.provenance` says it.
+    """
+    from hrl.engine import identity, store
+    from hrl.registry import get
+
+    job = get(name)
+    return store.provenance(store.load_manifest(name), identity.identity(job))
+
+
+def cache_brief(names) -> str:
+    """In a few words, how the caches ``names`` stand to the current code (the index's column).
+
+    "made by the current code", "certified: reruns equal the cache", or "certified: reruns
+    equal the earlier code's" (a cache this machine could not reproduce); several at once are
+    joined.
+    """
+    from hrl.engine import identity, store
+    from hrl.registry import get
+
+    said = []
+    for name in names:
+        manifest = store.load_manifest(name)
+        current = identity.identity(get(name))
+        made = {store.seed_identity(r) for r in manifest["seeds"].values()}
+        if made <= {current}:
+            text = "made by the current code"
+        else:
+            ways = {c.get("against", "cache") for c in manifest.get("certifications", [])
+                    if c.get("to") in store.certified(manifest, current)}
+            text = "; ".join(sorted("certified: reruns equal the cache" if w == "cache" else
+                                    "certified: reruns equal the earlier code's"
+                                    for w in ways))
+        if text not in said:
+            said.append(text)
+    return "; ".join(said) if said else "–"
+
+
+def cache_table(names) -> pd.DataFrame:
+    """A table for reading: each cache a page shows, its seeds, and how its code stands.
+
+    ``names``: the experiments and measurements, in the order the page shows them.
+    """
+    from hrl.engine import store
+
+    rows = []
+    for name in names:
+        seeds = len(store.load_manifest(name)["seeds"])
+        rows.append({"Results": label(name), "Experiments (units)": str(seeds),
+                     "The code that made them": cache_status(name)})
+    return pd.DataFrame(rows)
 
 
 def humanoid_note(counts: dict, required: int) -> str:

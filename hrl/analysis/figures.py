@@ -271,7 +271,8 @@ def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
 
 
 # ----------------------------------------------------------------------------------------------
-# Appendix A: sines, distances and kernels (Figs. A.1–A.4). The curves come from hrl.analysis.functions.
+# Appendix A: sines, distances and kernels (Figs. A.1–A.4). The curves come from
+# hrl.analysis.functions.
 
 
 def sine_figure(t: np.ndarray, y: np.ndarray, amplitude: float, period: float, phase: float,

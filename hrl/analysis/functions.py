@@ -113,7 +113,7 @@ def triangular_kernel(distance, h: float) -> np.ndarray:
 
 
 def gaussian_kernel(distance, h: float) -> np.ndarray:
-    """Eq. A.12: ``exp(−dist² / h²)``; HEDGER's weights (:func:`hrl.core.hedger.gaussian_weights`)."""
+    """Eq. A.12: ``exp(−dist² / h²)``; HEDGER's weights (``hrl.core.hedger.gaussian_weights``)."""
     if not h > 0:
         raise ValueError(f"bandwidth h must be > 0, got {h}")
     return gaussian_weights(np.asarray(distance, float), h)

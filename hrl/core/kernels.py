@@ -2,9 +2,9 @@
 
 Everything here computes what the pure numpy functions of :mod:`hrl.core.hedger` compute
 (:func:`~hrl.core.hedger.nearest`, :func:`~hrl.core.hedger.hull_inside`,
-:func:`~hrl.core.hedger.weighted_average`, :func:`~hrl.core.hedger.local_regression`), one query at a
-time and without the overhead of small numpy calls; ``tests/test_kernels.py`` checks that the
-two agree. :class:`hrl.core.hedger.QFunction` owns the arrays and calls these kernels.
+:func:`~hrl.core.hedger.weighted_average`, :func:`~hrl.core.hedger.local_regression`), one query
+at a time and without the overhead of small numpy calls; ``tests/core/test_kernels.py`` checks
+that the two agree. :class:`hrl.core.hedger.QFunction` owns the arrays and calls these kernels.
 
 **The index.** Each action's samples sit in their own bucket kd-tree that grows with every
 insert, as the thesis's kd-tree does: an insert walks down to a leaf and joins its bucket; a

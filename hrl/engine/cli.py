@@ -44,7 +44,7 @@ def _run(args) -> int:
     seeds = parse_seeds(args.seeds) if args.seeds is not None else list(range(experiment.seeds))
     folder = run(experiment, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet,
                  fresh=args.fresh, beyond_declared=args.beyond_declared)
-    print(f"{experiment.name}: seeds {store.seed_ranges(seeds)} in {folder}")
+    print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}")
     return 0
 
 
@@ -80,12 +80,9 @@ def _recertify(args) -> int:
         if not records:
             print(f"{name}: every seed is already the current code's own or certified for it")
         for r in records:
-            def seeds(s):
-                return f"seed{'s' if len(s) > 1 else ''} {store.seed_ranges(s)}"
-
-            what = (f"the first {r['runs']} runs of {seeds(r['seeds'])}, "
-                    f"{seeds(r['seeds_in_full'])} in full," if r["runs"]
-                    else f"{seeds(r['seeds'])} in full,")
+            what = (f"the first {r['runs']} runs of {store.seeds_named(r['seeds'])}, "
+                    f"{store.seeds_named(r['seeds_in_full'])} in full," if r["runs"]
+                    else f"{store.seeds_named(r['seeds'])} in full,")
             against = ("as cached" if r["against"] == "cache"
                        else f"as the code at {r['baseline_commit'][:7]} reruns them here")
             print(f"{name}: certified {r['from'][:12]} -> {r['to'][:12]}: {what} rerun "

@@ -71,7 +71,7 @@ class Interrupted(Exception):
         if self.command != "hrl run":
             return (f"interrupted by {what}: nothing done to {self.folder}; run the same "
                     f"`{self.command}` command again")
-        kept = f"seeds {store.seed_ranges(self.kept)}" if self.kept else "no new seed"
+        kept = store.seeds_named(self.kept) if self.kept else "no new seed"
         return (f"interrupted by {what}: {self.name} kept {kept} in {self.folder}; "
                 f"{len(self.todo)} left, resume with the same `{self.command}` command")
 
@@ -149,7 +149,7 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     check_extra(experiment)
     beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
     if beyond and not beyond_declared:
-        raise ValueError(f"seeds {store.seed_ranges(beyond)} lie beyond {experiment.name}'s "
+        raise ValueError(f"{store.seeds_named(beyond)} lie beyond {experiment.name}'s "
                          f"declared 0-{experiment.seeds - 1}; the chapters use only those")
     folder = store.experiment_dir(experiment.name, check_out(out))
     folder.mkdir(parents=True, exist_ok=True)

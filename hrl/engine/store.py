@@ -119,10 +119,12 @@ def provenance(manifest: dict, current: str) -> str:
             if c.get("to") in certified(manifest, current)]
     parts = []
     for c in used:
-        what = (f"the first {c['runs']} runs of every seed" if c.get("runs")
-                else "every unit")
         full = c.get("seeds_in_full") or []
-        whole = f", seed{'s' if len(full) > 1 else ''} {seed_ranges(full)} in full" if full else ""
+        if c.get("runs"):
+            what = f"the first {c['runs']} runs of every seed"
+            whole = f", {seeds_named(full)} in full"
+        else:
+            what, whole = "every unit", " whole"
         how = ("as cached" if c.get("against", "cache") == "cache" else
                f"as the earlier code (commit {c.get('baseline_commit', '?')[:7]}) reruns them "
                f"on one machine ({c.get('machine', {}).get('cpu', '?')}; the cache was made on "
@@ -179,6 +181,15 @@ def machine() -> dict:
         pass
     return {"platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(),
             "load_average_1min": round(os.getloadavg()[0], 2)}
+
+
+def environment() -> dict:
+    """Where and with what something was computed: date, code, packages, machine.
+
+    The provenance every record of ours carries (a benchmark's, beside a manifest's own).
+    """
+    return {"date": now(), "code": git_version(), "packages": package_versions(),
+            "machine": machine()}
 
 
 def now() -> str:
@@ -402,11 +413,12 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
     if listed - declared:
         problems.append(f"{folder}: seeds beyond the declared 0-{experiment.seeds - 1} "
                         f"({seed_ranges(listed - declared)}); remake it with `{fresh}`")
-    required = getattr(experiment, "required_seeds", None) or experiment.seeds
+    required = experiment.required_seeds or experiment.seeds
     if declared - listed and len(listed & declared) < required:
-        problems.append(f"{folder}: seeds {seed_ranges(declared - listed)} are not finished "
-                        f"(at least {required} are needed); "
-                        f"`{rerun}` runs them")
+        one = len(declared - listed) == 1
+        problems.append(f"{folder}: {seeds_named(declared - listed)} "
+                        f"{'is' if one else 'are'} not finished (at least {required} are "
+                        f"needed); `{rerun}` runs {'it' if one else 'them'}")
     try:
         text = (folder / RUNS).read_text()
     except FileNotFoundError:
@@ -444,11 +456,17 @@ def stale_problem(job, folder: Path, stale: dict[int, str], current: str,
                   data_dir: Path | None = None) -> str:
     """The problem of seeds made by other code than ``current``, with both ways out."""
     made = ", ".join(sorted({h[:12] for h in stale.values()}))
-    return (f"{folder}: seed{'s' if len(stale) > 1 else ''} {seed_ranges(stale)} made by other "
+    return (f"{folder}: {seeds_named(stale)} made by other "
             f"code (identity {made}, now {current[:12]}) and not certified for it: "
             f"`{_command(job.name, data_dir, verb='recertify')}` reruns them and certifies them "
             f"if they come out the same, or remake them with "
             f"`{_command(job.name, data_dir, '--fresh')}`")
+
+
+def seeds_named(seeds) -> str:
+    """"seed 3" or "seeds 0-4, 7": the word agrees with how many."""
+    seeds = sorted(seeds)
+    return f"seed{'s' if len(seeds) != 1 else ''} {seed_ranges(seeds)}"
 
 
 def seed_ranges(seeds) -> str:
@@ -473,6 +491,15 @@ def _archived(folder: Path) -> bool:
     return any(Path(folder).resolve().is_relative_to(a.resolve()) for a in ARCHIVES)
 
 
+#: The caches this process has loaded through the checks below, in order (a page lists them).
+_LOADED: dict[str, None] = {}
+
+
+def loaded() -> list[str]:
+    """The names of the caches this process has loaded, checked, in the order first loaded."""
+    return list(_LOADED)
+
+
 def checked(name_or_experiment, data_dir: Path | None = None) -> Path:
     """The folder of a sound cache of the experiment; a ``CacheError`` says what is wrong."""
     experiment = _experiment(name_or_experiment)
@@ -482,6 +509,8 @@ def checked(name_or_experiment, data_dir: Path | None = None) -> Path:
     problems = verify(experiment, data_dir)
     if problems:
         raise CacheError("the cached results cannot be used:\n  " + "\n  ".join(problems))
+    if data_dir is None:
+        _LOADED[experiment.name] = None
     return folder
 
 
@@ -530,6 +559,13 @@ def load_seed(name, seed: int, data_dir: Path | None = None) -> dict[str, np.nda
         if not path.exists() or sha256_file(path) != record.get("npz_sha256"):
             raise CacheError(f"{path} is {'damaged' if path.exists() else 'missing'}; the "
                              f"runner repairs it: `{rerun}`")
+        manifest = load_manifest(experiment.name, data_dir)
+        current = identity.identity(experiment)
+        if seed_identity(record) not in certified(manifest, current):
+            raise CacheError(stale_problem(experiment, folder, {seed: seed_identity(record)},
+                                           current, data_dir))
+        if data_dir is None:
+            _LOADED[experiment.name] = None
     try:
         with np.load(path) as f:
             return dict(f)

@@ -12,7 +12,7 @@ from scipy import stats as sps
 from hrl.analysis import ch2, ch3, ch4, common, stats, thesis
 from hrl.analysis.tables import MISSING, markdown, p_value
 from hrl.envs.field3d import geometry
-from hrl.registry import EXPERIMENTS, get
+from hrl.registry import EXPERIMENTS, get, measurements
 
 
 def make_runs(steps, reached=None, seconds=None, cpu=None):
@@ -30,10 +30,10 @@ def make_runs(steps, reached=None, seconds=None, cpu=None):
 
 
 def test_every_experiment_has_a_readable_label():
-    assert set(common.LABELS) == set(EXPERIMENTS)
+    assert set(common.LABELS) == set(EXPERIMENTS) | set(measurements())
     labels = list(common.LABELS.values())
     assert len(set(labels)) == len(labels)
-    assert not any("2d-" in text or "_" in text for text in labels)
+    assert not any(n in text or "_" in text for text in labels for n in ("2d-", "3d-", "field3d"))
     with pytest.raises(KeyError, match="no reader's label"):
         common.label("2d-flat-unknown")
 

@@ -229,7 +229,8 @@ def test_random_walk_matches_monte_carlo(config, episodes):
 
 
 def chain_key(offset, config):
-    """What fixes the chain (independently of hrl.analysis.lattice's own grouping): where the offset lies
+    """What fixes the chain (independently of hrl.analysis.lattice's own grouping): where the offset
+    lies
     relative to every edge mod 5 m, and which lattice points are in the goal."""
     step = config.step_size
     x0, x1, y0, y1 = config.start_area

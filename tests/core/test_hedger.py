@@ -1,7 +1,7 @@
-"""Tests of HEDGER (hrl/hedger.py): neighbour search, hull test, WA, LWR, Algorithms 1 and 2.
+"""Tests of HEDGER (hrl/core/hedger.py): neighbour search, hull test, WA, LWR, Algorithms 1 and 2.
 
-Every reference here is computed independently of hrl.core.hedger (brute-force numpy, np.linalg.pinv,
-np.linalg.lstsq or numbers worked out by hand), so that a wrong formula fails.
+Every reference here is computed independently of hrl.core.hedger (brute-force numpy,
+np.linalg.pinv, np.linalg.lstsq or numbers worked out by hand), so that a wrong formula fails.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The compiled kernels (hrl/kernels.py) against the numpy reference (hrl/hedger.py), brute force.
+"""The compiled kernels (hrl/core/kernels.py) against the numpy reference (hrl/core/hedger.py).
 
 Random data over several state dimensions, sample counts and parameter settings, with exact
 ties (repeated lattice states), collinear and identical neighbourhoods, and far-from-origin

@@ -179,7 +179,7 @@ def test_missing_and_foreign_seeds(cache, capsys):
     del manifest["seeds"]["1"]
     path.write_text(json.dumps(manifest))
     problems = store.verify(SMALL, out)
-    assert any("seeds 1 are not finished" in p for p in problems)
+    assert any("seed 1 is not finished" in p for p in problems)
     assert any("rows of seeds the manifest does not vouch for (1)" in p for p in problems)
     assert "dropping the rows of seed 1" in rerun(out, capsys)
     assert_repaired(out, rows)

@@ -1,5 +1,6 @@
 """A job's code identity follows what its code does, and only the code it imports."""
 
+import ast
 import shutil
 
 import pytest
@@ -29,7 +30,8 @@ def test_docstrings_comments_and_formatting_leave_a_digest_unchanged(tree):
     path = tree / "core" / "agent.py"
     text = path.read_text()
     # a docstring of the module, a comment, blank lines and a line wrapped differently
-    text = text.replace('"""', '"""Reworded. ', 1).replace("\nimport ", "\n# a comment\n\nimport ", 1)
+    text = text.replace('"""', '"""Reworded. ', 1)
+    text = text.replace("\nimport ", "\n# a comment\n\nimport ", 1)
     path.write_text(text)
     assert identity.module_digest("hrl.core.agent") == before
     edit(path, "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
@@ -102,3 +104,20 @@ def test_a_measurement_hashes_its_task_module():
 def test_an_unknown_module_is_named():
     with pytest.raises(ValueError, match="hrl.nothing"):
         identity.closure(["hrl.nothing"])
+
+
+def test_no_docstring_or_comment_anywhere_changes_an_identity(tree):
+    jobs = [get(n) for n in ("2d-flat-wa", "2d-discovery-filter", "3d-flat", "field3d-speed",
+                             "field3d-renders")]
+    before = [identity.identity(j) for j in jobs]
+    edited = 0
+    for path in sorted(tree.rglob("*.py")):
+        text = path.read_text()
+        body = ast.parse(text).body
+        if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+            start = text.index(body[0].value.value[:20])
+            text = text[:start] + "Edited. " + text[start:]
+            edited += 1
+        path.write_text("# a comment added at the top\n\n" + text)
+    assert edited > 40
+    assert [identity.identity(j) for j in jobs] == before

@@ -53,9 +53,10 @@ def test_rerun_reproduces_cached_rows(name):
 
 @pytest.mark.parametrize("name", ["3d-flat", "3d-option-uninit", "3d-discovery-filter",
                                   "3d-discovery-pose"])
-def test_rerun_reproduces_cached_humanoid_rows(name):
+def test_rerun_reproduces_cached_humanoid_rows(name, on_the_cache_machine):
     # The humanoid's cache too: its first three runs of seed 0 again, physics and stand-ups
-    # included, exactly (times aside).
+    # included, exactly (times aside), on the kind of processor that made it.
+    on_the_cache_machine(name)
     cached = common.load_humanoid(name)
     rows, arrays = run_seed(get(name), 0, runs=3)
     assert rows_equal(rows, cached[(cached.seed == 0) & (cached.run < 3)])
@@ -98,9 +99,9 @@ def test_the_engine_runs_measurements_unit_by_unit(tmp_path):
     rows = pd.read_csv(folder / "runs.csv")
     assert rows.to_dict("list") == {"seed": [0, 2, 2, 2], "run": [0, 0, 1, 2],
                                     "square": [0, 0, 1, 4]}
-    assert store.verify(m, tmp_path) == [f"{folder}: seeds 1 are not finished (at least 3 are "
+    assert store.verify(m, tmp_path) == [f"{folder}: seed 1 is not finished (at least 3 are "
                                          "needed); "
-                                         f"`hrl run count --out {tmp_path}` runs them"]
+                                         f"`hrl run count --out {tmp_path}` runs it"]
     run(m, [0, 1, 2], out=tmp_path, progress=False)
     assert store.verify(m, tmp_path) == []
     manifest = store.read_json(folder / store.MANIFEST)
@@ -134,7 +135,7 @@ def test_serial_and_parallel_agree_and_resume(tmp_path):
     b = pd.read_csv(tmp_path / "parallel" / "short" / "runs.csv")
     assert rows_equal(a, b) and len(a) == 2 * SHORT.runs
     # two of the three declared seeds: the chapters' loader refuses the folder, and says why
-    with pytest.raises(store.CacheError, match="seeds 2 are not finished"):
+    with pytest.raises(store.CacheError, match="seed 2 is not finished"):
         store.load_runs(SHORT, tmp_path / "serial")
     for seed in (0, 1):
         sa, sb = store.load_seed(SHORT, seed, tmp_path / "serial"), store.load_seed(
@@ -209,3 +210,37 @@ def test_rows_equal_compares_floats_exactly():
     assert rows_equal(a, b)                                  # times differ: still equal
     assert not rows_equal(a, b.assign(zeta=[0.2500001, np.nan]))  # int casting would pass it
     assert not rows_equal(a, b.assign(steps=[3, 5])) and not rows_equal(a, b.iloc[:1])
+
+
+@dataclasses.dataclass(frozen=True)
+class ShiftingTask:
+    """A measurement's task whose unit 1 gives other columns than unit 0."""
+
+    units: int = 2
+
+    def run(self, unit):
+        return pd.DataFrame({"a" if unit == 0 else "b": [1.0]}), {}
+
+
+def test_a_unit_with_other_columns_is_refused(tmp_path):
+    m = Measurement("shifting", "columns that change", ShiftingTask())
+    run(m, [0], out=tmp_path, progress=False)
+    before = (tmp_path / "shifting" / "runs.csv").read_text()
+    with pytest.raises(store.CacheError, match=r"seed 1 gives the columns \['seed', 'run', 'b'\]"):
+        run(m, [1], out=tmp_path, progress=False)
+    assert (tmp_path / "shifting" / "runs.csv").read_text() == before
+    assert list(store.load_manifest("shifting", tmp_path)["seeds"]) == ["0"]
+
+
+def test_rows_are_compared_as_text_where_they_are_text():
+    a = pd.DataFrame({"seed": [0, 0], "run": [0, 1], "variant": ["literal", "calibrated"],
+                      "along": [0.25, np.nan], "seconds": [1.0, 2.0]})
+    assert store.rows_equal(a, a.assign(seconds=[5.0, 6.0]))          # times may differ
+    assert store.first_difference(a, a.assign(variant=["literal", "spec"])) == (
+        "seed 0, run 1, column variant: cached 'calibrated', rerun 'spec'")
+    assert store.first_difference(a, a.assign(along=[0.25000000000000006, np.nan])) == (
+        "seed 0, run 0, column along: cached '0.25', rerun '0.25000000000000006'")
+    assert "columns differ" in store.first_difference(a, a.drop(columns="variant"))
+    assert store.first_difference(a, a.iloc[:1]) == "the cached rows are 2, the rerun's 1"
+    # row order does not matter, (seed, run) does
+    assert store.rows_equal(a, a.iloc[::-1])

@@ -316,7 +316,8 @@ def test_env_start_reward_and_bad_action():
     x, y, heading = env.pose()
     x0, x1, y0, y1 = env.config.field.start_area
     assert x0 <= x <= x1 and y0 <= y <= y1 and abs(heading) < 0.05
-    np.testing.assert_allclose(ts.observation, geometry.field_state(env.config.field, x, y, heading))
+    np.testing.assert_allclose(ts.observation,
+                               geometry.field_state(env.config.field, x, y, heading))
     ts = env.step(0)
     assert env.sim_time == pytest.approx(2.0) and ts.reward == 0.0
     for bad in (4, -1, 1.5):

@@ -226,11 +226,12 @@ def test_the_cached_gait_report_covers_its_settings():
 
 @pytest.mark.parametrize("name, unit", [("field3d-standup-front-grid", 0),
                                         ("field3d-open-ground", 7), ("field3d-wall", 13)])
-def test_rerunning_a_cached_unit_gives_its_rows(name, unit):
+def test_rerunning_a_cached_unit_gives_its_rows(name, unit, on_the_cache_machine):
     # The measurements' caches are what the committed code makes, like the experiments': the
-    # unit's rows again, as runs.csv holds them, have the digest its manifest vouches for.
-    from hrl.jobs.learning import run_seed
-    rows, _ = run_seed(registry.get(name), unit)
+    # unit's rows again, as runs.csv holds them, have the digest its manifest vouches for (on
+    # the kind of processor that made them).
+    on_the_cache_machine(name)
+    rows, _ = registry.get(name).run(unit)
     assert len(rows) > 0
     _, lines = store.csv_lines(rows)
     record = store.load_manifest(name)["seeds"][str(unit)]
