@@ -43,6 +43,10 @@ from hrl.jobs import Job
 RUNS = 15
 
 
+#: The git checkout whose commits ``baseline`` names.
+REPOSITORY = Path(__file__).resolve().parents[2]
+
+
 class NotCertified(store.CacheError):
     """A rerun under the current code differs from the cache: nothing was certified."""
 
@@ -200,7 +204,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, progress: bool
 
     Returns the units' rows and arrays, that code's identity, and the commit in full.
     """
-    repo = identity.PACKAGE_DIR.parent
+    repo = REPOSITORY
     sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"], cwd=repo,
                          capture_output=True, text=True)
     if sha.returncode:

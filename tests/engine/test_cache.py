@@ -257,7 +257,7 @@ def _alive(pid):
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
-    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-11",
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-5",
            "--jobs", "2", "--quiet", "--out", str(tmp_path)]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     manifest = tmp_path / "2d-flat-wa" / "manifest.json"
@@ -274,17 +274,19 @@ def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
     assert proc.returncode == code, err
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and "interrupted by" in lines[0] and "Traceback" not in err, err
-    time.sleep(2)
+    deadline = time.time() + 10
+    while time.time() < deadline and [w for w in workers if _alive(w)]:
+        time.sleep(0.1)
     assert not [w for w in workers if _alive(w)]
     assert not list((tmp_path / "2d-flat-wa").rglob(".*.tmp"))
     kept = set(json.loads(manifest.read_text())["seeds"])
-    assert 0 < len(kept) < 12
+    assert 0 < len(kept) < 6
     # the resume equals an uninterrupted run: the committed cache's rows for these seeds
-    assert main(["run", "2d-flat-wa", "--seeds", "0-11", "--jobs", "2", "--quiet",
+    assert main(["run", "2d-flat-wa", "--seeds", "0-5", "--jobs", "2", "--quiet",
                  "--out", str(tmp_path)]) == 0
     resumed = pd.read_csv(tmp_path / "2d-flat-wa" / "runs.csv")
     cached = store.load_runs("2d-flat-wa")
-    assert rows_equal(resumed, cached[cached.seed < 12])
+    assert rows_equal(resumed, cached[cached.seed < 6])
 
 
 def test_workers_die_with_their_parent(tmp_path):

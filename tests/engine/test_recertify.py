@@ -9,6 +9,7 @@ import dataclasses
 import os
 import shutil
 import signal
+import subprocess
 
 import numpy as np
 import pytest
@@ -161,3 +162,38 @@ def test_plan_reruns_the_cheapest_seed_of_each_identity_whole():
     assert todo == [(0, 15), (1, None), (2, None), (3, 15)]
     # units that are not made of runs are all rerun whole
     assert recertify.plan(manifest, {0: "a", 3: "a"}, None) == ([(0, None), (3, None)], [0, 3])
+
+
+def _committed() -> bool:
+    """Whether the library's files are exactly those of the checkout's commit."""
+    repo = identity.PACKAGE_DIR.parent
+    status = subprocess.run(["git", "status", "--porcelain", "--", "hrl"], cwd=repo,
+                            capture_output=True, text=True)
+    return status.returncode == 0 and not status.stdout.strip()
+
+
+def test_a_baseline_commit_is_compared_code_with_code(tmp_path, monkeypatch):
+    # A measurement cached by this code; then a change of code (in a copy of the sources) makes
+    # it stale, and the commit that made it is rerun beside the current code on this machine.
+    pytest.importorskip("mujoco")
+    if not _committed():
+        pytest.skip("the library has uncommitted changes: HEAD is not the code that runs")
+    job = get("field3d-gait-cycle")
+    run(job, [0, 1], out=tmp_path, progress=False)
+    made = identity.identity(job)
+    copy = tmp_path / "src" / "hrl"
+    shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
+    edit(copy / "jobs" / "field3d" / "tasks.py", "import dataclasses\n",
+         "import dataclasses\n_UNUSED = 0\n")
+    assert "not certified" in store.verify(job, tmp_path)[0]
+    with pytest.raises(ValueError, match="not a commit"):
+        recertify.recertify(job, out=tmp_path, progress=False, baseline="no-such-commit")
+    [record] = recertify.recertify(job, out=tmp_path, progress=False, baseline="HEAD")
+    assert record["against"] == "earlier code" and record["from"] == made
+    assert record["seeds_in_full"] == [0, 1] and record["runs"] is None
+    assert len(record["baseline_commit"]) == 40 and record["machine"]["cpu"]
+    assert store.verify(job, tmp_path) == []
+    provenance = store.provenance(store.load_manifest(job.name, tmp_path),
+                                  identity.identity(job))
+    assert "as the earlier code (commit" in provenance
