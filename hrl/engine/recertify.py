@@ -28,6 +28,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -165,14 +166,15 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         if baseline is None:
             expected = _from_cache(folder, todo)
         else:
-            expected, made_by, commit = _from_baseline(job, todo, jobs, baseline, progress)
+            expected, made_by, commit, seconds = _from_baseline(job, todo, jobs, baseline,
+                                                                 progress)
             if set(stale.values()) != {made_by}:
                 raise NotCertified(f"{job.name}: the code at {baseline} has identity "
                                    f"{made_by[:12]}, but the seeds were made by "
                                    f"{', '.join(sorted(h[:12] for h in set(stale.values())))}; "
                                    "give the commit that made them")
             method = {"against": "earlier code", "baseline_commit": commit,
-                      "machine": store.machine()}
+                      "baseline_wall_seconds": round(seconds, 3), "machine": store.machine()}
         wall, cpu = _rerun(job, todo, jobs, expected, out, current, progress,
                            "the cache" if baseline is None else f"the code at {baseline}")
         common = {"to": current, "runs": unit_runs, **method, "date": store.now(),
@@ -202,7 +204,8 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, progress: bool
                    ) -> tuple[dict, str, str]:
     """Each unit of ``todo`` rerun by the code at git ``commit`` on this machine.
 
-    Returns the units' rows and arrays, that code's identity, and the commit in full.
+    Returns the units' rows and arrays, that code's identity, the commit in full, and the wall
+    seconds its processes took (summed over them).
     """
     repo = REPOSITORY
     sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"], cwd=repo,
@@ -220,6 +223,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, progress: bool
             def one(task):
                 seed, runs = task
                 rows_path, arrays_path = Path(tmp) / f"{seed}.csv", Path(tmp) / f"{seed}.npz"
+                start = time.perf_counter()
                 done = subprocess.run(
                     [sys.executable, "-c", BASELINE_UNIT, job.name, str(seed),
                      "whole" if runs is None else str(runs), str(rows_path), str(arrays_path)],
@@ -233,15 +237,16 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, progress: bool
                                        "otherwise than the registry; nothing to compare")
                 rows = pd.read_csv(rows_path, dtype=str, na_filter=False)
                 with np.load(arrays_path) as f:
-                    return seed, rows, dict(f), said["identity"]
+                    return seed, rows, dict(f), said["identity"], time.perf_counter() - start
 
             bar = tqdm(total=len(todo), desc=f"baseline {job.name}", unit="seed",
                        disable=not progress)
-            expected, made = {}, set()
+            expected, made, seconds = {}, set(), 0.0
             with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
-                for seed, rows, arrays, made_by in pool.map(one, todo):
+                for seed, rows, arrays, made_by, wall in pool.map(one, todo):
                     expected[seed] = (rows, arrays)
                     made.add(made_by)
+                    seconds += wall
                     bar.update(1)
             bar.close()
         finally:
@@ -249,7 +254,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, progress: bool
                            capture_output=True)
     if len(made) != 1:
         raise NotCertified(f"{job.name}: the code at {commit} gave identities {sorted(made)}")
-    return expected, made.pop(), sha
+    return expected, made.pop(), sha, seconds
 
 
 def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progress: bool,

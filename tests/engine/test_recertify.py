@@ -193,6 +193,7 @@ def test_a_baseline_commit_is_compared_code_with_code(tmp_path, monkeypatch):
     assert record["against"] == "earlier code" and record["from"] == made
     assert record["seeds_in_full"] == [0, 1] and record["runs"] is None
     assert len(record["baseline_commit"]) == 40 and record["machine"]["cpu"]
+    assert record["baseline_wall_seconds"] > 0
     assert store.verify(job, tmp_path) == []
     provenance = store.provenance(store.load_manifest(job.name, tmp_path),
                                   identity.identity(job))
