@@ -1,7 +1,9 @@
 """A job's code identity: the code that can change its results, hashed by behaviour.
 
-A module's digest is the SHA-256 of its syntax tree with every docstring removed, so comments,
-docstrings and formatting leave it unchanged and any change to what the code does changes it.
+A module's digest is the SHA-256 of its syntax tree with every docstring removed (a module's,
+a class's, a function's, and an attribute's: every statement that is a bare string), so
+comments, docstrings and formatting leave it unchanged and any change to what the code does
+changes it.
 A job's identity hashes the digests of its import closure: the modules its
 :meth:`~hrl.jobs.Job.code_roots` name, every ``hrl`` module they import (at the top or inside a
 function: read from the source, not from what happens to be loaded; an import for annotations
@@ -48,12 +50,21 @@ def module_file(name: str) -> Path | None:
 
 
 def _strip_docstrings(tree: ast.AST) -> ast.AST:
+    """The tree without docstrings: every statement that is a bare string does nothing.
+
+    A module's, class's or function's docstring, and the attribute docstrings under a field or a
+    constant, alike.
+    """
     for node in ast.walk(tree):
-        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
-            body = node.body
-            if (body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
-                    and isinstance(body[0].value.value, str)):
-                node.body = body[1:] or [ast.Pass()]
+        for field in ("body", "orelse", "finalbody"):
+            block = getattr(node, field, None)
+            if not isinstance(block, list):
+                continue
+            kept = [n for n in block if not (isinstance(n, ast.Expr)
+                                             and isinstance(n.value, ast.Constant)
+                                             and isinstance(n.value.value, str))]
+            if len(kept) != len(block):
+                setattr(node, field, kept or ([] if field != "body" else [ast.Pass()]))
     return tree
 
 
@@ -65,32 +76,45 @@ def _type_checking(node: ast.AST) -> bool:
 
 
 def _without_type_checking(tree: ast.AST) -> ast.AST:
-    """The tree without ``if TYPE_CHECKING:`` blocks: imports for annotations never run."""
+    """The tree without what runs only under ``if TYPE_CHECKING:`` (its ``else`` runs)."""
     for node in ast.walk(tree):
-        for field in ("body", "orelse"):
+        for field in ("body", "orelse", "finalbody"):
             block = getattr(node, field, None)
             if isinstance(block, list):
-                setattr(node, field, [n for n in block if not _type_checking(n)])
+                setattr(node, field, [m for n in block
+                                      for m in (n.orelse if _type_checking(n) else [n])])
     return tree
 
 
+def _absolute(module: str | None, level: int, name: str, package: bool) -> str | None:
+    """The module a ``from`` import names, relative imports resolved against ``name``."""
+    if level == 0:
+        return module
+    parts = name.split(".") if package else name.split(".")[:-1]
+    if level - 1 > len(parts) - 1:
+        return None
+    base = parts[:len(parts) - (level - 1)]
+    return ".".join([*base, *([module] if module else [])])
+
+
 @functools.lru_cache(maxsize=512)
-def _parsed(path: Path, mtime_ns: int, size: int) -> tuple[str, tuple[str, ...]]:
-    source = path.read_text(encoding="utf-8")
-    tree = _strip_docstrings(ast.parse(source, filename=str(path)))
+def _parsed(name: str, path: Path, content: bytes) -> tuple[str, tuple[str, ...]]:
+    tree = _strip_docstrings(ast.parse(content, filename=str(path)))
     digest = hashlib.sha256(ast.dump(tree, annotate_fields=True).encode()).hexdigest()
     found = []
+    package = path.name == "__init__.py"
     for node in ast.walk(_without_type_checking(tree)):
         if isinstance(node, ast.Import):
             found += [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            found += [node.module, *(f"{node.module}.{alias.name}" for alias in node.names)]
+        elif isinstance(node, ast.ImportFrom):
+            module = _absolute(node.module, node.level, name, package)
+            if module:
+                found += [module, *(f"{module}.{alias.name}" for alias in node.names)]
     return digest, tuple(found)
 
 
-def _read(path: Path) -> tuple[str, tuple[str, ...]]:
-    stat = path.stat()
-    return _parsed(path, stat.st_mtime_ns, stat.st_size)
+def _read(name: str, path: Path) -> tuple[str, tuple[str, ...]]:
+    return _parsed(name, path, path.read_bytes())
 
 
 def module_digest(name: str) -> str:
@@ -98,7 +122,7 @@ def module_digest(name: str) -> str:
     path = module_file(name)
     if path is None:
         raise ValueError(f"no module {name!r} under {PACKAGE_DIR}")
-    return _read(path)[0]
+    return _read(name, path)[0]
 
 
 def imports(name: str) -> set[str]:
@@ -109,7 +133,7 @@ def imports(name: str) -> set[str]:
     path = module_file(name)
     if path is None:
         raise ValueError(f"no module {name!r} under {PACKAGE_DIR}")
-    return {target for target in _read(path)[1]
+    return {target for target in _read(name, path)[1]
             if target.split(".")[0] == PACKAGE and module_file(target) is not None}
 
 
@@ -127,7 +151,7 @@ def closure(roots) -> list[str]:
         raise ValueError(f"no module {missing[0]!r} under {PACKAGE_DIR}")
     while todo:
         name = todo.pop()
-        if name in seen or name.startswith(LEFT_OUT):
+        if name in seen or any(name == m or name.startswith(m + ".") for m in LEFT_OUT):
             continue
         seen.add(name)
         todo += [m for m in (*imports(name), *_packages(name))
@@ -142,7 +166,12 @@ def modules(job) -> dict[str, str]:
 
 def identity(job) -> str:
     """The code identity of ``job``: a SHA-256 over its import closure's digests."""
+    return of(modules(job))
+
+
+def of(digests: dict[str, str]) -> str:
+    """The identity of the modules ``digests`` names, each with its digest."""
     h = hashlib.sha256()
-    for name, digest in modules(job).items():
+    for name, digest in sorted(digests.items()):
         h.update(f"{name} {digest}\n".encode())
     return h.hexdigest()

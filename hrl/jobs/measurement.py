@@ -57,8 +57,8 @@ class Measurement:
         return self.task.units
 
     def code_roots(self) -> tuple[str, ...]:
-        """The module of its task (and what that imports)."""
-        return (type(self.task).__module__,)
+        """This module (which numbers a unit's rows) and its task's (and what they import)."""
+        return (__name__, type(self.task).__module__)
 
     def prepare(self) -> None:
         """Nothing to prepare."""
