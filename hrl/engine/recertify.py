@@ -113,20 +113,23 @@ BASELINE_UNIT = r"""
 import json, sys
 import numpy as np
 name, seed, runs, rows_path, arrays_path = sys.argv[1:6]
-seed, runs = int(seed), None if runs == "whole" else int(runs)
 try:
     from hrl.engine.identity import identity
     from hrl.registry import get
-    job = get(name)
-    rows, arrays = job.run(seed, runs)
-    made_by = identity(job)
+    layout = "roles"
 except ImportError:
     from hrl.experiments import get, run_seed, store
-    job = get(name)
-    rows, arrays = run_seed(job, seed) if runs is None else run_seed(job, seed, runs)
-    made_by = store.code_hash(job)
-rows.to_csv(rows_path, index=False)
-np.savez(arrays_path, **arrays)
+    layout = "experiments"
+job = get(name)
+made_by = identity(job) if layout == "roles" else store.code_hash(job)
+if seed != "identity":
+    seed, runs = int(seed), None if runs == "whole" else int(runs)
+    if layout == "roles":
+        rows, arrays = job.run(seed, runs)
+    else:
+        rows, arrays = run_seed(job, seed) if runs is None else run_seed(job, seed, runs)
+    rows.to_csv(rows_path, index=False)
+    np.savez(arrays_path, **arrays)
 print(json.dumps({"identity": made_by, "config": job.config()}))
 """
 
@@ -162,21 +165,25 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                                    + "\n  ".join(other))
         unit_runs = None if job.runs is None or runs >= job.runs else runs
         todo, whole = plan(manifest, stale, unit_runs)
-        method = {"against": "cache"}
-        if baseline is None:
-            expected = _from_cache(folder, todo)
-        else:
-            expected, made_by, commit, seconds = _from_baseline(job, todo, jobs, baseline,
-                                                                 progress)
-            if set(stale.values()) != {made_by}:
-                raise NotCertified(f"{job.name}: the code at {baseline} has identity "
-                                   f"{made_by[:12]}, but the seeds were made by "
-                                   f"{', '.join(sorted(h[:12] for h in set(stale.values())))}; "
-                                   "give the commit that made them")
-            method = {"against": "earlier code", "baseline_commit": commit,
-                      "baseline_wall_seconds": round(seconds, 3), "machine": store.machine()}
-        wall, cpu = _rerun(job, todo, jobs, expected, out, current, progress,
-                           "the cache" if baseline is None else f"the code at {baseline}")
+        if baseline is not None and len(set(stale.values())) > 1:
+            raise NotCertified(f"{job.name}: its seeds were made by several earlier codes; "
+                               "one --baseline cannot have made them all")
+        with runner._signals():
+            try:
+                method = {"against": "cache"}
+                if baseline is None:
+                    expected = _from_cache(folder, todo)
+                else:
+                    expected, commit, seconds = _from_baseline(job, todo, jobs, baseline,
+                                                               set(stale.values()), progress)
+                    method = {"against": "earlier code", "baseline_commit": commit,
+                              "baseline_wall_seconds": round(seconds, 3),
+                              "machine": store.machine()}
+                wall, cpu = _rerun(job, todo, jobs, expected, out, current, progress,
+                                   "the cache" if baseline is None else f"the code at {baseline}")
+            except runner._Signal as sig:
+                raise runner.Interrupted(sig.signum, folder, job.name, [],
+                                         [s for s, _ in todo], command="hrl recertify") from None
         common = {"to": current, "runs": unit_runs, **method, "date": store.now(),
                   "packages": store.package_versions(), "code": store.git_version(),
                   "wall_seconds": round(wall, 3), "cpu_seconds": round(cpu, 3)}
@@ -200,61 +207,67 @@ def _from_cache(folder: Path, todo) -> dict:
             for seed, k in todo}
 
 
-def _from_baseline(job: Job, todo, jobs: int, commit: str, progress: bool
-                   ) -> tuple[dict, str, str]:
+def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progress: bool
+                   ) -> tuple[dict, str, float]:
     """Each unit of ``todo`` rerun by the code at git ``commit`` on this machine.
 
-    Returns the units' rows and arrays, that code's identity, the commit in full, and the wall
-    seconds its processes took (summed over them).
+    That code's identity for the job must be one of ``made`` (the seeds'), and its config the
+    registry's; both are checked before any rerun. Returns the units' rows and arrays, the
+    commit in full, and the wall seconds its processes took (summed over them).
     """
-    repo = REPOSITORY
-    sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"], cwd=repo,
-                         capture_output=True, text=True)
+    sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"],
+                         cwd=REPOSITORY, capture_output=True, text=True)
     if sha.returncode:
-        raise ValueError(f"--baseline {commit}: not a commit of {repo} ({sha.stderr.strip()})")
+        raise ValueError(f"--baseline {commit}: not a commit of {REPOSITORY} "
+                         f"({sha.stderr.strip()})")
     sha = sha.stdout.strip()
     with tempfile.TemporaryDirectory(prefix="hrl-baseline-") as tmp:
         tree = Path(tmp) / "tree"
         subprocess.run(["git", "worktree", "add", "--detach", "--quiet", str(tree), sha],
-                       cwd=repo, check=True, capture_output=True)
+                       cwd=REPOSITORY, check=True, capture_output=True)
+        env = dict(os.environ, PYTHONPATH=str(tree), HRL_DATA_DIR=str(store.DATA_DIR))
+
+        def one(seed, runs):
+            rows_path, arrays_path = Path(tmp) / f"{seed}.csv", Path(tmp) / f"{seed}.npz"
+            start = time.perf_counter()
+            done = subprocess.run(
+                [sys.executable, "-c", BASELINE_UNIT, job.name, str(seed),
+                 "whole" if runs is None else str(runs), str(rows_path), str(arrays_path)],
+                cwd=tmp, env=env, capture_output=True, text=True)
+            if done.returncode:
+                last = (done.stderr.strip().splitlines() or ["no message"])[-1]
+                raise NotCertified(f"{job.name}: seed {seed} under the code at {commit} "
+                                   f"failed: {last}")
+            said = json.loads(done.stdout.strip().splitlines()[-1])
+            if said["config"] != job.config():
+                raise NotCertified(f"{job.name}: the code at {commit} configures it otherwise "
+                                   "than the registry; nothing to compare")
+            if said["identity"] not in made:
+                raise NotCertified(f"{job.name}: the code at {commit} has identity "
+                                   f"{said['identity'][:12]}, but the seeds were made by "
+                                   f"{', '.join(sorted(h[:12] for h in made))}; give the "
+                                   "commit that made them")
+            if seed == "identity":
+                return None
+            rows = pd.read_csv(rows_path, dtype=str, na_filter=False)
+            with np.load(arrays_path) as f:
+                return seed, rows, dict(f), time.perf_counter() - start
+
         try:
-            env = dict(os.environ, PYTHONPATH=str(tree), HRL_DATA_DIR=str(store.DATA_DIR))
-
-            def one(task):
-                seed, runs = task
-                rows_path, arrays_path = Path(tmp) / f"{seed}.csv", Path(tmp) / f"{seed}.npz"
-                start = time.perf_counter()
-                done = subprocess.run(
-                    [sys.executable, "-c", BASELINE_UNIT, job.name, str(seed),
-                     "whole" if runs is None else str(runs), str(rows_path), str(arrays_path)],
-                    cwd=tmp, env=env, capture_output=True, text=True)
-                if done.returncode:
-                    raise NotCertified(f"{job.name}: seed {seed} under the code at {commit} "
-                                       f"failed: {done.stderr.strip().splitlines()[-1:]}")
-                said = json.loads(done.stdout.strip().splitlines()[-1])
-                if said["config"] != job.config():
-                    raise NotCertified(f"{job.name}: the code at {commit} configures it "
-                                       "otherwise than the registry; nothing to compare")
-                rows = pd.read_csv(rows_path, dtype=str, na_filter=False)
-                with np.load(arrays_path) as f:
-                    return seed, rows, dict(f), said["identity"], time.perf_counter() - start
-
+            one("identity", None)
             bar = tqdm(total=len(todo), desc=f"baseline {job.name}", unit="seed",
                        disable=not progress)
-            expected, made, seconds = {}, set(), 0.0
+            expected, seconds = {}, 0.0
             with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
-                for seed, rows, arrays, made_by, wall in pool.map(one, todo):
+                for seed, rows, arrays, wall in pool.map(lambda task: one(*task), todo):
                     expected[seed] = (rows, arrays)
-                    made.add(made_by)
                     seconds += wall
                     bar.update(1)
             bar.close()
         finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=repo,
-                           capture_output=True)
-    if len(made) != 1:
-        raise NotCertified(f"{job.name}: the code at {commit} gave identities {sorted(made)}")
-    return expected, made.pop(), sha, seconds
+            subprocess.run(["git", "worktree", "remove", "--force", str(tree)],
+                           cwd=REPOSITORY, capture_output=True)
+    return expected, sha, seconds
 
 
 def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progress: bool,
@@ -263,28 +276,24 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
     runs_of = dict(todo)
     bar = tqdm(total=len(todo), desc=f"recertify {job.name}", unit="seed", disable=not progress)
     wall = cpu = 0.0
-    with runner._signals():
-        try:
-            job.prepare()  # once here; forked workers inherit it
-            for seed, rows, arrays, seconds, _, cpu_seconds in runner.results(job, todo, jobs):
-                k = runs_of[seed]
-                want_rows, want_arrays = expected[seed]
-                difference = (store.first_difference(want_rows, rows)
-                              or array_difference(want_arrays, arrays, k))
-                if difference is not None:
-                    raise NotCertified(
-                        f"{job.name}: seed {seed} rerun under the current code "
-                        f"({current[:12]}) differs from {against}: {difference}; nothing "
-                        f"certified, the manifest unchanged. Remake it with "
-                        f"`{store._command(job.name, out, '--fresh')}` if the change is meant")
-                wall += seconds
-                cpu += cpu_seconds
-                bar.update(1)
-        except runner._Signal as sig:
-            raise runner.Interrupted(sig.signum, out or store.DATA_DIR, job.name, [],
-                                     [s for s, _ in todo], command="hrl recertify") from None
-        finally:
-            bar.close()
+    try:
+        job.prepare()  # once here; forked workers inherit it
+        for seed, rows, arrays, seconds, _, cpu_seconds in runner.results(job, todo, jobs):
+            k = runs_of[seed]
+            want_rows, want_arrays = expected[seed]
+            difference = (store.first_difference(want_rows, rows)
+                          or array_difference(want_arrays, arrays, k))
+            if difference is not None:
+                raise NotCertified(
+                    f"{job.name}: seed {seed} rerun under the current code ({current[:12]}) "
+                    f"differs from {against}: {difference}; nothing certified, the manifest "
+                    f"unchanged. Remake it with `{store._command(job.name, out, '--fresh')}` "
+                    "if the change is meant")
+            wall += seconds
+            cpu += cpu_seconds
+            bar.update(1)
+    finally:
+        bar.close()
     return wall, cpu
 
 
