@@ -64,7 +64,8 @@ def test_the_walk_sees_what_it_must():
     # a module-level and a function-level import, and a package's own __init__
     assert "hrl.core.hedger" in identity.imports("hrl.core.agent")
     assert "hrl.registry" in identity.imports("hrl.engine.store")  # inside a function
-    assert role("hrl.analysis.ch2") > role("hrl.engine.store") > role("hrl.registry")
+    assert "hrl.envs.field3d.env" in identity.imports("hrl.envs.field3d.config")  # in make()
+    assert "hrl.jobs" in identity.closure(["hrl.jobs.learning"])  # its package
 
 
 BLOCK = """

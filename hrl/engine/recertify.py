@@ -155,7 +155,8 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                                f"`{store._command(job.name, out)}`")
     with store.exclusive(folder):
         manifest = store.read_json(folder / store.MANIFEST)
-        current = identity.identity(job)
+        modules = identity.modules(job)
+        current = identity.of(modules)
         stale = store.stale_seeds(manifest, current)
         if not stale:
             return []
@@ -192,7 +193,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                     "seeds_in_full": sorted(s for s in whole if stale[s] == made)}
                    for made in sorted(set(stale.values()))]
         manifest.setdefault("certifications", []).extend(records)
-        manifest.setdefault("identities", {})[current] = identity.modules(job)
+        manifest.setdefault("identities", {})[current] = modules
         store.write_json(folder / store.MANIFEST, manifest)
         return records
 

@@ -52,7 +52,7 @@ def parse_seeds(text: str) -> list[int]:
 
 
 class Interrupted(Exception):
-    """``hrl run`` was stopped by a signal; what it finished is kept."""
+    """``hrl run`` or ``hrl recertify`` was stopped by a signal; what it finished is kept."""
 
     def __init__(self, signum: int, folder: Path, name: str, kept: list[int], todo: list[int],
                  command: str = "hrl run"):
@@ -170,7 +170,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
                   *sorted((folder / store.SEEDS).glob("*.npz"))]:
             p.unlink(missing_ok=True)
     config = experiment.config()
-    current = identity.identity(experiment)
+    modules = identity.modules(experiment)
+    current = identity.of(modules)
     code = {"identity": current, **store.git_version()}
     manifest = None
     if manifest_path.exists():
@@ -215,7 +216,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
     todo = sorted((set(seeds) | damaged) - done)
     if "columns" in manifest:
         header = ",".join(manifest["columns"]) + "\n"
-    state = _Writer(folder, manifest, lines, header, jobs, code, identity.modules(experiment))
+    state = _Writer(folder, manifest, lines, header, jobs, code, modules)
     if state.table_text() != text:  # drop what is not vouched for, before anything else
         state.write_table()
     state.write_manifest()

@@ -2,12 +2,14 @@
 
 Layout of ``data/NAME/``:
 
-- ``runs.csv``: one row per seed and run (``seed, run, steps, seconds, cpu_seconds,
-  reached_goal, samples``).
+- ``runs.csv``: one row per seed and run (``seed``, ``run``, then the job's own columns: steps,
+  times, what the agent did; a measurement's unit, as many rows as it gives).
 - ``seeds/NNN.npz``: per seed, what the figures need beyond the table (policy maps, the first
-  runs' trajectories).
-- ``manifest.json``: the config, the code version, package versions, machine, date and wall
-  time; per seed, the code that made it and the checksums of its rows and of its seed file.
+  runs' trajectories, the sub-goals found).
+- ``manifest.json``: the config, package versions, machine, dates and wall times; per seed the
+  code identity that made it (:mod:`hrl.engine.identity`) and the checksums of its rows and of
+  its seed file; the modules behind each identity (``identities``); the certifications that a
+  change of code kept the results (``certifications``, :mod:`hrl.engine.recertify`).
 
 The loaders the chapters call check all of it (:func:`verify`) and refuse what does not hold.
 """
@@ -41,10 +43,6 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 PREVIOUS_CORE_DIR = DATA_DIR / "previous-core"
 PACKAGES = ("numpy", "numba", "llvmlite", "scipy", "pandas", "dm-env", "mujoco",
             "dm-control")
-#: The columns every experiment records per run; an environment may add its own after them
-#: (the humanoid field: simulated seconds, falls, stand-ups).
-RUN_COLUMNS = ("seed", "run", "steps", "seconds", "cpu_seconds", "reached_goal", "samples",
-               "decisions", "option_calls", "option_steps", "option_offered", "unmoved_steps")
 #: The columns that measure time: they differ between reruns; everything else must not.
 TIME_COLUMNS = ("seconds", "cpu_seconds", "discovery_cpu_seconds")
 
@@ -69,11 +67,6 @@ def atomic_write(path: Path, write) -> None:
 def write_json(path: Path, obj) -> None:
     """Writes ``obj`` as indented JSON, atomically."""
     atomic_write(path, lambda p: p.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"))
-
-
-def write_csv(path: Path, frame: pd.DataFrame) -> None:
-    """Writes ``frame`` as CSV without its index, atomically."""
-    atomic_write(path, lambda p: frame.to_csv(p, index=False))
 
 
 def write_npz(path: Path, **arrays) -> None:
@@ -140,8 +133,8 @@ def exclusive(folder: Path):
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise ValueError(f"another `hrl run` is writing {folder}; wait for it to finish or "
-                             "choose another --out") from None
+            raise ValueError(f"another `hrl run` or `hrl recertify` is using {folder}; wait for "
+                             "it to finish or choose another --out") from None
         try:
             yield
         finally:
@@ -482,7 +475,7 @@ def seed_ranges(seeds) -> str:
 
 def _experiment(name_or_experiment):
     if isinstance(name_or_experiment, str):
-        from hrl.registry import get  # the registry needs the store's neighbours
+        from hrl.registry import get  # by name: the registry, one role below
         return get(name_or_experiment)
     return name_or_experiment
 
@@ -518,7 +511,7 @@ def load_runs(name, data_dir: Path | None = None) -> pd.DataFrame:
     """The checked ``runs.csv`` of an experiment (its name, or the experiment itself).
 
     Every declared seed (or at least an experiment's ``required_seeds``: its finished ones),
-    whole, made by the current code with the registry's configuration; or
+    whole, made by the current code or certified for it, with the registry's configuration; or
     a ``CacheError`` that names the file, what is wrong and the command that fixes it.
     """
     folder = checked(name, data_dir)

@@ -98,6 +98,7 @@ def test_a_measurement_hashes_its_task_module():
     assert isinstance(speed, Measurement)
     closure = identity.closure(speed.code_roots())
     assert "hrl.jobs.field3d.tasks" in closure and "hrl.envs.field3d.body" in closure
+    assert "hrl.jobs.measurement" in closure  # it numbers every unit's rows
     assert "hrl.jobs.learning" not in closure and "hrl.core.hedger" not in closure
 
 
@@ -121,3 +122,32 @@ def test_no_docstring_or_comment_anywhere_changes_an_identity(tree):
         path.write_text("# a comment added at the top\n\n" + text)
     assert edited > 40
     assert [identity.identity(j) for j in jobs] == before
+
+
+def test_attribute_docstrings_are_docstrings(tree):
+    path = tree / "jobs" / "learning.py"
+    before = identity.module_digest("hrl.jobs.learning")
+    edit(path, '"""Its name, which is also its folder under ``data/``."""',
+         '"""Its name: its folder under ``data/`` too."""')
+    assert identity.module_digest("hrl.jobs.learning") == before
+
+
+def test_type_checking_imports_do_not_count_but_their_else_does(tree):
+    path = tree / "core" / "agent.py"
+    edit(path, "import dataclasses\n", "import dataclasses\nfrom typing import TYPE_CHECKING\n"
+         "if TYPE_CHECKING:\n    from hrl.envs import two_room\n"
+         "else:\n    from hrl.core import kernels\n")
+    found = identity.imports("hrl.core.agent")
+    assert "hrl.envs.two_room" not in found and "hrl.core.kernels" in found
+
+
+def test_relative_imports_are_resolved(tree):
+    path = tree / "core" / "options.py"
+    edit(path, "import dataclasses\n", "import dataclasses\nfrom . import kernels\n"
+         "from ..envs import two_room\n")
+    found = identity.imports("hrl.core.options")
+    assert {"hrl.core.kernels", "hrl.envs.two_room"} <= found
+    # in a package's __init__, "." is the package itself
+    edit(tree / "jobs" / "__init__.py", "import numpy as np\n",
+         "import numpy as np\nfrom . import learning\n")
+    assert "hrl.jobs.learning" in identity.imports("hrl.jobs")
