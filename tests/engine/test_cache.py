@@ -161,11 +161,17 @@ def test_seeds_of_other_code_are_refused(cache):
         store.load_runs(SMALL, out)
     with pytest.raises(store.CacheError, match="not certified for it"):
         rerun(out)
+    with pytest.raises(store.CacheError, match="seed 2 made by other code"):
+        store.load_seed(SMALL, 2, out)
     # a certification from that identity to the current one makes the seed acceptable again
     manifest["certifications"] = [{"from": "0" * 64, "to": "1" * 64},
                                   {"from": "1" * 64, "to": identity.identity(SMALL)}]
     path.write_text(json.dumps(manifest))
     assert store.verify(SMALL, out) == []
+    assert len(store.load_runs(SMALL, out)) == 15 and store.load_seed(SMALL, 2, out)
+    rerun(out)  # the runner accepts it too: nothing to do
+    assert store.verify(SMALL, out) == []
+    manifest = json.loads(path.read_text())
     manifest["certifications"] = [{"from": "0" * 64, "to": "1" * 64}]  # a chain that stops short
     path.write_text(json.dumps(manifest))
     assert "seed 2 made by other code" in store.verify(SMALL, out)[0]
