@@ -11,7 +11,7 @@ import argparse
 import sys
 
 from hrl.engine import identity, recertify, store
-from hrl.engine.runner import Interrupted, check_out, parse_seeds, run
+from hrl.engine.runner import Interrupted, WorkerLost, check_out, parse_seeds, run
 from hrl.registry import EXPERIMENTS, get, measurements
 
 
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     except Interrupted as stop:
         print(f"hrl: {stop.message()}", file=sys.stderr)
         return stop.exit_code
-    except (ValueError, FileNotFoundError) as err:
+    except (ValueError, FileNotFoundError, WorkerLost) as err:
         print(f"hrl: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:

@@ -14,6 +14,7 @@ import ctypes
 import functools
 import importlib.util
 import multiprocessing
+import multiprocessing.connection
 import os
 import re
 import signal
@@ -287,24 +288,94 @@ def _signals():
             signal.signal(s, handler)
 
 
+class WorkerLost(RuntimeError):
+    """A worker process died twice while running the same seed (killed, out of memory)."""
+
+
+def _worker_loop(conn, job: Job, parent: int) -> None:
+    """A worker: runs the units its parent sends, and sends back each result or error."""
+    _worker_start(parent)
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        try:
+            conn.send(("done", _unit(job, task)))
+        except Exception as err:  # the parent raises it
+            conn.send(("failed", err))
+
+
 def results(job: Job, todo: list[tuple[int, int | None]], jobs: int):
     """Units of ``job`` as they finish: ``todo`` holds (seed, runs) pairs (runs None: whole).
 
     Each comes as (seed, rows, arrays, wall seconds, load average, CPU seconds), computed in
-    this process or in ``jobs`` forked workers that stop with it.
+    this process or in ``jobs`` forked workers that stop with it. A worker that dies while it
+    runs a seed (killed by a signal, as the out-of-memory killer does) is replaced and its seed
+    run again once; a second death raises :class:`WorkerLost` naming the seed.
     """
-    task = functools.partial(_unit, job)
     if jobs == 1 or len(todo) == 1:
-        yield from map(task, todo)
+        yield from map(functools.partial(_unit, job), todo)
         return
     ctx = multiprocessing.get_context("fork")
-    pool = ctx.Pool(min(jobs, len(todo)), initializer=_worker_start, initargs=(os.getpid(),))
+
+    def start():
+        mine, theirs = ctx.Pipe()
+        process = ctx.Process(target=_worker_loop, args=(theirs, job, os.getpid()), daemon=True)
+        process.start()
+        theirs.close()
+        return process, mine
+
+    pending, busy, died = list(todo), {}, {}
+    workers = []
     try:
-        yield from pool.imap_unordered(task, todo)
-        pool.close()
+        workers = [start() for _ in range(min(jobs, len(todo)))]
+        while pending or busy:
+            for i, (_, conn) in enumerate(workers):
+                if i not in busy and pending:
+                    busy[i] = pending.pop(0)
+                    conn.send(busy[i])
+            ready = multiprocessing.connection.wait(
+                [conn for _, conn in workers] + [process.sentinel for process, _ in workers])
+            for i, (process, conn) in enumerate(workers):
+                if conn in ready or process.sentinel in ready:
+                    try:
+                        status, result = conn.recv() if conn.poll() else (None, None)
+                    except (EOFError, OSError):
+                        status, result = None, None
+                    if status == "failed":
+                        raise result
+                    if status == "done":
+                        del busy[i]
+                        yield result
+                        continue
+                    if process.is_alive():
+                        continue
+                    task = busy.pop(i, None)  # the worker died: rerun its seed, in another
+                    if task is not None:
+                        died[task[0]] = died.get(task[0], 0) + 1
+                        if died[task[0]] > 1:
+                            raise WorkerLost(
+                                f"the worker running seed {task[0]} of {job.name} died twice "
+                                f"(exit status {process.exitcode}: killed by a signal, out of "
+                                "memory?); the seeds finished before are kept")
+                        print(f"hrl: the worker running seed {task[0]} of {job.name} died (exit "
+                              f"status {process.exitcode}); running it again", file=sys.stderr)
+                        pending.insert(0, task)
+                    conn.close()
+                    workers[i] = start()
     finally:
-        pool.terminate()
-        pool.join()
+        for process, _ in workers:
+            if process.is_alive():
+                process.terminate()
+        for process, conn in workers:
+            process.join(timeout=5)
+            if process.is_alive():  # not yet able to take a signal as Python: kill it
+                process.kill()
+                process.join()
+            conn.close()
 
 
 class _Writer:

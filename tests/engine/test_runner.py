@@ -1,7 +1,11 @@
 import dataclasses
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -11,7 +15,7 @@ from hrl.analysis import common
 from hrl.core.hedger import HedgerParams, QFunction
 from hrl.engine import identity, store
 from hrl.engine.cli import main
-from hrl.engine.runner import parse_seeds, run
+from hrl.engine.runner import WorkerLost, parse_seeds, run
 from hrl.engine.store import rows_equal
 from hrl.jobs.learning import greedy_map, run_seed
 from hrl.jobs.measurement import Measurement
@@ -244,3 +248,45 @@ def test_rows_are_compared_as_text_where_they_are_text():
     assert store.first_difference(a, a.iloc[:1]) == "the cached rows are 2, the rerun's 1"
     # row order does not matter, (seed, run) does
     assert store.rows_equal(a, a.iloc[::-1])
+
+
+@dataclasses.dataclass(frozen=True)
+class DyingTask:
+    """A measurement's task whose worker is killed (as by the out-of-memory killer) in unit 1.
+
+    ``deaths``: how many times unit 1 dies before it succeeds; counted in files under ``marks``.
+    """
+
+    marks: str
+    deaths: int
+    units: int = 4
+
+    def run(self, unit):
+        if unit == 1 and len(list(Path(self.marks).glob("*"))) < self.deaths:
+            (Path(self.marks) / f"{os.getpid()}").write_text("died")
+            os.kill(os.getpid(), signal.SIGKILL)
+        time.sleep(0.2)
+        return pd.DataFrame({"square": [unit * unit]}), {}
+
+
+def test_a_killed_worker_has_its_seed_run_again(tmp_path, capsys):
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    m = Measurement("dying", "a worker killed once", DyingTask(str(marks), deaths=1))
+    folder = run(m, [0, 1, 2, 3], jobs=2, out=tmp_path / "out", progress=False)
+    assert store.verify(m, tmp_path / "out") == []
+    assert sorted(pd.read_csv(folder / "runs.csv").square) == [0, 1, 4, 9]
+    assert ("the worker running seed 1 of dying died (exit status -9); running it again"
+            in capsys.readouterr().err)
+
+
+def test_a_seed_whose_worker_dies_twice_is_named(tmp_path):
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    m = Measurement("dying", "a worker killed twice", DyingTask(str(marks), deaths=2))
+    start = time.monotonic()
+    with pytest.raises(WorkerLost, match="the worker running seed 1 of dying died twice"):
+        run(m, [0, 1, 2, 3], jobs=2, out=tmp_path / "out", progress=False)
+    assert time.monotonic() - start < 30
+    kept = store.load_manifest("dying", tmp_path / "out")["seeds"]
+    assert "1" not in kept
