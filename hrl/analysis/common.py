@@ -228,16 +228,17 @@ def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
     return pd.read_csv(path)
 
 
-def identical_experiments(a: pd.DataFrame, b: pd.DataFrame) -> int:
+def identical_experiments(a: pd.DataFrame, b: pd.DataFrame, columns=("steps",)) -> int:
     """How many experiments (seeds) both ``a`` and ``b`` hold agree run for run exactly.
 
-    Every column they share but the time measurements, compared as the cache's checks compare
-    a rerun (:func:`hrl.engine.store.first_difference`).
+    In ``columns`` (the steps of every run by default: the same walks, whatever a learner
+    records beside them), compared as the cache's checks compare a rerun
+    (:func:`hrl.engine.store.first_difference`).
     """
     from hrl.engine import store
 
-    columns = [c for c in a.columns if c in b.columns]
-    return sum(store.first_difference(a.loc[a.seed == s, columns], b.loc[b.seed == s, columns])
+    keep = ["seed", "run", *columns]
+    return sum(store.first_difference(a.loc[a.seed == s, keep], b.loc[b.seed == s, keep])
                is None for s in sorted(set(a.seed) & set(b.seed)))
 
 
