@@ -114,3 +114,6 @@ sphinx:
     # reports "invalid theme mode" in the console.
     html_context:
       default_mode: auto
+    # Our few style rules (tables fit their column).
+    html_static_path: ["book/_static"]
+    html_css_files: ["hrl.css"]

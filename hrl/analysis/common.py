@@ -339,9 +339,8 @@ def cache_status(name: str) -> str:
 def cache_brief(names) -> str:
     """In a few words, how the caches ``names`` stand to the current code (the index's column).
 
-    "made by the current code", "certified: reruns equal the cache", or "certified: reruns
-    equal the earlier code's" (a cache this machine could not reproduce); several at once are
-    joined.
+    "current code", "certified: as cached", or "certified: as the earlier code reruns it" (a
+    cache this machine could not reproduce); several at once are joined.
     """
     from hrl.engine import identity, store
     from hrl.registry import get
@@ -352,13 +351,12 @@ def cache_brief(names) -> str:
         current = identity.identity(get(name))
         made = {store.seed_identity(r) for r in manifest["seeds"].values()}
         if made <= {current}:
-            text = "made by the current code"
+            text = "current code"
         else:
             ways = {c.get("against", "cache") for c in manifest.get("certifications", [])
                     if c.get("to") in store.certified(manifest, current)}
-            text = "; ".join(sorted("certified: reruns equal the cache" if w == "cache" else
-                                    "certified: reruns equal the earlier code's"
-                                    for w in ways))
+            text = "; ".join(sorted("certified: as cached" if w == "cache" else
+                                    "certified: as the earlier code reruns it" for w in ways))
         if text not in said:
             said.append(text)
     return "; ".join(said) if said else "–"

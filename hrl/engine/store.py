@@ -115,9 +115,9 @@ def provenance(manifest: dict, current: str) -> str:
         full = c.get("seeds_in_full") or []
         if c.get("runs"):
             what = f"the first {c['runs']} runs of every seed"
-            whole = f", {seeds_named(full)} in full"
+            whole = f", and {seeds_named(full)} in full,"
         else:
-            what, whole = "every unit", " whole"
+            what, whole = "every unit", " whole,"
         how = ("as cached" if c.get("against", "cache") == "cache" else
                f"as the earlier code (commit {c.get('baseline_commit', '?')[:7]}) reruns them "
                f"on one machine ({c.get('machine', {}).get('cpu', '?')}; the cache was made on "

@@ -78,7 +78,7 @@ def test_a_code_edit_is_refused_until_recertified(cache, tree, capsys):
     manifest = store.load_manifest("small", cache)
     assert manifest["certifications"][-1] == record and now in manifest["identities"]
     assert store.provenance(manifest, now).startswith(
-        "certified for the current code: the first 2 runs of every seed, seed ")
+        "certified for the current code: the first 2 runs of every seed, and seed ")
     # recertifying again has nothing to do; a further seed is made by the current code
     assert recertify.recertify(SMALL, runs=2, out=cache, progress=False) == []
     bigger = dataclasses.replace(SMALL, seeds=4)
