@@ -347,14 +347,12 @@ def cache_brief(names) -> str:
 
     said = []
     for name in names:
-        manifest = store.load_manifest(name)
-        current = identity.identity(get(name))
-        made = {store.seed_identity(r) for r in manifest["seeds"].values()}
-        if made <= {current}:
+        used = store.certifications_used(store.load_manifest(name),
+                                         identity.identity(get(name)))
+        if used is None:
             text = "current code"
         else:
-            ways = {c.get("against", "cache") for c in manifest.get("certifications", [])
-                    if c.get("to") in store.certified(manifest, current)}
+            ways = {c.get("against", "cache") for c in used}
             text = "; ".join(sorted("certified: as cached" if w == "cache" else
                                     "certified: as the earlier code reruns it" for w in ways))
         if text not in said:

@@ -81,10 +81,9 @@ def array_difference(cached: dict, rerun: dict, runs: int | None) -> str | None:
     return None
 
 
-def _cached_rows(folder: Path, runs: int | None) -> dict[int, pd.DataFrame]:
+def _cached_rows(folder: Path) -> dict[int, pd.DataFrame]:
+    """Each seed's rows in runs.csv, every field as the text it holds."""
     frame = pd.read_csv(folder / store.RUNS, dtype=str, na_filter=False)
-    if runs is not None:
-        frame = frame[frame["run"].astype(int) < runs]
     return {int(s): rows for s, rows in frame.groupby(frame["seed"].astype(int))}
 
 
@@ -160,7 +159,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         stale = store.stale_seeds(manifest, current)
         if not stale:
             return []
-        other = [p for p in store.verify(job, out) if "not certified for it" not in p]
+        other = store.verify(job, out, code=False)
         if other:
             raise store.CacheError("the cache must be sound before it can be recertified:\n  "
                                    + "\n  ".join(other))
@@ -200,11 +199,9 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
 
 def _from_cache(folder: Path, todo) -> dict:
     """What each unit of ``todo`` must give: its cached rows (as text) and arrays."""
-    runs_of = dict(todo)
-    prefix = {k for k in runs_of.values() if k is not None}
-    cached = _cached_rows(folder, next(iter(prefix))) if prefix else {}
-    full = _cached_rows(folder, None)
-    return {seed: ((full if k is None else cached)[seed], store_arrays(folder, seed))
+    full = _cached_rows(folder)
+    return {seed: (full[seed] if k is None else full[seed][full[seed]["run"].astype(int) < k],
+                   store_arrays(folder, seed))
             for seed, k in todo}
 
 

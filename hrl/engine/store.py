@@ -103,13 +103,23 @@ def stale_seeds(manifest: dict, current: str) -> dict[int, str]:
             if seed_identity(r) not in ok}
 
 
-def provenance(manifest: dict, current: str) -> str:
-    """How a sound cache's seeds stand to the current code, in a few words for a reader."""
+def certifications_used(manifest: dict, current: str) -> list[dict] | None:
+    """The certifications that lead a sound cache's seeds to ``current``.
+
+    None where every seed is the current code's own.
+    """
     made = {seed_identity(r) for r in manifest.get("seeds", {}).values()}
     if made <= {current}:
+        return None
+    reach = certified(manifest, current)
+    return [c for c in manifest.get("certifications", []) if c.get("to") in reach]
+
+
+def provenance(manifest: dict, current: str) -> str:
+    """How a sound cache's seeds stand to the current code, in a few words for a reader."""
+    used = certifications_used(manifest, current)
+    if used is None:
         return "made by the current code"
-    used = [c for c in manifest.get("certifications", [])
-            if c.get("to") in certified(manifest, current)]
     parts = []
     for c in used:
         full = c.get("seeds_in_full") or []
@@ -375,7 +385,7 @@ def _command(name: str, data_dir: Path | None, *flags: str, verb: str = "run") -
     return " ".join([f"hrl {verb} {name}{out}", *flags])
 
 
-def verify(experiment, data_dir: Path | None = None) -> list[str]:
+def verify(experiment, data_dir: Path | None = None, code: bool = True) -> list[str]:
     """Everything that keeps the cache of ``experiment`` from being used, each with its fix.
 
     Checked as the chapters need it: the manifest is readable and made with the registry's
@@ -399,7 +409,7 @@ def verify(experiment, data_dir: Path | None = None) -> list[str]:
     problems = []
     current = identity.identity(experiment)
     stale = stale_seeds(manifest, current)
-    if stale:
+    if stale and code:
         problems.append(stale_problem(experiment, folder, stale, current, data_dir))
     declared = set(range(experiment.seeds))
     listed = {int(s) for s in manifest.get("seeds", {})}
