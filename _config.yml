@@ -96,7 +96,11 @@ sphinx:
     - sphinx-mathjax-offline
   local_extensions:
     offline_html: _ext
+    cache_errors: _ext
   config:
+    # A chapter that fails shows its traceback in the build's output; _ext/cache_errors.py cuts
+    # a cache's refusal down to its lines, one per failing cache, each with its fix.
+    nb_execution_show_tb: true
     bibtex_reference_style: label
     bibtex_default_style: alpha
     # Equations: numbered per chapter ("(2.1)") in numbered chapters; refer with {eq}`label`.

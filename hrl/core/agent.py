@@ -21,6 +21,7 @@ from typing import NamedTuple
 import dm_env
 import numpy as np
 
+from hrl.core import checks
 from hrl.core.hedger import HedgerParams, QFunction
 
 REPLAYS = ("reward", "episode_end", "online")
@@ -38,10 +39,8 @@ class AgentParams:
     happens, and replay the stack on a reward)."""
 
     def __post_init__(self):
-        if not 0.0 <= self.epsilon <= 1.0:
-            raise ValueError(f"epsilon must be in [0, 1], got {self.epsilon}")
-        if self.replay not in REPLAYS:
-            raise ValueError(f"replay must be one of {REPLAYS}, got {self.replay!r}")
+        checks.number("AgentParams", "epsilon", self.epsilon, low=0, high=1)
+        checks.choice("AgentParams", "replay", self.replay, REPLAYS)
 
 
 def greedy_action(q_values: np.ndarray, rng: np.random.Generator) -> int:

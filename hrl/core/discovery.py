@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from hrl.core import checks
 from hrl.core.agent import AgentParams, Experience, smdp_return
 from hrl.core.hedger import HedgerParams
 from hrl.core.options import Subgoal, SubgoalOption, check_space, gauss
@@ -72,18 +73,17 @@ class DiscoveryParams:
     too, and their policies learn over the states."""
 
     def __post_init__(self):
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-        if self.new_concepts not in NEW_CONCEPTS:
-            raise ValueError(f"new_concepts must be one of {NEW_CONCEPTS}, got "
-                             f"{self.new_concepts!r}")
-        if not 0.0 < self.lam < 1.0:
-            raise ValueError(f"lam must be in (0, 1), got {self.lam}")
-        if not self.zeta_base > 1.0:
-            raise ValueError(f"zeta_base must be > 1, got {self.zeta_base}")
-        if not (self.h > 0 and self.r_term > 0 and self.static_radius >= 0):
-            raise ValueError(f"h and r_term must be > 0 and static_radius >= 0, got {self.h}, "
-                             f"{self.r_term}, {self.static_radius}")
+        own = "DiscoveryParams"
+        checks.choice(own, "method", self.method, METHODS)
+        checks.number(own, "lam", self.lam, low=0, high=1, low_open=True, high_open=True)
+        checks.number(own, "theta_rho", self.theta_rho)
+        checks.number(own, "theta_zeta", self.theta_zeta)
+        checks.flag(own, "zeta_filter", self.zeta_filter)
+        checks.number(own, "h", self.h, low=0, low_open=True)
+        checks.number(own, "r_term", self.r_term, low=0, low_open=True)
+        checks.choice(own, "new_concepts", self.new_concepts, NEW_CONCEPTS)
+        checks.number(own, "zeta_base", self.zeta_base, low=1, low_open=True)
+        checks.number(own, "static_radius", self.static_radius, low=0)
 
 
 # -- the maths, plain ----------------------------------------------------------------------------

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hrl.core import kernels
+from hrl.core import checks, kernels
 
 METHODS = ("wa", "lwr")
 HULLS = ("intercept", "origin", "none")
@@ -76,26 +76,18 @@ class HedgerParams:
     """The ridge λ of ``lwr_fit="ridge"``, added to the weighted scatter matrix (weight · m²)."""
 
     def __post_init__(self):
-        if not 0.0 <= self.alpha <= 1.0:
-            raise ValueError(f"alpha must be in [0, 1], got {self.alpha}")
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ValueError(f"gamma must be in [0, 1], got {self.gamma}")
-        if self.k_min < 1:
-            raise ValueError(f"k_min must be >= 1, got {self.k_min}")
-        if self.k_max < self.k_min:
-            raise ValueError(f"k_max must be >= k_min ({self.k_min}), got {self.k_max}")
-        if not self.d_max > 0:
-            raise ValueError(f"d_max must be > 0, got {self.d_max}")
-        if not self.h > 0:
-            raise ValueError(f"bandwidth h must be > 0, got {self.h}")
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-        if self.hull not in HULLS:
-            raise ValueError(f"hull must be one of {HULLS}, got {self.hull!r}")
-        if self.lwr_fit not in LWR_FITS:
-            raise ValueError(f"lwr_fit must be one of {LWR_FITS}, got {self.lwr_fit!r}")
-        if not self.lwr_ridge >= 0:
-            raise ValueError(f"lwr_ridge must be >= 0, got {self.lwr_ridge}")
+        own = "HedgerParams"
+        checks.number(own, "alpha", self.alpha, low=0, high=1)
+        checks.number(own, "gamma", self.gamma, low=0, high=1)
+        checks.number(own, "k_min", self.k_min, low=1, integer=True)
+        checks.number(own, "k_max", self.k_max, low=self.k_min, integer=True)
+        checks.number(own, "d_max", self.d_max, low=0, low_open=True)
+        checks.number(own, "h", self.h, low=0, low_open=True)
+        checks.number(own, "q_default", self.q_default)
+        checks.choice(own, "method", self.method, METHODS)
+        checks.choice(own, "hull", self.hull, HULLS)
+        checks.choice(own, "lwr_fit", self.lwr_fit, LWR_FITS)
+        checks.number(own, "lwr_ridge", self.lwr_ridge, low=0)
 
 
 # ----------------------------------------------------------------------------------------------

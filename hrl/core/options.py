@@ -19,6 +19,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hrl.core import checks
 from hrl.core.agent import AgentParams, Experience, Learner, execute
 from hrl.core.hedger import HedgerParams
 
@@ -66,24 +67,31 @@ class SubgoalOption:
     the states."""
 
     def __post_init__(self):
-        if len(self.initiation) != len(self.centre):
-            raise ValueError(f"option {self.name!r}: initiation has {len(self.initiation)} "
-                             f"bounds for a {len(self.centre)}-dimensional centre")
-        for low, high in self.initiation:
+        own = f"SubgoalOption({self.name!r})"
+        checks.sequence(own, "centre", self.centre)
+        if not isinstance(self.initiation, (tuple, list)) or len(self.initiation) != len(
+                self.centre):
+            checks.fail(own, "initiation", self.initiation,
+                        "one bound (low, high) per coordinate of the "
+                        f"{len(self.centre)}-dimensional centre")
+        for i, bound in enumerate(self.initiation):
+            if not isinstance(bound, (tuple, list)) or len(bound) != 2:
+                checks.fail(own, f"initiation[{i}]", bound, "a bound (low, high)")
+            for end, value in zip(("low", "high"), bound, strict=True):
+                if value is not None:
+                    checks.number(own, f"initiation[{i}] {end}", value)
+            low, high = bound
             if low is not None and high is not None and not low < high:
-                raise ValueError(f"option {self.name!r}: initiation bound ({low}, {high}) is "
-                                 "empty; use low < high, or None for unbounded")
-        if not self.h > 0:
-            raise ValueError(f"option {self.name!r}: h must be > 0, got {self.h}")
-        if self.pretrain_runs < 0:
-            raise ValueError(f"option {self.name!r}: pretrain_runs must be >= 0, got "
-                             f"{self.pretrain_runs}")
-        if self.reward not in REWARDS:
-            raise ValueError(f"option {self.name!r}: reward must be one of {REWARDS}, got "
-                             f"{self.reward!r}")
+                checks.fail(own, f"initiation[{i}]", bound,
+                            "a non-empty bound: low < high, or None for unbounded")
+        checks.number(own, "h", self.h, low=0, low_open=True)
+        checks.number(own, "r_term", self.r_term, low=0, low_open=True)
+        checks.choice(own, "reward", self.reward, REWARDS)
+        checks.number(own, "pretrain_runs", self.pretrain_runs, low=0, integer=True)
+        checks.flag(own, "greedy", self.greedy)
         if self.greedy and not self.pretrain_runs:
-            raise ValueError(f"option {self.name!r}: greedy applies to a pre-initialised "
-                             "(frozen) policy; set pretrain_runs")
+            checks.fail(own, "greedy", self.greedy, "False for a policy learned during the task "
+                        "(greedy applies to a pre-initialised, frozen one: set pretrain_runs)")
 
 
 def _values(state) -> list[float]:

@@ -41,10 +41,17 @@ def _list(args) -> int:
 
 def _run(args) -> int:
     experiment = get(args.name)
-    seeds = parse_seeds(args.seeds) if args.seeds is not None else list(range(experiment.seeds))
+    drop = parse_seeds(args.drop_seeds) if args.drop_seeds is not None else []
+    if args.seeds is not None:
+        seeds = parse_seeds(args.seeds)
+    else:
+        seeds = [] if drop else list(range(experiment.seeds))
     folder = run(experiment, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet,
-                 fresh=args.fresh, beyond_declared=args.beyond_declared)
-    print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}")
+                 fresh=args.fresh, beyond_declared=args.beyond_declared, drop=drop)
+    if drop:
+        print(f"{experiment.name}: {store.seeds_named(drop)} set aside from {folder}")
+    if seeds:
+        print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}")
     return 0
 
 
@@ -62,6 +69,10 @@ def _verify(args) -> int:
                 print(f"      {problem}")
         else:
             manifest = store.load_manifest(name, out)
+            if store._archived(store.experiment_dir(name, out)):
+                print(f"ok    {name}  ({len(manifest['seeds'])} seeds; an archive of earlier "
+                      "code, whole as its own manifest lists it)")
+                continue
             current = identity.identity(experiment)
             print(f"ok    {name}  ({_size(experiment, len(manifest['seeds']))}; "
                   f"{store.provenance(manifest, current)}; identity {current[:12]})")
@@ -111,8 +122,13 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default=None,
                    help="parent folder of the results (default: the repository's data/)")
     r.add_argument("--fresh", action="store_true",
-                   help="discard the folder's cached results first (after a change of code or "
-                        "configuration)")
+                   help="remake the seeds instead of resuming: with --seeds only those (the "
+                        "others are kept), without it every seed, whatever code or "
+                        "configuration made them; what is replaced is set aside in "
+                        "NAME/quarantine/, never deleted")
+    r.add_argument("--drop-seeds", metavar="SEEDS", default=None,
+                   help="set these cached seeds aside in NAME/quarantine/ (seeds beyond the "
+                        "declared ones, say); without --seeds nothing is run")
     r.add_argument("--beyond-declared", action="store_true",
                    help="allow seeds beyond the experiment's declared ones (the chapters and "
                         "`hrl verify` refuse such a folder)")
@@ -155,9 +171,13 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``hrl`` command."""
-    args = parser().parse_args(argv)
     try:
+        args = parser().parse_args(argv)
         return args.func(args)
+    except KeyboardInterrupt:
+        print("hrl: interrupted by SIGINT before any seed started; nothing changed",
+              file=sys.stderr)
+        return 130
     except Interrupted as stop:
         print(f"hrl: {stop.message()}", file=sys.stderr)
         return stop.exit_code
@@ -165,8 +185,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hrl: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:
-        name = f" {err.filename}" if err.filename else ""
-        print(f"hrl: error:{name}: {err.strerror or err}", file=sys.stderr)
+        name = f" {err.filename}:" if err.filename else ""
+        print(f"hrl: error:{name} {err.strerror or err}", file=sys.stderr)
         return 2
 
 

@@ -13,6 +13,7 @@ import contextlib
 import ctypes
 import functools
 import importlib.util
+import json
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -131,21 +132,27 @@ def check_out(out, create: bool = True) -> Path | None:
 
 
 def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = None,
-        progress: bool = True, fresh: bool = False, beyond_declared: bool = False) -> Path:
+        progress: bool = True, fresh: bool = False, beyond_declared: bool = False,
+        drop: list[int] = ()) -> Path:
     """Runs ``seeds`` of ``experiment`` into ``out/NAME`` (``data/NAME`` by default).
 
     Seeds already cached whole are skipped; a seed that is incomplete or damaged (rows missing,
-    duplicated or altered, a seed file missing or altered) is run again, and said so. Each
-    finished seed is written at once, atomically, so an interrupted run resumes where it
-    stopped. Results of another configuration or other code are refused (``fresh`` discards
-    them first; seeds certified for the current code count as its own,
-    :mod:`hrl.engine.recertify`). Seeds beyond the declared ones need ``beyond_declared``. A signal
-    (Ctrl-C, SIGTERM) stops the workers and raises :class:`Interrupted`, keeping every
-    finished seed. Returns the experiment's folder.
+    duplicated or altered, a seed file missing or altered, its record malformed) is run again,
+    and said so. Each finished seed is written at once, atomically, so an interrupted run
+    resumes where it stopped. Nothing is ever deleted: what a repair cannot vouch for is set
+    aside in ``NAME/quarantine/`` (:class:`hrl.engine.store.Quarantine`), and a damaged manifest
+    is rebuilt from the last commit's, keeping every seed that still checks out.
+
+    Results of another configuration or other code are refused; ``fresh`` remakes ``seeds``
+    (setting their cached results aside), and, where ``seeds`` covers every cached seed, the
+    whole folder whatever made it. ``drop`` sets those seeds aside (seeds beyond the declared
+    ones, say). Seeds beyond the declared ones need ``beyond_declared``. Archives
+    (:data:`hrl.engine.store.ARCHIVES`) are refused. A signal (Ctrl-C, SIGTERM) stops the
+    workers and raises :class:`Interrupted`, keeping every finished seed. Returns the folder.
     """
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
-    if not seeds:
+    if not seeds and not drop:
         raise ValueError("no seeds to run")
     check_extra(experiment)
     beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
@@ -153,75 +160,105 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
         raise ValueError(f"{store.seeds_named(beyond)} lie beyond {experiment.name}'s "
                          f"declared 0-{experiment.seeds - 1}; the chapters use only those")
     folder = store.experiment_dir(experiment.name, check_out(out))
+    if store._archived(folder):
+        raise ValueError(f"{folder} is an archive of earlier code's results, read-only to the "
+                         "runner (its README says how it was made); write elsewhere with --out")
     folder.mkdir(parents=True, exist_ok=True)
     with store.exclusive(folder):
-        return _run_locked(experiment, seeds, jobs, folder, progress, fresh)
+        return _run_locked(experiment, seeds, jobs, folder, progress, fresh, list(drop))
 
 
 def _say(text: str) -> None:
     print(f"hrl: {text}", file=sys.stderr)
 
 
-def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
+def _read_manifest(folder: Path, quarantine: store.Quarantine) -> dict | None:
+    """The folder's manifest, rebuilt from the last commit's if damaged; None if there is none."""
+    path = folder / store.MANIFEST
+    if not path.exists():
+        return None
+    try:
+        return store.read_manifest(path)
+    except store.CacheError as err:
+        committed = store.committed_manifest(path)
+        kept = quarantine.keep(path, f"damaged: {err}", move=committed is None)
+        if committed is not None:
+            _say(f"{err}: rebuilt from the last commit's manifest, keeping the seeds whose rows "
+                 f"and files still check out; the damaged file is set aside as {kept}")
+            return committed
+        _say(f"{err}: no committed manifest to rebuild it from, so nothing in {folder} can be "
+             f"vouched for; the damaged file is set aside as {kept}, and the seeds run again")
+        return None
+
+
+def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop) -> Path:
     for p in store.remove_temporary(folder):
         _say(f"removed {p}, left by an interrupted write")
+    quarantine = store.Quarantine(folder)
     manifest_path, runs_path = folder / store.MANIFEST, folder / store.RUNS
-    if fresh:
-        for p in [manifest_path, runs_path, *(folder / n for n in store.DERIVED),
-                  *sorted((folder / store.SEEDS).glob("*.npz"))]:
-            p.unlink(missing_ok=True)
     config = experiment.config()
     modules = identity.modules(experiment)
     current = identity.of(modules)
     code = {"identity": current, **store.git_version()}
-    manifest = None
-    if manifest_path.exists():
-        try:
-            manifest = store.read_json(manifest_path)
-        except store.CacheError as err:
-            _say(f"{err}: nothing in {folder} can be vouched for; running its seeds again")
-    if manifest is not None and manifest.get("config") != config:
-        raise store.CacheError(f"{folder} holds results of another configuration of "
-                               f"{experiment.name}; discard them with --fresh, or choose "
-                               "another --out")
+    manifest = _read_manifest(folder, quarantine)
+    listed = {int(k) for k in (manifest or {}).get("seeds", {}) if k.isdigit()}
+    if fresh and manifest is not None and listed & set(range(experiment.seeds)) <= set(seeds):
+        for p in [manifest_path, runs_path, *(folder / n for n in store.DERIVED),
+                  *sorted((folder / store.SEEDS).glob("*.npz"))]:
+            if p.exists():
+                quarantine.keep(p, "set aside by --fresh")
+        _say(f"--fresh: the cached results of {experiment.name} are set aside in "
+             f"{quarantine.path}")
+        manifest, listed = None, set()
+    if manifest is not None:
+        others = store.seeds_named(listed - set(seeds)) if listed - set(seeds) else ""
+        if manifest.get("experiment", experiment.name) != experiment.name:
+            raise store.CacheError(f"{manifest_path}: field 'experiment' is "
+                                   f"{manifest['experiment']!r}, not {experiment.name!r}; "
+                                   "choose another --out")
+        if manifest["config"] != config:
+            raise store.CacheError(
+                f"{folder} holds results of another configuration of {experiment.name}"
+                + (f" ({others} among them, which --fresh --seeds keeps)" if fresh else "")
+                + "; remake them all with --fresh (without --seeds), or choose another --out")
     if manifest is None:
         manifest = {"seeds": {}}
     manifest.update(experiment=experiment.name, description=experiment.description,
                     config=config)
     stale = store.stale_seeds(manifest, current)
+    if fresh:
+        stale = {s: h for s, h in stale.items() if s not in seeds}
     if stale:
         raise store.CacheError(store.stale_problem(experiment, folder, stale, current,
-                                                   folder.parent))
+                                                   folder.parent)
+                               + (" (without --seeds, to remake them all)" if fresh else ""))
     try:
         text = runs_path.read_text() if runs_path.exists() else ""
     except (OSError, UnicodeDecodeError) as err:
         _say(f"{runs_path} cannot be read ({err}); running its seeds again")
         text = ""
     header, lines, junk = store.split_rows(text)
-    if junk:
-        _say(f"{runs_path}: dropping {junk} lines that are not whole rows")
-    for seed in sorted(set(lines) - {int(s) for s in manifest["seeds"]}):
-        _say(f"{runs_path}: dropping the rows of seed {seed}, which the manifest does not "
-             "vouch for")
-        del lines[seed]
-    damaged = set()
-    for key in sorted(manifest["seeds"], key=int):
-        problem = store.seed_problem(folder, int(key), manifest["seeds"][key],
-                                     lines.get(int(key)), experiment.runs)
-        if problem:
-            _say(f"seed {key} of {experiment.name} is damaged ({problem}): running it again")
-            del manifest["seeds"][key]
-            lines.pop(int(key), None)
-            damaged.add(int(key))
+    if manifest["seeds"]:
+        mismatch = store.columns_mismatch(folder, manifest, header)
+        if mismatch:
+            raise store.CacheError(mismatch)
+    repaired = _repair(experiment, folder, manifest, lines, junk, quarantine,
+                       set(drop) | (set(seeds) if fresh else set()))
     done = {int(s) for s in manifest["seeds"]}
-    todo = sorted((set(seeds) | damaged) - done)
+    todo = sorted((set(seeds) | repaired) - done - set(drop))
     if "columns" in manifest:
         header = ",".join(manifest["columns"]) + "\n"
     state = _Writer(folder, manifest, lines, header, jobs, code, modules)
     if state.table_text() != text:  # drop what is not vouched for, before anything else
+        if text.strip():
+            quarantine.keep(runs_path, "as it was before the rows above were taken out of it",
+                            move=False)
         state.write_table()
     state.write_manifest()
     state.write_derived()
+    if quarantine.path is not None:
+        _say(f"what could not be vouched for is set aside in {quarantine.path} (WHY.txt "
+             "says why); nothing was deleted")
     if not todo:
         return folder
     bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
@@ -232,7 +269,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
             for result in results(experiment, [(s, None) for s in todo], jobs):
                 with caught.deferred():
                     state.add(*result)
-                kept.append(result[0])
+                    kept.append(result[0])
                 bar.update(1)
         except _Signal as sig:
             bar.close()
@@ -241,6 +278,54 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh) -> Path:
                               sorted(set(todo) - set(kept))) from None
     bar.close()
     return folder
+
+
+def _repair(experiment, folder, manifest, lines, junk, quarantine, remake) -> set[int]:
+    """Takes out of ``manifest`` and ``lines`` what cannot be vouched for; returns those seeds.
+
+    Malformed records, seeds whose rows or file do not check out, and the seeds in ``remake``
+    lose their records, their rows and (set aside) their seed files; rows and seed files that no
+    record vouches for are set aside too.
+    """
+    runs_path = folder / store.RUNS
+    if junk:
+        _say(f"{runs_path}: {junk} lines are not whole rows; they are set aside")
+    damaged = set()
+    for key in sorted(manifest["seeds"], key=lambda k: (not k.isdigit(), k.zfill(12))):
+        record = manifest["seeds"][key]
+        seed = int(key) if key.isdigit() else None
+        if seed in remake:
+            problem = None
+        else:
+            problem = store.seed_problem(folder, seed, record, lines.get(seed),
+                                         experiment.runs) if seed is not None else \
+                store.record_problem(key, record)
+            if problem is None:
+                continue
+        if not quarantine.path or not (quarantine.path / store.MANIFEST).exists():
+            quarantine.keep(folder / store.MANIFEST, "the manifest as it was before the "
+                            "records below were taken out of it", move=False)
+        del manifest["seeds"][key]
+        if seed is None:
+            _say(f"{folder / store.MANIFEST}: field 'seeds': {problem}; its record is set aside")
+            continue
+        lines.pop(seed, None)
+        path = store.seed_path(folder, seed)
+        why = "remade on request" if problem is None else f"damaged ({problem})"
+        if path.exists():
+            quarantine.keep(path, f"seed {seed}: {why}")
+        if problem is not None:
+            damaged.add(seed)
+            _say(f"seed {seed} of {experiment.name} is damaged ({problem}): running it again")
+    vouched = {int(k) for k in manifest["seeds"]}
+    for seed in sorted(set(lines) - vouched):
+        _say(f"{runs_path}: the rows of seed {seed}, which the manifest does not vouch for, are "
+             "set aside")
+        del lines[seed]
+    for path in sorted((folder / store.SEEDS).glob("*.npz")):
+        if not (path.stem.isdigit() and int(path.stem) in vouched):
+            quarantine.keep(path, "no record of the manifest vouches for it")
+    return damaged
 
 
 class _Signal(Exception):
@@ -417,12 +502,22 @@ class _Writer:
                 store.atomic_write(path, lambda p, text=text: p.write_text(text))
 
     def write_manifest(self) -> None:
+        """Writes the manifest, unless it would say what the file says (``updated`` aside)."""
         self._check_folder()
         m = self.manifest
         m["seeds"] = dict(sorted(m["seeds"].items(), key=lambda kv: int(kv[0])))
-        m.update(updated=store.now(), wall_seconds=round(sum(
-            s.get("wall_seconds", 0.0) for s in m["seeds"].values()), 3))
-        store.write_json(self.folder / store.MANIFEST, m)
+        m["wall_seconds"] = round(sum(s.get("wall_seconds", 0.0) for s in m["seeds"].values()), 3)
+        path = self.folder / store.MANIFEST
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError):
+            old = None
+        if isinstance(old, dict) and ({k: v for k, v in old.items() if k != "updated"}
+                                      == {k: v for k, v in m.items() if k != "updated"}):
+            m["updated"] = old.get("updated")
+            return
+        m["updated"] = store.now()
+        store.write_json(path, m)
 
     def add(self, seed, rows, arrays, wall, load, cpu) -> None:
         self._check_folder()
@@ -437,13 +532,16 @@ class _Writer:
         self.header, self.lines[seed] = header, lines
         self.write_table()
         self.manifest["columns"] = list(rows.columns)
+        here = store.machine()
+        made_on = self.manifest.get("machine", {}).get("cpu")
+        for record in self.manifest["seeds"].values():  # before the manifest's machine changes
+            record.setdefault("cpu", made_on)
         self.manifest["seeds"][str(seed)] = {
             "runs": len(lines), "rows_sha256": store.rows_digest(lines),
             "npz_sha256": store.sha256_file(path), "wall_seconds": round(wall, 3),
             "finished": store.now(), "load_average": round(load, 2), "jobs": self.jobs,
-            "code": self.code}
+            "code": self.code, "cpu": here["cpu"]}
         self.manifest.setdefault("identities", {})[self.code["identity"]] = self.modules
-        self.manifest.update(packages=store.package_versions(), machine=store.machine(),
-                             jobs=self.jobs)
+        self.manifest.update(packages=store.package_versions(), machine=here, jobs=self.jobs)
         self.write_manifest()
         self.write_derived()

@@ -23,6 +23,9 @@ import io
 import json
 import os
 import platform
+import re
+import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -59,6 +62,10 @@ def atomic_write(path: Path, write) -> None:
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise OSError(err.errno, f"{err.strerror or err}; it is kept as it was, and nothing of "
+                                 "this write reached it", str(path)) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -99,7 +106,7 @@ def certified(manifest: dict, current: str) -> set[str]:
 def stale_seeds(manifest: dict, current: str) -> dict[int, str]:
     """The seeds the manifest lists whose identity does not reach ``current``, each with it."""
     ok = certified(manifest, current)
-    return {int(s): seed_identity(r) for s, r in manifest.get("seeds", {}).items()
+    return {s: seed_identity(r) for s, r in sound_records(manifest).items()
             if seed_identity(r) not in ok}
 
 
@@ -139,7 +146,7 @@ def provenance(manifest: dict, current: str) -> str:
 @contextlib.contextmanager
 def exclusive(folder: Path):
     """Holds ``folder``'s lock, so that two runs never write one experiment's cache at once."""
-    with open(Path(folder) / ".lock", "w") as f:
+    with open(Path(folder) / ".lock", "a") as f:  # "a": the file is never changed
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -212,8 +219,9 @@ def experiment_dir(name: str, data_dir: Path | None = None) -> Path:
 # does not match; the loaders refuse it.
 
 RUNS, MANIFEST, SEEDS = "runs.csv", "manifest.json", "seeds"
-#: Folders of results that are kept as evidence of earlier code: loaded as they are, without
-#: checks against the current registry and code (their README says how they were made).
+#: Folders of results kept as evidence of earlier code (their README says how they were made):
+#: read-only to the runner, and checked against their own manifests, not against the current
+#: registry and code (:func:`verify_archive`).
 ARCHIVES = (PREVIOUS_CORE_DIR,)
 
 
@@ -315,6 +323,144 @@ def read_json(path: Path) -> dict:
         raise CacheError(f"{path} cannot be read as JSON ({err})") from None
 
 
+HEX64 = re.compile(r"[0-9a-f]{64}")
+#: The fields of a manifest, each with the JSON type it must have (the first two are required).
+MANIFEST_FIELDS = {"seeds": dict, "config": dict, "columns": list, "certifications": list,
+                   "identities": dict, "experiment": str, "description": str, "packages": dict,
+                   "machine": dict, "updated": str, "jobs": int, "wall_seconds": (int, float)}
+REQUIRED_FIELDS = ("seeds", "config")
+
+
+def _json_type(value) -> str:
+    return {dict: "an object", list: "an array", str: "a string", bool: "a boolean",
+            type(None): "null"}.get(type(value), "a number")
+
+
+def manifest_problem(manifest, path: Path) -> str | None:
+    """What makes a manifest unusable as a whole, naming the file and the field; None if sound.
+
+    The one schema every manifest is read against: an object; ``seeds`` and ``config``
+    objects; ``columns`` distinct names beginning with seed and run; ``certifications``
+    objects each leading from one identity to another; ``identities`` module digests; the
+    other fields of their types. A seed's own record is checked by :func:`record_problem`, so
+    that one malformed record costs that seed alone.
+    """
+    if not isinstance(manifest, dict):
+        return f"{path} holds {_json_type(manifest)}, not an object of fields"
+    for field in REQUIRED_FIELDS:
+        if field not in manifest:
+            return f"{path} has no field {field!r}"
+    for field, kind in MANIFEST_FIELDS.items():
+        value = manifest.get(field)
+        if field in manifest and (not isinstance(value, kind) or isinstance(value, bool)):
+            return f"{path}: field {field!r} is {_json_type(value)}, not of its type"
+    columns = manifest.get("columns")
+    if columns is not None and (not all(isinstance(c, str) for c in columns)
+                                or len(set(columns)) != len(columns)
+                                or columns[:2] != ["seed", "run"]):
+        return (f"{path}: field 'columns' is {columns!r}, not distinct names beginning with "
+                "'seed', 'run'")
+    for i, c in enumerate(manifest.get("certifications", [])):
+        if not (isinstance(c, dict) and isinstance(c.get("from"), str)
+                and isinstance(c.get("to"), str)):
+            return (f"{path}: field 'certifications', item {i}, does not lead from one code "
+                    "identity to another ('from' and 'to')")
+    for key, mods in manifest.get("identities", {}).items():
+        if not (isinstance(mods, dict) and all(isinstance(m, str) and isinstance(d, str)
+                                               for m, d in mods.items())):
+            return (f"{path}: field 'identities', key {key!r}, is not an object of module "
+                    "names and their digests")
+    return None
+
+
+def record_problem(key, record) -> str | None:
+    """What is malformed in the record of seed ``key`` in a manifest's ``seeds``; None if sound."""
+    if not (isinstance(key, str) and key.isdigit() and str(int(key)) == key):
+        return f"its key {key!r} is not a seed number"
+    if not isinstance(record, dict):
+        return f"its record is {_json_type(record)}, not an object"
+    runs = record.get("runs")
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        return f"its field 'runs' is {runs!r}, not a whole number >= 1"
+    for field in ("rows_sha256", "npz_sha256"):
+        value = record.get(field)
+        if not (isinstance(value, str) and HEX64.fullmatch(value)):
+            return f"its field {field!r} is {value!r}, not a SHA-256 in hexadecimal"
+    code = record.get("code")
+    if not (isinstance(code, dict) and isinstance(code.get("identity")
+                                                  or code.get("source_sha256"), str)):
+        return "its field 'code' does not name the code identity that made it"
+    return None
+
+
+def sound_records(manifest: dict) -> dict[int, dict]:
+    """The seeds of a manifest whose records are well formed, by seed number."""
+    return {int(k): r for k, r in manifest.get("seeds", {}).items() if not record_problem(k, r)}
+
+
+def read_manifest(path: Path) -> dict:
+    """A manifest read and checked against the schema (:func:`manifest_problem`).
+
+    A ``CacheError`` names the file and the field if it cannot be read or is malformed.
+    """
+    manifest = read_json(path)
+    problem = manifest_problem(manifest, path)
+    if problem:
+        raise CacheError(problem)
+    return manifest
+
+
+def committed_manifest(path: Path) -> dict | None:
+    """The manifest at ``path`` as the checkout's last commit holds it, if that one is sound."""
+    path = Path(path)
+    try:
+        got = subprocess.run(["git", "show", f"HEAD:./{path.name}"], cwd=path.parent,
+                             capture_output=True, text=True, check=False, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if got.returncode != 0:
+        return None
+    try:
+        manifest = json.loads(got.stdout)
+    except json.JSONDecodeError:
+        return None
+    return None if manifest_problem(manifest, path) else manifest
+
+
+QUARANTINE = "quarantine"
+
+
+class Quarantine:
+    """Where a repair sets aside what it cannot vouch for, instead of deleting it.
+
+    ``NAME/quarantine/STAMP/``, made on first use: the files as they were (at their places
+    relative to ``NAME/``) and ``WHY.txt``, a line for each saying why.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder, self.path = Path(folder), None
+
+    def keep(self, path: Path, why: str, move: bool = True) -> Path:
+        """Moves (or copies) ``path`` into the quarantine; returns where it went."""
+        if self.path is None:
+            stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%S")
+            base = self.folder / QUARANTINE / stamp
+            self.path, n = base, 1
+            while self.path.exists():
+                self.path, n = base.with_name(f"{stamp}-{n}"), n + 1
+            self.path.mkdir(parents=True)
+        relative = Path(path).relative_to(self.folder)
+        dest = self.path / relative
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        if move:
+            os.replace(path, dest)
+        else:
+            shutil.copy2(path, dest)
+        with open(self.path / "WHY.txt", "a") as f:
+            f.write(f"{relative}: {why}\n")
+        return dest
+
+
 def remove_temporary(folder: Path) -> list[Path]:
     """Removes the temporary files that an interrupted atomic write left; returns them."""
     found = [p for d in (Path(folder), Path(folder) / SEEDS) if d.is_dir()
@@ -330,6 +476,9 @@ def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
 
     ``runs``: the rows a seed must have (None: as many as the manifest says it has).
     """
+    malformed = record_problem(str(seed), record)
+    if malformed:
+        return f"{malformed} in {MANIFEST}"
     lines = lines or []
     if runs is None:
         runs = int(record.get("runs", -1))
@@ -381,28 +530,40 @@ def derived_tables(folder: Path, seeds) -> dict[str, str]:
 
 
 def _command(name: str, data_dir: Path | None, *flags: str, verb: str = "run") -> str:
-    out = f" --out {data_dir}" if data_dir is not None and Path(data_dir) != DATA_DIR else ""
-    return " ".join([f"hrl {verb} {name}{out}", *flags])
+    """The ``hrl`` command line that acts on ``name`` under ``data_dir``, quoted for the shell."""
+    words = ["hrl", verb, name]
+    if data_dir is not None and Path(data_dir).resolve() != DATA_DIR.resolve():
+        words += ["--out", str(data_dir)]
+    return " ".join(shlex.quote(w) for w in [*words, *flags])
 
 
 def verify(experiment, data_dir: Path | None = None, code: bool = True) -> list[str]:
     """Everything that keeps the cache of ``experiment`` from being used, each with its fix.
 
-    Checked as the chapters need it: the manifest is readable and made with the registry's
-    configuration, each seed by the current code or certified for it (:func:`certified`); it
-    vouches for the declared seeds (or, for an experiment with ``required_seeds``, for at least
-    that many of them), each whole (every run once, its rows and its seed file as the
-    manifest's checksums say); runs.csv holds nothing else. An empty list means the cache is sound.
+    Checked as the chapters need it: the manifest is readable, of the schema
+    (:func:`manifest_problem`) and made with the registry's configuration, each seed by the
+    current code or certified for it (:func:`certified`); it vouches for the declared seeds (or,
+    for an experiment with ``required_seeds``, for at least that many of them), each whole
+    (every run once, its rows and its seed file as the manifest's checksums say); runs.csv's
+    header is the manifest's columns and it holds nothing else. An archive
+    (:data:`ARCHIVES`) is checked against its own manifest (:func:`verify_archive`). An empty
+    list means the cache is sound.
     """
     name = experiment.name
     folder = experiment_dir(name, data_dir)
+    if _archived(folder):
+        return verify_archive(folder)
     rerun, fresh = _command(name, data_dir), _command(name, data_dir, "--fresh")
     if not (folder / MANIFEST).exists():
         return [f"{folder}: no cached results; make them with `{rerun}`"]
     try:
-        manifest = read_json(folder / MANIFEST)
+        manifest = read_manifest(folder / MANIFEST)
     except CacheError as err:
-        return [f"{err}; the runner repairs it: `{rerun}`"]
+        return [f"{err}; the runner rebuilds it from what checks out and sets the rest aside: "
+                f"`{rerun}`"]
+    if manifest.get("experiment", name) != name:
+        return [f"{folder / MANIFEST}: field 'experiment' is {manifest['experiment']!r}, not "
+                f"{name!r}: the folder holds another experiment's results"]
     if manifest.get("config") != experiment.config():
         return [f"{folder / MANIFEST}: made with another configuration of {name} than the "
                 f"registry's; remake it with `{fresh}`"]
@@ -412,10 +573,17 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True) -> list[
     if stale and code:
         problems.append(stale_problem(experiment, folder, stale, current, data_dir))
     declared = set(range(experiment.seeds))
-    listed = {int(s) for s in manifest.get("seeds", {})}
+    malformed = {k: record_problem(k, r) for k, r in manifest["seeds"].items()}
+    for key, problem in malformed.items():
+        if problem and not key.isdigit():
+            problems.append(f"{folder / MANIFEST}: field 'seeds': {problem}; the runner sets it "
+                            f"aside: `{rerun}`")
+    listed = {int(k) for k in manifest["seeds"] if k.isdigit()}
     if listed - declared:
+        beyond = seed_ranges(listed - declared).replace(" ", "")
         problems.append(f"{folder}: seeds beyond the declared 0-{experiment.seeds - 1} "
-                        f"({seed_ranges(listed - declared)}); remake it with `{fresh}`")
+                        f"({seed_ranges(listed - declared)}); set them aside with "
+                        f"`{_command(name, data_dir, '--drop-seeds', beyond)}`")
     required = experiment.required_seeds or experiment.seeds
     if declared - listed and len(listed & declared) < required:
         one = len(declared - listed) == 1
@@ -430,28 +598,88 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True) -> list[
         return [*problems, f"{folder / RUNS} cannot be read ({err}); the runner repairs it: "
                            f"`{rerun}`"]
     header, rows, junk = split_rows(text)
-    columns = manifest.get("columns")
-    if columns is not None and header.rstrip("\n") != ",".join(columns) and listed:
-        problems.append(f"{folder / RUNS}: its header is not the manifest's columns; the runner "
-                        f"repairs it: `{rerun}`")
+    mismatch = columns_mismatch(folder, manifest, header)
+    if mismatch:
+        problems.append(mismatch)
     if junk:
-        problems.append(f"{folder / RUNS}: {junk} lines are not whole rows; the runner repairs "
-                        f"it: `{rerun}`")
+        problems.append(f"{folder / RUNS}: {junk} lines are not whole rows; the runner sets "
+                        f"them aside: `{rerun}`")
     if set(rows) - listed:
         problems.append(f"{folder / RUNS}: rows of seeds the manifest does not vouch for "
-                        f"({seed_ranges(set(rows) - listed)}); the runner drops them: "
+                        f"({seed_ranges(set(rows) - listed)}); the runner sets them aside: "
                         f"`{rerun}`")
     for seed in sorted(listed):
         problem = seed_problem(folder, seed, manifest["seeds"][str(seed)], rows.get(seed),
                                experiment.runs)
         if problem:
-            problems.append(f"{folder}: seed {seed}: {problem}; the runner repairs it: `{rerun}`")
+            problems.append(f"{folder}: seed {seed}: {problem}; the runner runs it again: "
+                            f"`{rerun}`")
     if not problems:
         for name, text in derived_tables(folder, listed).items():
             path = folder / name
             if not path.exists() or path.read_text() != text:
                 problems.append(f"{path} differs from the seed files it is made from; the "
                                 f"runner rewrites it: `{rerun}`")
+    return problems
+
+
+def columns_mismatch(folder: Path, manifest: dict, header: str) -> str | None:
+    """The refusal when runs.csv's header and the manifest's columns disagree, else None.
+
+    The rows' checksums do not cover either, so nothing tells which of the two was changed:
+    neither is rewritten from the other.
+    """
+    columns = manifest.get("columns")
+    found = header.rstrip("\n")
+    if columns is None or not found or found == ",".join(columns):
+        return None
+    return (f"{folder / MANIFEST}: field 'columns' ({', '.join(columns)}) is not the header of "
+            f"{RUNS} ({found.replace(',', ', ')}); one of the two was changed and nothing tells "
+            f"which: restore it (`git checkout -- {shlex.quote(str(folder))}`, or from a "
+            "copy), or set the folder aside and make it again")
+
+
+def verify_archive(folder: Path) -> list[str]:
+    """What is wrong with an archive of earlier code's results, checked against its own manifest.
+
+    Archives hold no seed files or checksums (their code wrote none): the manifest must list the
+    seeds its configuration declares, and runs.csv hold every run of each exactly once and
+    nothing else. Nothing here can be remade by the current code: the fix is the archive's
+    README.
+    """
+    folder = Path(folder)
+    fix = f"restore it from git (`git checkout -- {shlex.quote(str(folder))}`); see its README"
+    if not folder.exists():
+        return [f"{folder}: the archive holds no such experiment"]
+    try:
+        manifest = read_json(folder / MANIFEST)
+    except FileNotFoundError:
+        return [f"{folder}: the archive has no {MANIFEST}; {fix}"]
+    except CacheError as err:
+        return [f"{err}; {fix}"]
+    if not (isinstance(manifest, dict) and isinstance(manifest.get("seeds"), dict)
+            and isinstance(manifest.get("config"), dict)):
+        return [f"{folder / MANIFEST}: not an archive's manifest (no 'seeds' and 'config'); {fix}"]
+    config = manifest["config"]
+    seeds, runs = config.get("seeds"), config.get("runs")
+    listed = {int(k) for k in manifest["seeds"] if str(k).isdigit()}
+    problems = []
+    if isinstance(seeds, int) and listed != set(range(seeds)):
+        problems.append(f"{folder / MANIFEST}: lists {len(listed)} seeds, not the 0-{seeds - 1} "
+                        f"its configuration declares; {fix}")
+    try:
+        header, rows, junk = split_rows((folder / RUNS).read_text())
+    except (OSError, UnicodeDecodeError) as err:
+        return [*problems, f"{folder / RUNS} cannot be read ({err}); {fix}"]
+    if junk or set(rows) != listed:
+        problems.append(f"{folder / RUNS}: holds {junk} lines that are not whole rows and rows "
+                        f"of {seeds_named(rows) if rows else 'no seed'}, not of the manifest's "
+                        f"{seed_ranges(listed)} alone; {fix}")
+    for seed in sorted(set(rows) & listed):
+        got = sorted(int(line.split(",", 2)[1]) for line in rows[seed])
+        if isinstance(runs, int) and got != list(range(runs)):
+            problems.append(f"{folder / RUNS}: seed {seed} holds {len(got)} rows, not each of "
+                            f"its {runs} runs once; {fix}")
     return problems
 
 
@@ -507,8 +735,6 @@ def checked(name_or_experiment, data_dir: Path | None = None) -> Path:
     """The folder of a sound cache of the experiment; a ``CacheError`` says what is wrong."""
     experiment = _experiment(name_or_experiment)
     folder = experiment_dir(experiment.name, data_dir)
-    if _archived(folder):
-        return folder
     problems = verify(experiment, data_dir)
     if problems:
         raise CacheError("the cached results cannot be used:\n  " + "\n  ".join(problems))
@@ -525,13 +751,6 @@ def load_runs(name, data_dir: Path | None = None) -> pd.DataFrame:
     a ``CacheError`` that names the file, what is wrong and the command that fixes it.
     """
     folder = checked(name, data_dir)
-    if _archived(folder):
-        path = folder / RUNS
-        if not path.exists():
-            raise FileNotFoundError(f"no cached results at {path}")
-        runs = pd.read_csv(path)
-        finished = {int(s) for s in read_json(folder / MANIFEST)["seeds"]}
-        return runs[runs["seed"].isin(finished)].reset_index(drop=True)
     return pd.read_csv(folder / RUNS).sort_values(["seed", "run"]).reset_index(drop=True)
 
 

@@ -14,6 +14,8 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
+from hrl.core import checks
+
 #: Action indices, in the thesis's order (§1.4): up, down, left, right.
 UP, DOWN, LEFT, RIGHT = 0, 1, 2, 3
 ACTION_NAMES = ("up", "down", "left", "right")
@@ -47,15 +49,37 @@ class TwoRoomConfig:
     """A run is cut after this many steps (§2.3.1)."""
 
     def __post_init__(self):
-        if not (self.width > 0 and self.height > 0 and self.step_size > 0):
-            raise ValueError(
-                f"width, height and step_size must be > 0, got {self.width}, {self.height}, "
-                f"{self.step_size}"
-            )
-        if self.max_steps < 1:
-            raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
-        if self.goal_radius <= 0:
-            raise ValueError(f"goal_radius must be > 0, got {self.goal_radius}")
+        own = "TwoRoomConfig"
+        for field in ("width", "height", "step_size", "goal_radius"):
+            checks.number(own, field, getattr(self, field), low=0, low_open=True)
+        checks.number(own, "goal_reward", self.goal_reward)
+        checks.number(own, "max_steps", self.max_steps, low=1, integer=True)
+        if not isinstance(self.obstacles, (tuple, list)):
+            checks.fail(own, "obstacles", self.obstacles, "a tuple of boxes")
+        for i, box in enumerate(self.obstacles):
+            self._check_box(f"obstacles[{i}]", box)
+        self._check_box("start_area", self.start_area)
+        checks.sequence(own, "goal", self.goal, length=2)
+        gx, gy, r = *self.goal, self.goal_radius
+        # The goal area must reach into the field (its centre may lie outside, as a half-plane
+        # of a goal does), and not lie wholly inside an obstacle, which no move can touch.
+        if np.hypot(gx - np.clip(gx, 0, self.width), gy - np.clip(gy, 0, self.height)) >= r:
+            checks.fail(own, "goal", self.goal, f"a point closer than goal_radius ({r}) to "
+                        f"the field [0, {self.width}] x [0, {self.height}]")
+        for bx0, bx1, by0, by1 in self.obstacles:
+            if bx0 + r <= gx <= bx1 - r and by0 + r <= gy <= by1 - r:
+                checks.fail(own, "goal", self.goal, "a point whose goal area reaches out of "
+                            f"every obstacle (goal_radius {r})")
+
+    def _check_box(self, field: str, box) -> None:
+        """A ValueError unless ``box`` is (x_min, x_max, y_min, y_max) inside the field."""
+        own = "TwoRoomConfig"
+        checks.sequence(own, field, box, length=4)
+        x0, x1, y0, y1 = box
+        checks.number(own, f"{field}[0]", x0, low=0, high=self.width)
+        checks.number(own, f"{field}[1]", x1, low=x0, high=self.width)
+        checks.number(own, f"{field}[2]", y0, low=0, high=self.height)
+        checks.number(own, f"{field}[3]", y1, low=y0, high=self.height)
 
     @property
     def doorway(self) -> tuple[float, float]:

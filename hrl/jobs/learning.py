@@ -21,6 +21,7 @@ import dm_env
 import numpy as np
 import pandas as pd
 
+from hrl.core import checks
 from hrl.core.agent import Agent, AgentParams, run_episode
 from hrl.core.discovery import Discovery, DiscoveryParams
 from hrl.core.hedger import HedgerParams, QFunction, warm_up
@@ -77,13 +78,13 @@ class Experiment:
     """The chapter that shows it."""
 
     def __post_init__(self):
-        if self.runs < 1:
-            raise ValueError(f"runs must be >= 1, got {self.runs}")
-        if self.seeds < 1:
-            raise ValueError(f"seeds must be >= 1, got {self.seeds}")
-        if self.required_seeds is not None and not 1 <= self.required_seeds <= self.seeds:
-            raise ValueError(f"required_seeds must be in 1..seeds ({self.seeds}), got "
-                             f"{self.required_seeds}")
+        own = f"Experiment({self.name!r})"
+        checks.number(own, "runs", self.runs, low=1, integer=True)
+        checks.number(own, "seeds", self.seeds, low=1, integer=True)
+        if self.required_seeds is not None:
+            checks.number(own, "required_seeds", self.required_seeds, low=1, high=self.seeds,
+                          integer=True)
+        checks.number(own, "chapter", self.chapter, low=1, integer=True)
         if not callable(getattr(self.env, "make", None)):
             raise TypeError(f"env must be an environment configuration with make(rng), got "
                             f"{type(self.env).__name__}")

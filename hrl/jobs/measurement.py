@@ -14,6 +14,8 @@ from typing import Protocol
 import numpy as np
 import pandas as pd
 
+from hrl.core import checks
+
 
 class Task(Protocol):
     """What a measurement computes: a frozen dataclass of its settings, in independent units."""
@@ -50,6 +52,10 @@ class Measurement:
     """A measurement varies no other."""
     extra = "3d"
     """The humanoid's measurements need MuJoCo and dm-control."""
+
+    def __post_init__(self):
+        checks.number(f"Measurement({self.name!r})", "chapter", self.chapter, low=1,
+                      integer=True)
 
     @property
     def seeds(self) -> int:

@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 
@@ -96,7 +98,7 @@ def test_run_learns_only_from_reward_and_records_trajectory():
 
 
 def test_bad_agent_params():
-    with pytest.raises(ValueError, match="epsilon must be in"):
+    with pytest.raises(ValueError, match=r"epsilon must be a finite number in \[0, 1\], got 1.5"):
         AgentParams(epsilon=1.5)
     with pytest.raises(ValueError, match="replay must be one of"):
         AgentParams(replay="sometimes")
@@ -136,3 +138,22 @@ def test_run_episode_counts_blocked_moves():
     assert result.steps == 6 and result.unmoved_steps == 6
     env = TwoRoom(seed=0, config=TwoRoomConfig(start_area=(80.0, 80.0, 5.0, 5.0)))
     assert run_episode(env, recording_agent(RIGHT)).unmoved_steps == 0
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(epsilon=NAN), "epsilon", "nan"), (dict(epsilon=INF), "epsilon", "inf"),
+    (dict(epsilon=-0.01), "epsilon", "-0.01"), (dict(epsilon="0.1"), "epsilon", "'0.1'"),
+    (dict(epsilon=True), "epsilon", "True"), (dict(replay=None), "replay", "None"),
+])
+def test_agent_params_check_every_field(kwargs, field, shown):
+    with raises_naming("AgentParams", field, shown):
+        AgentParams(**kwargs)

@@ -1,4 +1,5 @@
 import math
+import re
 
 import numpy as np
 import pytest
@@ -167,7 +168,7 @@ def test_discovery_runs_through_the_engine():
 def test_bad_discovery_params():
     with pytest.raises(ValueError, match="method must be one of"):
         DiscoveryParams(method="x")
-    with pytest.raises(ValueError, match="lam must be in"):
+    with pytest.raises(ValueError, match=r"lam must be a finite number in \(0, 1\), got 1.0"):
         DiscoveryParams(lam=1.0)
     with pytest.raises(ValueError, match="new_concepts must be one of"):
         DiscoveryParams(new_concepts="all")
@@ -190,3 +191,31 @@ def test_subgoals_csv_is_derived_from_the_seed_files(tmp_path):
     assert any("subgoals.csv differs" in p for p in store.verify(small, tmp_path))
     run(small, [0, 1], out=tmp_path, progress=False)
     assert path.read_text().splitlines() == table
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(lam=NAN), "lam", "nan"), (dict(lam=0.0), "lam", "0.0"), (dict(lam="0.7"), "lam", "'0.7'"),
+    (dict(theta_rho=NAN), "theta_rho", "nan"), (dict(theta_rho=INF), "theta_rho", "inf"),
+    (dict(theta_zeta=NAN), "theta_zeta", "nan"), (dict(theta_zeta=-INF), "theta_zeta", "-inf"),
+    (dict(zeta_filter=1), "zeta_filter", "1"), (dict(zeta_filter="no"), "zeta_filter", "'no'"),
+    (dict(h=NAN), "h", "nan"), (dict(h=INF), "h", "inf"), (dict(h=0.0), "h", "0.0"),
+    (dict(r_term=NAN), "r_term", "nan"), (dict(r_term=INF), "r_term", "inf"),
+    (dict(r_term=0), "r_term", "0"), (dict(zeta_base=NAN), "zeta_base", "nan"),
+    (dict(zeta_base=INF), "zeta_base", "inf"), (dict(zeta_base=1.0), "zeta_base", "1.0"),
+    (dict(static_radius=NAN), "static_radius", "nan"),
+    (dict(static_radius=INF), "static_radius", "inf"),
+    (dict(static_radius=-1.0), "static_radius", "-1.0"),
+    (dict(method=None), "method", "None"), (dict(new_concepts=0), "new_concepts", "0"),
+])
+def test_discovery_params_check_every_field(kwargs, field, shown):
+    with raises_naming("DiscoveryParams", field, shown):
+        DiscoveryParams(**kwargs)

@@ -7,6 +7,7 @@ np.linalg.pinv, np.linalg.lstsq or numbers worked out by hand), so that a wrong 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -596,3 +597,38 @@ def test_train_next_state_equal_to_state_and_few_neighbours():
     qf = qf_with([(s, 0, 10.0), (s, 1, 50.0), (s, 1, 50.0)], 2, 2, k_min=3, hull="none")
     assert qf.train(s, 1, 0.0, s, 0.9) == pytest.approx(0.0)
     np.testing.assert_allclose(qf.values, [10.0, 50.0, 50.0, 0.0])
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(alpha=NAN), "alpha", "nan"), (dict(alpha=INF), "alpha", "inf"),
+    (dict(alpha="0.2"), "alpha", "'0.2'"), (dict(gamma=NAN), "gamma", "nan"),
+    (dict(gamma=-INF), "gamma", "-inf"), (dict(gamma=True), "gamma", "True"),
+    (dict(k_min=NAN), "k_min", "nan"), (dict(k_min=2.5), "k_min", "2.5"),
+    (dict(k_min=True), "k_min", "True"), (dict(k_min="5"), "k_min", "'5'"),
+    (dict(k_min=INF), "k_min", "inf"), (dict(k_max=NAN), "k_max", "nan"),
+    (dict(k_max=10.5), "k_max", "10.5"), (dict(k_max=4), "k_max", "4"),
+    (dict(d_max=NAN), "d_max", "nan"), (dict(d_max=INF), "d_max", "inf"),
+    (dict(h=NAN), "h", "nan"), (dict(h=INF), "h", "inf"),
+    (dict(q_default=INF), "q_default", "inf"), (dict(q_default=-INF), "q_default", "-inf"),
+    (dict(q_default=NAN), "q_default", "nan"), (dict(q_default=None), "q_default", "None"),
+    (dict(lwr_ridge=NAN), "lwr_ridge", "nan"), (dict(lwr_ridge=INF), "lwr_ridge", "inf"),
+    (dict(lwr_ridge=-1e-3), "lwr_ridge", "-0.001"), (dict(method=None), "method", "None"),
+    (dict(hull=0), "hull", "0"), (dict(lwr_fit="svd"), "lwr_fit", "'svd'"),
+])
+def test_hedger_params_check_every_field(kwargs, field, shown):
+    with raises_naming("HedgerParams", field, shown):
+        HedgerParams(**kwargs)
+
+
+def test_hedger_params_accept_numpy_numbers_and_their_bounds():
+    HedgerParams(alpha=np.float64(0.0), gamma=1, k_min=np.int64(1), k_max=np.int64(1),
+                 lwr_ridge=0.0, q_default=-1e9)

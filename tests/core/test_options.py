@@ -1,5 +1,6 @@
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -182,13 +183,14 @@ def test_pretraining_learns_then_freezes():
 
 
 def test_bad_option_configuration():
-    with pytest.raises(ValueError, match="bound \\(50.0, 10.0\\) is empty"):
+    with pytest.raises(ValueError,
+                       match=r"initiation\[0\] must be a non-empty bound.*got \(50.0, 10.0\)"):
         SubgoalOption("x", (1.0, 1.0), ((50.0, 10.0), (None, None)))
-    with pytest.raises(ValueError, match="2 bounds for a 1-dimensional centre"):
+    with pytest.raises(ValueError, match="initiation must be one bound .* 1-dimensional centre"):
         SubgoalOption("x", (1.0,), ((None, None), (None, None)))
     with pytest.raises(ValueError, match="greedy applies to a pre-initialised"):
         SubgoalOption("x", (1.0,), ((None, None),), greedy=True)
-    with pytest.raises(ValueError, match="h must be > 0"):
+    with pytest.raises(ValueError, match=r"\.h must be a finite number in \(0, inf\), got 0.0"):
         SubgoalOption("x", (1.0,), ((None, None),), h=0.0)
 
 
@@ -225,3 +227,39 @@ def test_the_engine_runs_the_humanoid_field():
 
 def test_gauss_is_eq_2_24():
     assert gauss(np.array([3.0, 4.0]), (0.0, 0.0), 5.0) == pytest.approx(math.exp(-1.0))
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(centre=(NAN, 1.0)), "centre[0]", "nan"), (dict(centre=(1.0, INF)), "centre[1]", "inf"),
+    (dict(centre=(1.0, "2")), "centre[1]", "'2'"),
+    (dict(initiation=((NAN, 1.0), (None, None))), "initiation[0] low", "nan"),
+    (dict(initiation=((None, INF), (None, None))), "initiation[0] high", "inf"),
+    (dict(initiation=((None, None), (-INF, None))), "initiation[1] low", "-inf"),
+    (dict(initiation=((None, None), (True, None))), "initiation[1] low", "True"),
+    (dict(initiation=((None, None), (5.0, 5.0))), "initiation[1]", "(5.0, 5.0)"),
+    (dict(initiation=((None, None), (None,))), "initiation[1]", "(None,)"),
+    (dict(h=NAN), "h", "nan"), (dict(h=INF), "h", "inf"), (dict(h="10"), "h", "'10'"),
+    (dict(r_term=NAN), "r_term", "nan"), (dict(r_term=INF), "r_term", "inf"),
+    (dict(r_term=0.0), "r_term", "0.0"), (dict(pretrain_runs=NAN), "pretrain_runs", "nan"),
+    (dict(pretrain_runs=2.5), "pretrain_runs", "2.5"),
+    (dict(pretrain_runs=True), "pretrain_runs", "True"),
+    (dict(pretrain_runs=-1), "pretrain_runs", "-1"), (dict(greedy=1), "greedy", "1"),
+    (dict(reward=None), "reward", "None"),
+])
+def test_subgoal_option_checks_every_field(kwargs, field, shown):
+    spec = dict(name="x", centre=(1.0, 2.0), initiation=((None, 50.0), (None, None)))
+    with raises_naming("SubgoalOption('x')", field, shown):
+        SubgoalOption(**dict(spec, **kwargs))
+
+
+def test_subgoal_option_accepts_numpy_numbers():
+    SubgoalOption("x", (np.float64(1.0),), ((np.int64(0), 50.0),), pretrain_runs=np.int64(3))

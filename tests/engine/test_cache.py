@@ -75,7 +75,8 @@ def test_runs_cut_mid_line(cache, capsys):
     path.write_text(text[: len(text) - 20])  # the last row loses its end
     assert any("1 lines are not whole rows" in p for p in store.verify(SMALL, out))
     err = rerun(out, capsys)
-    assert "dropping 1 lines that are not whole rows" in err and "seed 2 of small is damaged" in err
+    assert "1 lines are not whole rows; they are set aside" in err
+    assert "seed 2 of small is damaged" in err
     assert_repaired(out, rows)
     assert "2013.0" not in path.read_text() and pd.read_csv(path).samples.dtype == np.int64
 
@@ -143,7 +144,7 @@ def test_edited_config_is_refused_until_fresh(cache):
     path.write_text(json.dumps(manifest))
     with pytest.raises(store.CacheError, match="another configuration of small"):
         store.load_runs(SMALL, out)
-    with pytest.raises(store.CacheError, match="discard them with --fresh"):
+    with pytest.raises(store.CacheError, match=r"remake them all with --fresh \(without --seeds"):
         rerun(out)
     run(SMALL, [0, 1, 2], out=out, progress=False, fresh=True)
     assert_repaired(out, rows)
@@ -187,7 +188,8 @@ def test_missing_and_foreign_seeds(cache, capsys):
     problems = store.verify(SMALL, out)
     assert any("seed 1 is not finished" in p for p in problems)
     assert any("rows of seeds the manifest does not vouch for (1)" in p for p in problems)
-    assert "dropping the rows of seed 1" in rerun(out, capsys)
+    assert "the rows of seed 1, which the manifest does not vouch for, are set aside" in rerun(
+        out, capsys)
     assert_repaired(out, rows)
 
 
@@ -328,5 +330,5 @@ def test_an_experiment_with_required_seeds_may_be_used_partly_finished(tmp_path)
     assert store.verify(partial, tmp_path) == []
     assert sorted(store.load_runs(partial, tmp_path).seed.unique()) == [1, 3]
     assert main(["verify", "2d-flat-wa", "--out", str(tmp_path)]) == 1  # not partial: refused
-    with pytest.raises(ValueError, match="required_seeds must be in 1..seeds"):
+    with pytest.raises(ValueError, match=r"required_seeds must be an integer in \[1, 4\], got 5"):
         dataclasses.replace(partial, required_seeds=5)

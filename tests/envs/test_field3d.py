@@ -1,6 +1,8 @@
 """Tests of the 3D field: the robot model, the gait, the task and the environment."""
 
+import dataclasses
 import os
+import re
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -12,7 +14,7 @@ import pytest  # noqa: E402
 from dm_control import mjcf  # noqa: E402
 from dm_env import test_utils  # noqa: E402
 
-from hrl.envs.field3d import gait, geometry, sim, standup, walker  # noqa: E402
+from hrl.envs.field3d import arena, gait, geometry, sim, standup, walker  # noqa: E402
 from hrl.envs.field3d.body import SETTLE_TIME, Body  # noqa: E402
 from hrl.envs.field3d.config import HumanoidFieldConfig  # noqa: E402
 from hrl.envs.field3d.env import HumanoidField  # noqa: E402
@@ -365,3 +367,57 @@ def test_offscreen_rendering_works(model_and_data):
     assert image.shape == (48, 64, 3)
     # The robot is lighter than the dark background at the image's centre column.
     assert image.std() > 5 and image[:, 28:36].mean() > image[:, :4].mean()
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(servo_gain=NAN), "servo_gain", "nan"), (dict(servo_gain=INF), "servo_gain", "inf"),
+    (dict(foot_scale=NAN), "foot_scale", "nan"), (dict(foot_scale=0.0), "foot_scale", "0.0"),
+    (dict(armature=NAN), "armature", "nan"), (dict(armature=-0.01), "armature", "-0.01"),
+    (dict(friction=NAN), "friction", "nan"), (dict(friction=0.0), "friction", "0.0"),
+    (dict(timestep=NAN), "timestep", "nan"), (dict(timestep=INF), "timestep", "inf"),
+    (dict(timestep="0.005"), "timestep", "'0.005'"),
+])
+def test_walker_config_checks_every_field(kwargs, field, shown):
+    with raises_naming("WalkerConfig", field, shown):
+        walker.WalkerConfig(**kwargs)
+
+
+@pytest.mark.parametrize("field", ["step_scale", "sagittal_scale", "lateral_scale",
+                                   "hip_pitch_offset", "lateral_hip_pitch_offset",
+                                   "turn_overlay", "turn_phase"])
+@pytest.mark.parametrize("value,shown", [(NAN, "nan"), (INF, "inf"), (-INF, "-inf"),
+                                         ("1", "'1'"), (True, "True")])
+def test_gait_parameters_check_every_field(field, value, shown):
+    with raises_naming("GaitParameters", field, shown):
+        gait.GaitParameters(**{field: value})
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(length=NAN), "length", "nan"), (dict(width=INF), "width", "inf"),
+    (dict(goal_width=NAN), "goal_width", "nan"), (dict(goal_width=8.0), "goal_width", "8.0"),
+    (dict(goal_height=0.0), "goal_height", "0.0"), (dict(goal_depth=NAN), "goal_depth", "nan"),
+    (dict(post_radius=NAN), "post_radius", "nan"), (dict(ball_radius=INF), "ball_radius", "inf"),
+    (dict(ball_mass=0.0), "ball_mass", "0.0"), (dict(line_width=NAN), "line_width", "nan"),
+    (dict(centre_circle_radius=-1.0), "centre_circle_radius", "-1.0"),
+    (dict(border=NAN), "border", "nan"), (dict(border=-0.5), "border", "-0.5"),
+])
+def test_football_config_checks_every_field(kwargs, field, shown):
+    with raises_naming("FootballConfig", field, shown):
+        arena.FootballConfig(**kwargs)
+
+
+def test_presets_still_construct():
+    for name in walker.WALKER_PRESETS:
+        dataclasses.replace(walker.WALKER_PRESETS[name])
+    for name in gait.GAIT_PRESETS:
+        dataclasses.replace(gait.GAIT_PRESETS[name])
+    arena.FootballConfig()

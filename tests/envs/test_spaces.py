@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -183,3 +184,47 @@ def test_the_humanoids_paths_are_drawn_from_their_poses():
     # the start faces +y; the end, turned -90 degrees (clockwise), faces +x
     np.testing.assert_allclose(quiver.U, [0.0, 1.0], atol=1e-12)
     np.testing.assert_allclose(quiver.V, [1.0, 0.0], atol=1e-12)
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(size=NAN), "size", "nan"), (dict(size=INF), "size", "inf"),
+    (dict(size=0.0), "size", "0.0"),
+    (dict(wall_height=NAN), "wall_height", "nan"), (dict(wall_height=0.0), "wall_height", "0.0"),
+    (dict(wall_thickness=NAN), "wall_thickness", "nan"),
+    (dict(wall_thickness=0.0), "wall_thickness", "0.0"),
+    (dict(wall_thickness=3.4), "wall_thickness", "3.4"),  # leaves the start area no width
+    (dict(start_margin=NAN), "start_margin", "nan"),
+    (dict(start_margin=-0.1), "start_margin", "-0.1"),
+    (dict(start_margin=1.25), "start_margin", "1.25"),
+    (dict(goal_radius=NAN), "goal_radius", "nan"), (dict(goal_radius=INF), "goal_radius", "inf"),
+    (dict(goal_radius=0.0), "goal_radius", "0.0"), (dict(goal_radius=2.6), "goal_radius", "2.6"),
+    (dict(goal_radius="2"), "goal_radius", "'2'"),
+])
+def test_field_config_checks_every_field(kwargs, field, shown):
+    with raises_naming("FieldConfig", field, shown):
+        geometry.FieldConfig(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(time_limit=NAN), "time_limit", "nan"), (dict(time_limit=INF), "time_limit", "inf"),
+    (dict(time_limit=0.0), "time_limit", "0.0"), (dict(time_limit="3600"), "time_limit", "'3600'"),
+    (dict(fall_tilt_deg=NAN), "fall_tilt_deg", "nan"),
+    (dict(fall_tilt_deg=0.0), "fall_tilt_deg", "0.0"),
+    (dict(fall_tilt_deg=180.0), "fall_tilt_deg", "180.0"),
+    (dict(fall_tilt_deg=True), "fall_tilt_deg", "True"),
+    (dict(variant="thesis"), "variant", "'thesis'"),
+    (dict(standup_motions=None), "standup_motions", "None"),
+    (dict(field=None), "field", "None"),
+])
+def test_humanoid_field_config_checks_every_field(kwargs, field, shown):
+    with raises_naming("HumanoidFieldConfig", field, shown):
+        HumanoidFieldConfig(**kwargs)

@@ -1,3 +1,5 @@
+import re
+
 import dm_env
 import numpy as np
 import pytest
@@ -126,3 +128,60 @@ def test_specs():
     ts = env.reset()
     assert isinstance(ts, dm_env.TimeStep)
     env.observation_spec().validate(ts.observation)
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.mark.parametrize("kwargs,field,shown", [
+    (dict(width=NAN), "width", "nan"), (dict(width=INF), "width", "inf"),
+    (dict(width=0.0), "width", "0.0"), (dict(height=NAN), "height", "nan"),
+    (dict(height=True), "height", "True"), (dict(step_size=NAN), "step_size", "nan"),
+    (dict(step_size=INF), "step_size", "inf"), (dict(step_size="5"), "step_size", "'5'"),
+    (dict(goal_radius=NAN), "goal_radius", "nan"), (dict(goal_radius=INF), "goal_radius", "inf"),
+    (dict(goal_radius=0.0), "goal_radius", "0.0"), (dict(goal_reward=NAN), "goal_reward", "nan"),
+    (dict(goal_reward=INF), "goal_reward", "inf"), (dict(max_steps=NAN), "max_steps", "nan"),
+    (dict(max_steps=INF), "max_steps", "inf"), (dict(max_steps=2.5), "max_steps", "2.5"),
+    (dict(max_steps=True), "max_steps", "True"), (dict(max_steps="1000"), "max_steps", "'1000'"),
+    (dict(max_steps=0), "max_steps", "0"),
+    # the goal: two finite numbers whose goal area reaches into the field, out of the obstacles
+    (dict(goal=(200.0, 5.0)), "goal", "(200.0, 5.0)"),
+    (dict(goal=(95.0, -5.0)), "goal", "(95.0, -5.0)"),   # exactly goal_radius away: never
+    (dict(goal=(108.0, 54.0)), "goal", "(108.0, 54.0)"),  # 5 m from the corner, diagonally
+    (dict(goal=(NAN, 5.0)), "goal[0]", "nan"), (dict(goal=(95.0, INF)), "goal[1]", "inf"),
+    (dict(goal=(95.0,)), "goal", "(95.0,)"),
+    (dict(goal=(52.5, 10.0), goal_radius=2.5), "goal", "(52.5, 10.0)"),  # inside an obstacle
+    # the start area: a box inside the field, low <= high
+    (dict(start_area=(0.0, 200.0, 0.0, 50.0)), "start_area[1]", "200.0"),
+    (dict(start_area=(40.0, 30.0, 0.0, 50.0)), "start_area[1]", "30.0"),
+    (dict(start_area=(0.0, 45.0, 10.0, 5.0)), "start_area[3]", "5.0"),
+    (dict(start_area=(-1.0, 45.0, 0.0, 50.0)), "start_area[0]", "-1.0"),
+    (dict(start_area=(0.0, 45.0, NAN, 50.0)), "start_area[2]", "nan"),
+    (dict(start_area=(0.0, 45.0, 0.0)), "start_area", "(0.0, 45.0, 0.0)"),
+    # the obstacles: boxes inside the field, low <= high
+    (dict(obstacles=((50.0, 55.0, 0.0, 60.0),)), "obstacles[0][3]", "60.0"),
+    (dict(obstacles=((50.0, 55.0, 0.0, 20.0), (55.0, 50.0, 30.0, 50.0))), "obstacles[1][1]",
+     "50.0"),
+    (dict(obstacles=((NAN, 55.0, 0.0, 20.0),)), "obstacles[0][0]", "nan"),
+    (dict(obstacles=(50.0, 55.0, 0.0, 20.0)), "obstacles[0]", "50.0"),
+    (dict(obstacles=None), "obstacles", "None"),
+])
+def test_config_checks_every_field(kwargs, field, shown):
+    with raises_naming("TwoRoomConfig", field, shown):
+        TwoRoomConfig(**kwargs)
+
+
+def test_config_accepts_its_edge_cases():
+    TwoRoomConfig(start_area=(85.0, 85.0, 5.0, 5.0), goal=(105.0, 50.0), max_steps=np.int64(1),
+                  obstacles=())
+    TwoRoomConfig(goal=(np.float64(95.0), 5), width=105, goal_reward=-1.0)
+    TwoRoomConfig(goal=(95.0, -4.9))             # outside, but its area reaches in
+    TwoRoomConfig(goal=(52.0, 10.0))             # in an obstacle, its area reaching out
+    TwoRoomConfig(width=20.0, height=1.0, obstacles=(), start_area=(0.0, 15.0, 0.0, 1.0),
+                  goal=(1015.0, 0.5), goal_radius=1000.0)   # a half-plane of a goal

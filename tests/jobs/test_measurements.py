@@ -4,6 +4,7 @@ the calibration's and the stand-up search's stages in the cached results."""
 import dataclasses
 import json
 import os
+import re
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -16,6 +17,7 @@ from hrl.engine import store  # noqa: E402
 from hrl.envs.field3d import gait, standup, walker  # noqa: E402
 from hrl.jobs.field3d import measure  # noqa: E402
 from hrl.jobs.field3d import tasks as M  # noqa: E402
+from hrl.jobs.measurement import Measurement  # noqa: E402
 from hrl.registry.field3d import MEASUREMENTS  # noqa: E402
 
 CALIBRATION_KEYS = ("step_scale", "sagittal_scale", "hip_pitch_offset", "foot_scale",
@@ -236,3 +238,105 @@ def test_rerunning_a_cached_unit_gives_its_rows(name, unit, on_the_cache_machine
     _, lines = store.csv_lines(rows)
     record = store.load_manifest(name)["seeds"][str(unit)]
     assert store.rows_digest(lines) == record["rows_sha256"]
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def raises_naming(owner, field, shown):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+AXES = (("step_scale", (1.0, 2.0)),)
+
+
+@pytest.mark.parametrize("task,kwargs,field,shown", [
+    (M.PairGrid, dict(axes=(("step_scale", (1.0, NAN)),)), "axes step_scale[1]", "nan"),
+    (M.PairGrid, dict(base=(("servo_gain", INF),)), "base servo_gain", "inf"),
+    (M.PairGrid, dict(seed=-1), "seed", "-1"), (M.PairGrid, dict(seed=1.5), "seed", "1.5"),
+    (M.PairGrid, dict(options=0), "options", "0"),
+    (M.PairGrid, dict(options=True), "options", "True"),
+    (M.CombinedChains, dict(bodies=((("step_scale", NAN),),)), "bodies[0] step_scale", "nan"),
+    (M.CombinedChains, dict(sideways=(("turn_phase", "0"),)), "sideways turn_phase", "'0'"),
+    (M.CombinedChains, dict(seed=NAN), "seed", "nan"),
+    (M.CombinedChains, dict(chains=0), "chains", "0"),
+    (M.CombinedChains, dict(options=2.5), "options", "2.5"),
+    (M.LongChainGrid, dict(axes=(("step_scale", (INF,)),)), "axes step_scale[0]", "inf"),
+    (M.LongChainGrid, dict(seed=True), "seed", "True"),
+    (M.LongChainGrid, dict(chains=NAN), "chains", "nan"),
+    (M.LongChainGrid, dict(options=-1), "options", "-1"),
+    (M.TimestepCheck, dict(setting=(("foot_scale", NAN),)), "setting foot_scale", "nan"),
+    (M.TimestepCheck, dict(timesteps=(0.005, 0.0)), "timesteps[1]", "0.0"),
+    (M.TimestepCheck, dict(timesteps=(INF,)), "timesteps[0]", "inf"),
+    (M.TimestepCheck, dict(seed=-5), "seed", "-5"),
+    (M.TimestepCheck, dict(chains=0), "chains", "0"),
+    (M.TimestepCheck, dict(options=NAN), "options", "nan"),
+    (M.TimestepCheck, dict(standups=1.5), "standups", "1.5"),
+    (M.RollSearch, dict(stages=(("random", 0, 4, 0, -0.5, "ab-rest"),), starts=()),
+     "stages[0] evaluations", "0"),
+    (M.RollSearch, dict(stages=(("random", 10, 2.5, 0, -0.5, "ab-rest"),), starts=()),
+     "stages[0] poses", "2.5"),
+    (M.RollSearch, dict(stages=(("random", 10, 4, -1, -0.5, "ab-rest"),), starts=()),
+     "stages[0] seed", "-1"),
+    (M.RollSearch, dict(stages=(("random", 10, 4, 0, NAN, "ab-rest"),), starts=()),
+     "stages[0] threshold", "nan"),
+    (M.RollSearch, dict(tuck=(("LARM1", INF),)), "tuck LARM1", "inf"),
+    (M.RollSearch, dict(relax=NAN), "relax", "nan"),
+    (M.RollSearch, dict(relax=0.0), "relax", "0.0"),
+    (M.RollSearch, dict(pose_seed=0.5), "pose_seed", "0.5"),
+    (M.RollSearch, dict(timestep=0.0), "timestep", "0.0"),
+    (M.FrontGrid, dict(ankles=(0.0, NAN)), "ankles[1]", "nan"),
+    (M.FrontGrid, dict(hip_yaw_pitches=(-INF,)), "hip_yaw_pitches[0]", "-inf"),
+    (M.FrontGrid, dict(poses=0), "poses", "0"),
+    (M.FrontGrid, dict(pose_seed=NAN), "pose_seed", "nan"),
+    (M.FrontGrid, dict(timestep=INF), "timestep", "inf"),
+    (M.OpenGround, dict(chains=0), "chains", "0"),
+    (M.OpenGround, dict(options=NAN), "options", "nan"),
+    (M.OpenGround, dict(seed=-1), "seed", "-1"),
+    (M.IntoWall, dict(trials=0), "trials", "0"), (M.IntoWall, dict(options=1.5), "options", "1.5"),
+    (M.IntoWall, dict(start_y=NAN), "start_y", "nan"),
+    (M.IntoWall, dict(start_x=(2.0, 0.5)), "start_x[1]", "0.5"),
+    (M.IntoWall, dict(start_x=(0.5, INF)), "start_x[1]", "inf"),
+    (M.IntoWall, dict(seed=True), "seed", "True"),
+    (M.Standups, dict(groups=(("adapted", "back", 0),)), "groups[0] attempts", "0"),
+    (M.Standups, dict(groups=(("adapted", "back", NAN),)), "groups[0] attempts", "nan"),
+    (M.Standups, dict(push_tries=0), "push_tries", "0"),
+    (M.Standups, dict(seed=-1), "seed", "-1"),
+    (M.Speed, dict(tests=(("literal", NAN),)), "tests[0] timestep", "nan"),
+    (M.Speed, dict(tests=(("literal", 0.0),)), "tests[0] timestep", "0.0"),
+    (M.Speed, dict(repeats=0), "repeats", "0"), (M.Speed, dict(options=INF), "options", "inf"),
+    (M.GaitCycle, dict(start=NAN), "start", "nan"),
+    (M.GaitCycle, dict(start=-1.0), "start", "-1.0"),
+    (M.GaitCycle, dict(length=0.0), "length", "0.0"),
+    (M.GaitCycle, dict(length=INF), "length", "inf"),
+    (M.Renders, dict(football_size=(720, 0)), "football_size[1]", "0"),
+    (M.Renders, dict(field_size=(720.5, 960)), "field_size[0]", "720.5"),
+    (M.Renders, dict(field_size=(720,)), "field_size", "(720,)"),
+    (M.Renders, dict(field_seed=-1), "field_seed", "-1"),
+    (M.Renders, dict(field_pose=(1.2, NAN, 0.0)), "field_pose[1]", "nan"),
+    (M.Renders, dict(robot_height=True), "robot_height", "True"),
+    (M.Renders, dict(robot_widths=(330, NAN)), "robot_widths[1]", "nan"),
+    (M.Renders, dict(standup_size=(0, 400)), "standup_size[0]", "0"),
+    (M.Renders, dict(standup_every=0.0), "standup_every", "0.0"),
+])
+def test_tasks_check_every_numeric_field(task, kwargs, field, shown):
+    required = dict(axes=AXES, gaits=("forward", "backward")) if task is M.PairGrid else (
+        dict(axes=AXES) if task is M.LongChainGrid else {})
+    with raises_naming(task.__name__, field, shown):
+        task(**dict(required, **kwargs))
+
+
+@pytest.mark.parametrize("chapter,shown", [(0, "0"), (1.5, "1.5"), (NAN, "nan"), (True, "True")])
+def test_measurement_checks_its_chapter(chapter, shown):
+    with raises_naming("Measurement('x')", "chapter", shown):
+        Measurement(name="x", description="x", task=M.Speed(), chapter=chapter)
+
+
+@pytest.mark.parametrize("name", list(MEASUREMENTS))
+def test_every_registered_measurement_still_constructs(name):
+    measurement = MEASUREMENTS[name]
+    again = dataclasses.replace(measurement, task=dataclasses.replace(measurement.task))
+    assert again == measurement and again.config() == measurement.config()
+

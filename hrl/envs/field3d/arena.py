@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 from dm_control import mjcf
 
+from hrl.core import checks
 from hrl.envs.field3d import walker as walker_lib
 from hrl.envs.field3d.geometry import FieldConfig
 
@@ -111,11 +112,12 @@ class FootballConfig:
 
     def __post_init__(self):
         for name in ("length", "width", "goal_width", "goal_height", "goal_depth",
-                     "ball_radius"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        if not self.goal_width < self.width:
-            raise ValueError("the goal must be narrower than the field")
+                     "post_radius", "ball_radius", "ball_mass", "line_width",
+                     "centre_circle_radius"):
+            checks.number("FootballConfig", name, getattr(self, name), low=0, low_open=True)
+        checks.number("FootballConfig", "goal_width", self.goal_width, high=self.width,
+                      high_open=True)  # narrower than the field
+        checks.number("FootballConfig", "border", self.border, low=0)
 
     @property
     def goal_centres(self) -> tuple[tuple[float, float], tuple[float, float]]:

@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hrl.core import checks
 from hrl.envs.field3d.geometry import (
     FALL_TILT_DEG,
     SPACES,
@@ -48,13 +49,14 @@ class HumanoidFieldConfig:
     """Stand-up motions: 'adapted' (ours, see standup.py) or 'spec' (the published keyframes)."""
 
     def __post_init__(self):
-        if self.variant not in VARIANTS:
-            raise ValueError(f"unknown variant {self.variant!r}; expected one of {list(VARIANTS)}")
-        if self.standup_motions not in MOTION_SETS:
-            raise ValueError(f"unknown stand-up motion set {self.standup_motions!r}; expected "
-                             f"one of {list(MOTION_SETS)}")
-        if not self.time_limit > 0:
-            raise ValueError(f"time_limit must be > 0, got {self.time_limit}")
+        own = "HumanoidFieldConfig"
+        checks.choice(own, "variant", self.variant, VARIANTS)
+        checks.number(own, "time_limit", self.time_limit, low=0, low_open=True)
+        if not isinstance(self.field, FieldConfig):
+            checks.fail(own, "field", self.field, "a FieldConfig")
+        checks.number(own, "fall_tilt_deg", self.fall_tilt_deg, low=0, high=180, low_open=True,
+                      high_open=True)
+        checks.choice(own, "standup_motions", self.standup_motions, MOTION_SETS)
 
     def make(self, rng: np.random.Generator):
         """The field task (a ``HumanoidField``), drawing its starts from ``rng``; needs ``3d``."""

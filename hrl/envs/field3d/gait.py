@@ -18,6 +18,7 @@ import dataclasses
 
 import numpy as np
 
+from hrl.core import checks
 from hrl.envs.field3d.walker import JOINT_NAMES
 
 #: The four directional gaits, in the order of the field task's actions (0..3).
@@ -73,10 +74,12 @@ class GaitParameters:
     """Phase (rad) of the hip yaw-pitch overlay, like Table 1.3's φ."""
 
     def __post_init__(self):
-        for field in ("step_scale", "sagittal_scale", "lateral_scale"):
-            value = getattr(self, field)
-            if not np.isfinite(value):
-                raise ValueError(f"{field} must be finite, got {value}")
+        for field in ("step_scale", "sagittal_scale", "lateral_scale", "hip_pitch_offset",
+                      "turn_overlay", "turn_phase"):
+            checks.number("GaitParameters", field, getattr(self, field))
+        if self.lateral_hip_pitch_offset is not None:
+            checks.number("GaitParameters", "lateral_hip_pitch_offset",
+                          self.lateral_hip_pitch_offset)
 
 
 #: Named parameter sets. 'calibrated' is the result of the calibration search

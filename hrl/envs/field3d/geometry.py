@@ -11,6 +11,8 @@ import dataclasses
 
 import numpy as np
 
+from hrl.core import checks
+
 #: Reward on reaching the goal area (Table 2.2).
 GOAL_REWARD = 1000.0
 #: Torso tilt from vertical (deg) beyond which the walker counts as fallen.
@@ -33,10 +35,18 @@ class FieldConfig:
     """The goal area: within this distance (m) of the upper-right corner (Table 2.2)."""
 
     def __post_init__(self):
-        if not self.size > 0:
-            raise ValueError(f"size must be > 0, got {self.size}")
-        if not 0 <= self.start_margin < self.size / 4:
-            raise ValueError(f"start_margin must be in [0, size/4), got {self.start_margin}")
+        own = "FieldConfig"
+        checks.number(own, "size", self.size, low=0, low_open=True)
+        checks.number(own, "wall_height", self.wall_height, low=0, low_open=True)
+        checks.number(own, "start_margin", self.start_margin, low=0, high=self.size / 4,
+                      high_open=True)
+        # the start area, the left half less the obstacles' half thickness and the margin on
+        # each side, must keep a width
+        checks.number(own, "wall_thickness", self.wall_thickness, low=0, low_open=True,
+                      high=self.size - 4 * self.start_margin, high_open=True)
+        # the goal area round the upper-right corner stays in the right half
+        checks.number(own, "goal_radius", self.goal_radius, low=0, low_open=True,
+                      high=self.size / 2)
 
     @property
     def obstacles(self) -> tuple[tuple[float, float, float, float], ...]:

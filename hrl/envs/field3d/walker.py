@@ -29,6 +29,8 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from hrl.core import checks
+
 #: γ of eq. 1.2: 0.1 (deg/s per deg) applied as rad/s on degrees, i.e. 0.1·180/π s⁻¹ in SI.
 SERVO_GAMMA = 0.1 * 180.0 / np.pi
 #: Torque cap of every joint motor (N·m).
@@ -107,12 +109,9 @@ class WalkerConfig:
     """Physics step (s)."""
 
     def __post_init__(self):
-        for field in ("servo_gain", "foot_scale", "timestep"):
-            value = getattr(self, field)
-            if not value > 0:
-                raise ValueError(f"{field} must be > 0, got {value}")
-        if self.armature < 0:
-            raise ValueError(f"armature must be >= 0, got {self.armature}")
+        for field in ("servo_gain", "foot_scale", "friction", "timestep"):
+            checks.number("WalkerConfig", field, getattr(self, field), low=0, low_open=True)
+        checks.number("WalkerConfig", "armature", self.armature, low=0)
 
 
 #: Physics step of the calibrated body (s): 1/150 s, three steps per 0.02-s agent cycle. The

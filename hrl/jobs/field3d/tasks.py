@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from hrl.core import checks
 from hrl.envs.field3d import gait as gait_lib
 from hrl.envs.field3d import sim, standup, walker
 from hrl.envs.field3d.body import Body
@@ -43,6 +44,18 @@ def split_setting(setting: dict) -> tuple[walker.WalkerConfig, gait_lib.GaitPara
         raise ValueError(f"unknown setting keys {sorted(unknown)}")
     return (walker.WalkerConfig(**{k: v for k, v in setting.items() if k in body_keys}),
             gait_lib.GaitParameters(**{k: v for k, v in setting.items() if k in gait_keys}))
+
+
+def _check_setting(owner: str, field: str, setting: Setting) -> None:
+    """A ValueError unless every value of the (name, value) pairs is a finite number."""
+    for name, value in setting:
+        checks.number(owner, f"{field} {name}", value)
+
+
+def _check_axes(owner: str, axes: Axes) -> None:
+    """A ValueError unless every value of every axis is a finite number."""
+    for name, values in axes:
+        checks.sequence(owner, f"axes {name}", values)
 
 
 def grid(base: Setting, axes: Axes) -> list[dict]:
@@ -130,6 +143,13 @@ class PairGrid(_Grid):
     options: int = 16
     """Options per setting."""
 
+    def __post_init__(self):
+        own = "PairGrid"
+        _check_axes(own, self.axes)
+        _check_setting(own, "base", self.base)
+        checks.number(own, "seed", self.seed, low=0, integer=True)
+        checks.number(own, "options", self.options, low=1, integer=True)
+
     def measure(self, setting: dict) -> dict:
         """The setting's statistics and score."""
         rng = np.random.default_rng(self.seed)
@@ -175,6 +195,15 @@ class CombinedChains:
     options: int = 40
     """Options per chain."""
 
+    def __post_init__(self):
+        own = "CombinedChains"
+        for i, body in enumerate(self.bodies):
+            _check_setting(own, f"bodies[{i}]", body)
+        _check_setting(own, "sideways", self.sideways)
+        checks.number(own, "seed", self.seed, low=0, integer=True)
+        checks.number(own, "chains", self.chains, low=1, integer=True)
+        checks.number(own, "options", self.options, low=1, integer=True)
+
     @property
     def units(self) -> int:
         """One unit per body."""
@@ -205,6 +234,14 @@ class LongChainGrid(_Grid):
     """Chains per setting."""
     options: int = 50
     """Options per chain."""
+
+    def __post_init__(self):
+        own = "LongChainGrid"
+        _check_axes(own, self.axes)
+        _check_setting(own, "base", self.base)
+        checks.number(own, "seed", self.seed, low=0, integer=True)
+        checks.number(own, "chains", self.chains, low=1, integer=True)
+        checks.number(own, "options", self.options, low=1, integer=True)
 
     def measure(self, setting: dict) -> dict:
         """The setting's statistics and score."""
@@ -243,6 +280,14 @@ class TimestepCheck:
     """Options per chain."""
     standups: int = 10
     """Stand-up attempts per lying side."""
+
+    def __post_init__(self):
+        own = "TimestepCheck"
+        _check_setting(own, "setting", self.setting)
+        checks.sequence(own, "timesteps", self.timesteps, low=0, low_open=True)
+        checks.number(own, "seed", self.seed, low=0, integer=True)
+        for field in ("chains", "options", "standups"):
+            checks.number(own, field, getattr(self, field), low=1, integer=True)
 
     @property
     def units(self) -> int:
@@ -456,6 +501,18 @@ class RollSearch:
     """Physics step (s)."""
 
     def __post_init__(self):
+        own = "RollSearch"
+        for i, (_, evaluations, poses, seed, threshold, _) in enumerate(self.stages):
+            checks.number(own, f"stages[{i}] evaluations", evaluations, low=1, integer=True)
+            checks.number(own, f"stages[{i}] poses", poses, low=1, integer=True)
+            checks.number(own, f"stages[{i}] seed", seed, low=0, integer=True)
+            checks.number(own, f"stages[{i}] threshold", threshold)
+        for i, start in enumerate(self.starts):
+            _check_setting(own, f"starts[{i}]", start)
+        _check_setting(own, "tuck", self.tuck)
+        checks.number(own, "relax", self.relax, low=0, low_open=True)
+        checks.number(own, "pose_seed", self.pose_seed, low=0, integer=True)
+        checks.number(own, "timestep", self.timestep, low=0, low_open=True)
         if len(self.starts) != len(self.stages) - 1:
             raise ValueError(f"{len(self.stages)} stages need {len(self.stages) - 1} starts, "
                              f"got {len(self.starts)}")
@@ -529,6 +586,14 @@ class FrontGrid:
     timestep: float = SEARCH_TIMESTEP
     """Physics step (s)."""
 
+    def __post_init__(self):
+        own = "FrontGrid"
+        checks.sequence(own, "ankles", self.ankles)
+        checks.sequence(own, "hip_yaw_pitches", self.hip_yaw_pitches)
+        checks.number(own, "poses", self.poses, low=1, integer=True)
+        checks.number(own, "pose_seed", self.pose_seed, low=0, integer=True)
+        checks.number(own, "timestep", self.timestep, low=0, low_open=True)
+
     @property
     def units(self) -> int:
         """One unit per setting."""
@@ -595,6 +660,12 @@ class OpenGround:
     seed: int = REPORT_SEED
     """Chain c of variant v draws from the seed sequence (seed, v, c)."""
 
+    def __post_init__(self):
+        own = "OpenGround"
+        checks.number(own, "chains", self.chains, low=1, integer=True)
+        checks.number(own, "options", self.options, low=1, integer=True)
+        checks.number(own, "seed", self.seed, low=0, integer=True)
+
     @property
     def units(self) -> int:
         """One unit per variant and chain."""
@@ -638,6 +709,15 @@ class IntoWall:
     """The range of its x (m), uniform."""
     seed: int = REPORT_SEED
     """Trial t of variant v draws from the seed sequence (seed, 1, v, t)."""
+
+    def __post_init__(self):
+        own = "IntoWall"
+        checks.number(own, "trials", self.trials, low=1, integer=True)
+        checks.number(own, "options", self.options, low=1, integer=True)
+        checks.number(own, "start_y", self.start_y)
+        checks.sequence(own, "start_x", self.start_x, length=2)
+        checks.number(own, "start_x[1]", self.start_x[1], low=self.start_x[0])
+        checks.number(own, "seed", self.seed, low=0, integer=True)
 
     @property
     def units(self) -> int:
@@ -699,6 +779,13 @@ class Standups:
     seed: int = REPORT_SEED
     """Group g of variant v draws from the seed sequence (seed, 2, v, g)."""
 
+    def __post_init__(self):
+        own = "Standups"
+        for i, group in enumerate(self.groups):
+            checks.number(own, f"groups[{i}] attempts", group[2], low=1, integer=True)
+        checks.number(own, "push_tries", self.push_tries, low=1, integer=True)
+        checks.number(own, "seed", self.seed, low=0, integer=True)
+
     @property
     def units(self) -> int:
         """One unit per variant and group."""
@@ -758,6 +845,13 @@ class Speed:
     options: int = 200
     """Forward options timed."""
 
+    def __post_init__(self):
+        own = "Speed"
+        for i, (_, timestep) in enumerate(self.tests):
+            checks.number(own, f"tests[{i}] timestep", timestep, low=0, low_open=True)
+        checks.number(own, "repeats", self.repeats, low=1, integer=True)
+        checks.number(own, "options", self.options, low=1, integer=True)
+
     @property
     def units(self) -> int:
         """One unit per test and repeat."""
@@ -797,6 +891,10 @@ class GaitCycle:
     """Where the cycle starts in the option (s)."""
     length: float = 0.5
     """The cycle's length (s)."""
+
+    def __post_init__(self):
+        checks.number("GaitCycle", "start", self.start, low=0)
+        checks.number("GaitCycle", "length", self.length, low=0, low_open=True)
 
     @property
     def units(self) -> int:
@@ -902,6 +1000,15 @@ class Renders:
     """Each stand-up frame's (height, width)."""
     standup_every: float = 0.75
     """Seconds between the stand-up frames."""
+
+    def __post_init__(self):
+        own = "Renders"
+        for field in ("football_size", "field_size", "robot_widths", "standup_size"):
+            checks.sequence(own, field, getattr(self, field), length=2, low=1, integer=True)
+        checks.number(own, "robot_height", self.robot_height, low=1, integer=True)
+        checks.number(own, "field_seed", self.field_seed, low=0, integer=True)
+        checks.sequence(own, "field_pose", self.field_pose, length=3)
+        checks.number(own, "standup_every", self.standup_every, low=0, low_open=True)
 
     @property
     def units(self) -> int:

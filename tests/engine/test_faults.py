@@ -1,0 +1,341 @@
+"""Faults: damaged manifests, archives, --fresh and --drop-seeds, and what a repair keeps.
+
+Each test damages a small cache as a careful tester would and checks that the runner and the
+loaders say what is wrong, naming the file and the field, and that no row or file that verified
+before is lost: what a repair cannot vouch for goes to ``NAME/quarantine/``, never away.
+"""
+
+import dataclasses
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from hrl.engine import runner, store
+from hrl.engine.cli import main
+from hrl.engine.runner import Interrupted, run
+from hrl.registry import get
+
+SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=3, seeds=3)
+
+
+def folder(out: Path) -> Path:
+    return out / SMALL.name
+
+
+@pytest.fixture
+def cache(tmp_path):
+    """A sound cache of SMALL (3 seeds x 3 runs) under ``tmp_path/out``."""
+    out = tmp_path / "out"
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    return out
+
+
+def snapshot(out: Path) -> dict[str, bytes]:
+    """Every file under the experiment's folder, quarantine excluded, by relative path."""
+    base = folder(out)
+    return {str(p.relative_to(base)): p.read_bytes() for p in sorted(base.rglob("*"))
+            if p.is_file() and "quarantine" not in p.parts and p.name != ".lock"}
+
+
+def everything_kept(before: dict[str, bytes], out: Path) -> None:
+    """Every row line and seed file of ``before`` is in the folder or in its quarantine."""
+    base = folder(out)
+    text = "".join(p.read_text() for p in base.rglob("runs.csv"))
+    for line in before["runs.csv"].decode().splitlines()[1:]:
+        assert line in text, f"row lost: {line}"
+    files = [p.read_bytes() for p in base.rglob("*.npz")]
+    for name, data in before.items():
+        if name.endswith(".npz"):
+            assert data in files, f"{name} lost"
+
+
+def test_a_run_with_nothing_to_do_changes_no_file(cache):
+    before = snapshot(cache)
+    stamps = {p: p.stat().st_mtime_ns for p in folder(cache).rglob("*") if p.is_file()}
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert snapshot(cache) == before
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    assert not (folder(cache) / "quarantine").exists()
+
+
+def _git(cwd, *args):
+    subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True,
+                   env={**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t",
+                        "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"})
+
+
+def test_a_manifest_cut_in_half_is_rebuilt_from_the_commit_keeping_every_seed(tmp_path, capsys):
+    repo = tmp_path / "repo"
+    run(SMALL, [0, 1, 2], out=repo / "data", progress=False)
+    _git(repo, "init", "-q")
+    _git(repo, "add", ".")
+    _git(repo, "commit", "-qm", "cache")
+    out = repo / "data"
+    before = snapshot(out)
+    path = folder(out) / "manifest.json"
+    text = path.read_text()
+    path.write_text(text[: len(text) // 2])
+    problems = store.verify(SMALL, out)
+    assert len(problems) == 1 and "manifest.json cannot be read as JSON" in problems[0]
+    run(SMALL, [0], out=out, progress=False)
+    err = capsys.readouterr().err
+    assert "rebuilt from the last commit's manifest" in err and "quarantine" in err
+    assert store.verify(SMALL, out) == []
+    assert snapshot(out)["runs.csv"] == before["runs.csv"]   # 3 seeds' rows, none lost
+    assert snapshot(out)["manifest.json"] == before["manifest.json"]
+    kept = list((folder(out) / "quarantine").rglob("manifest.json"))
+    assert len(kept) == 1 and kept[0].read_text() == text[: len(text) // 2]
+
+
+def test_a_damaged_manifest_outside_git_sets_everything_aside_and_deletes_nothing(cache, capsys):
+    before = snapshot(cache)
+    (folder(cache) / "manifest.json").write_text('{"seeds": {"0": \x01}')
+    run(SMALL, [0], out=cache, progress=False)
+    err = capsys.readouterr().err
+    assert "no committed manifest to rebuild it from" in err and "nothing was deleted" in err
+    everything_kept(before, cache)
+    assert sorted(store.load_manifest(SMALL.name, cache)["seeds"]) == ["0"]
+    why = next((folder(cache) / "quarantine").rglob("WHY.txt")).read_text()
+    assert "manifest.json: damaged" in why and "seeds/001.npz" in why
+
+
+@pytest.mark.parametrize("text, field", [
+    ("[]", "holds an array, not an object of fields"),
+    ('"x"', "holds a string, not an object of fields"),
+    ('{"config": {}}', "has no field 'seeds'"),
+    ('{"seeds": [], "config": {}}', "field 'seeds' is an array"),
+    ('{"seeds": {}, "config": {}, "columns": "seed"}', "field 'columns' is a string"),
+    ('{"seeds": {}, "config": {}, "columns": ["run", "seed"]}', "field 'columns' is"),
+    ('{"seeds": {}, "config": {}, "certifications": [{"from": 1}]}',
+     "field 'certifications', item 0"),
+])
+def test_a_manifest_of_the_wrong_shape_is_named_by_file_and_field(cache, capsys, text, field):
+    before = snapshot(cache)
+    path = folder(cache) / "manifest.json"
+    path.write_text(text)
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and str(path) in problems[0] and field in problems[0]
+    with pytest.raises(store.CacheError, match="cannot be used"):
+        store.load_runs(SMALL, cache)
+    run(SMALL, [0, 1, 2], out=cache, progress=False)   # no traceback: set aside, run again
+    assert field in capsys.readouterr().err
+    everything_kept(before, cache)
+    assert store.verify(SMALL, cache) == []
+
+
+def _edit_manifest(out, edit):
+    path = folder(out) / "manifest.json"
+    manifest = json.loads(path.read_text())
+    edit(manifest)
+    path.write_text(json.dumps(manifest))
+
+
+def test_reordered_columns_are_refused_and_nothing_is_rewritten(cache):
+    rows = store.load_runs(SMALL, cache)
+    _edit_manifest(cache, lambda m: m["columns"].insert(2, m["columns"].pop()))
+    before = snapshot(cache)
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and "field 'columns'" in problems[0] and "header" in problems[0]
+    with pytest.raises(store.CacheError, match="field 'columns'"):
+        run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert snapshot(cache) == before
+    assert main(["verify", "2d-flat-wa", "--out", str(cache)]) == 1  # not there: refused too
+    _edit_manifest(cache, lambda m: m.update(columns=list(rows.columns)))
+    assert store.load_runs(SMALL, cache).steps.mean() == rows.steps.mean() > 0
+
+
+def test_a_record_without_code_costs_that_seed_alone(cache, capsys):
+    records = store.load_manifest(SMALL.name, cache)["seeds"]
+    rows = store.load_runs(SMALL, cache)
+    _edit_manifest(cache, lambda m: m["seeds"]["1"].pop("code"))
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and "seed 1: its field 'code'" in problems[0]
+    assert "--fresh" not in problems[0]
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert "seed 1 of small is damaged" in capsys.readouterr().err
+    after = store.load_manifest(SMALL.name, cache)["seeds"]
+    assert after["0"] == records["0"] and after["2"] == records["2"]   # untouched
+    assert store.verify(SMALL, cache) == []
+    assert store.rows_equal(store.load_runs(SMALL, cache), rows)   # rerun exactly
+
+
+def test_a_seed_key_that_is_no_number_is_named_and_set_aside(cache, capsys):
+    _edit_manifest(cache, lambda m: m["seeds"].update(abc=m["seeds"]["0"]))
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and "its key 'abc' is not a seed number" in problems[0]
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert "its key 'abc' is not a seed number; its record is set aside" in \
+        capsys.readouterr().err
+    assert store.verify(SMALL, cache) == []
+    assert list((folder(cache) / "quarantine").rglob("manifest.json"))
+
+
+def test_seeds_beyond_the_declared_ones_are_dropped_by_name(cache):
+    run(SMALL, [3], out=cache, progress=False, beyond_declared=True)
+    npz = store.seed_path(folder(cache), 3).read_bytes()
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and "hrl run small --out" in problems[0]
+    assert problems[0].endswith("--drop-seeds 3`")
+    kept = {s: r for s, r in store.load_manifest(SMALL.name, cache)["seeds"].items() if s != "3"}
+    run(SMALL, [], out=cache, progress=False, drop=[3])
+    assert store.verify(SMALL, cache) == []
+    assert store.load_manifest(SMALL.name, cache)["seeds"] == kept
+    assert [p.read_bytes() for p in (folder(cache) / "quarantine").rglob("003.npz")] == [npz]
+
+
+def test_fresh_with_seeds_remakes_those_and_keeps_the_others(cache):
+    records = store.load_manifest(SMALL.name, cache)["seeds"]
+    rows = store.load_runs(SMALL, cache)
+    run(SMALL, [0], out=cache, progress=False, fresh=True)
+    after = store.load_manifest(SMALL.name, cache)["seeds"]
+    assert after["1"] == records["1"] and after["2"] == records["2"]
+    assert after["0"]["finished"] >= records["0"]["finished"]
+    assert store.verify(SMALL, cache) == []
+    assert store.rows_equal(store.load_runs(SMALL, cache), rows)   # remade exactly
+    assert len(list((folder(cache) / "quarantine").rglob("000.npz"))) == 1
+
+
+def test_fresh_with_seeds_names_the_others_of_other_code_and_keeps_them(cache):
+    _edit_manifest(cache, lambda m: m["seeds"]["2"]["code"].update(identity="0" * 64))
+    before = snapshot(cache)
+    with pytest.raises(store.CacheError, match=r"seed 2 made by other code.*without --seeds"):
+        run(SMALL, [0], out=cache, progress=False, fresh=True)
+    assert snapshot(cache) == before
+    run(SMALL, [0, 1, 2], out=cache, progress=False, fresh=True)   # all of them: set aside
+    assert store.verify(SMALL, cache) == []
+    everything_kept(before, cache)
+
+
+def test_archives_are_read_only_and_verified_against_their_own_manifests(tmp_path, monkeypatch):
+    archive = tmp_path / "archive"
+    run(SMALL, [0, 1, 2], out=archive, progress=False)
+    _edit_manifest(archive, lambda m: m["config"].update(seeds=3))
+    monkeypatch.setattr(store, "ARCHIVES", (archive,))
+    before = snapshot(archive)
+    for fresh in (False, True):
+        with pytest.raises(ValueError, match="an archive of earlier code's results, read-only"):
+            run(SMALL, [0], out=archive, progress=False, fresh=fresh)
+    assert snapshot(archive) == before
+    assert store.verify(SMALL, archive) == []
+    assert len(store.load_runs(SMALL, archive)) == 9
+    path = folder(archive) / "runs.csv"
+    path.write_text("".join(path.read_text().splitlines(keepends=True)[:4]))  # seed 0 only
+    problems = store.verify(SMALL, archive)
+    assert problems and all("--fresh" not in p and "README" in p for p in problems)
+    with pytest.raises(store.CacheError, match="not of the manifest's 0-2 alone"):
+        store.load_runs(SMALL, archive)
+
+
+def test_the_committed_archive_is_refused_by_the_command_line(capsys):
+    before = snapshot(store.PREVIOUS_CORE_DIR)
+    assert main(["run", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR), "--fresh",
+                 "--quiet"]) == 2
+    assert "read-only to the runner" in capsys.readouterr().err
+    assert snapshot(store.PREVIOUS_CORE_DIR) == before
+    assert main(["verify", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR)]) == 0
+    assert "an archive of earlier code" in capsys.readouterr().out
+
+
+def test_fix_commands_are_quoted_for_the_shell(tmp_path):
+    out = tmp_path / "with space"
+    problems = store.verify(SMALL, out)
+    assert f"`hrl run small --out '{out}'`" in problems[0]
+
+
+def test_a_full_disk_names_the_file(tmp_path, capsys, monkeypatch):
+    def full(path):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    target = tmp_path / "runs.csv"
+    target.write_text("kept")
+    with pytest.raises(OSError) as caught:
+        store.atomic_write(target, full)
+    assert caught.value.filename == str(target) and caught.value.errno == errno.ENOSPC
+    assert target.read_text() == "kept" and list(tmp_path.iterdir()) == [target]
+
+    def refuse(*args, **kwargs):
+        store.atomic_write(target, full)
+    monkeypatch.setattr("hrl.engine.cli.run", refuse)
+    assert main(["run", "2d-flat-wa", "--seeds", "0", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"{target}: No space left on device" in err and len(err.splitlines()) == 1
+
+
+def test_ctrl_c_during_start_up_is_one_line(capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr("hrl.engine.cli.run", interrupted)
+    assert main(["run", "2d-flat-wa", "--seeds", "0", "--quiet"]) == 130
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "nothing changed" in err
+
+
+def test_a_signal_during_the_last_write_counts_that_seed_as_kept(tmp_path, monkeypatch):
+    add = runner._Writer.add
+
+    def add_then_signal(self, seed, *rest):
+        os.kill(os.getpid(), signal.SIGTERM)  # arrives while the seed is being written
+        add(self, seed, *rest)
+    monkeypatch.setattr(runner._Writer, "add", add_then_signal)
+    with pytest.raises(Interrupted) as caught:
+        run(SMALL, [0, 1], out=tmp_path, progress=False)
+    assert caught.value.kept == [0] and caught.value.todo == [1]
+    assert sorted(store.load_manifest(SMALL.name, tmp_path)["seeds"]) == ["0"]
+
+
+def test_seeds_made_on_another_processor_keep_their_own(cache, monkeypatch):
+    def made_elsewhere(m):  # as manifests were before seeds recorded their processor
+        m["machine"].update(cpu="Another CPU")
+        for record in m["seeds"].values():
+            record.pop("cpu")
+    _edit_manifest(cache, made_elsewhere)
+    monkeypatch.setattr(store, "machine", lambda: {"cpu": "This CPU", "cores": 2})
+    run(SMALL, [3], out=cache, progress=False, beyond_declared=True)
+    seeds = store.load_manifest(SMALL.name, cache)["seeds"]
+    assert {s: r["cpu"] for s, r in seeds.items()} == {
+        "0": "Another CPU", "1": "Another CPU", "2": "Another CPU", "3": "This CPU"}
+
+
+def test_rows_not_vouched_for_are_set_aside_not_deleted(cache):
+    before = snapshot(cache)
+    _edit_manifest(cache, lambda m: m["seeds"].pop("1"))
+    run(SMALL, [0, 2], out=cache, progress=False)
+    everything_kept(before, cache)
+    assert sorted(pd.read_csv(folder(cache) / "runs.csv").seed.unique()) == [0, 2]
+
+
+def _children(pid):
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+def test_sigterm_ends_a_run_promptly_after_a_worker_was_killed(tmp_path):
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-9",
+           "--jobs", "2", "--quiet", "--out", str(tmp_path)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(_children(proc.pid)) < 2:
+        time.sleep(0.1)
+    first = _children(proc.pid)
+    assert len(first) == 2, "no workers started"
+    os.kill(first[0], signal.SIGKILL)   # as the out-of-memory killer does
+    while time.time() < deadline and not (set(_children(proc.pid)) - set(first)):
+        time.sleep(0.1)
+    assert set(_children(proc.pid)) - set(first), "the dead worker was not replaced"
+    proc.send_signal(signal.SIGTERM)
+    start = time.monotonic()
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - start < 10 and proc.returncode == 143, err
+    assert "died (exit status -9); running it again" in err and "interrupted by SIGTERM" in err
+    assert "Traceback" not in err
+    assert main(["run", "2d-flat-wa", "--seeds", "0-9", "--jobs", "2", "--quiet",
+                 "--out", str(tmp_path)]) == 0
+    problems = store.verify(get("2d-flat-wa"), tmp_path)   # seeds 0-9 whole, the rest not run
+    assert len(problems) == 1 and "seeds 10-29 are not finished" in problems[0]
