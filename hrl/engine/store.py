@@ -760,7 +760,7 @@ def load_manifest(name: str, data_dir: Path | None = None) -> dict:
     if not path.exists():
         raise FileNotFoundError(f"no manifest at {path}; make it with "
                                 f"`{_command(name, data_dir)}`")
-    return read_json(path)
+    return read_manifest(path)
 
 
 def load_seed(name, seed: int, data_dir: Path | None = None) -> dict[str, np.ndarray]:
