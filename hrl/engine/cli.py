@@ -1,4 +1,4 @@
-"""The command line: ``hrl list``, ``run NAME``, ``verify [NAME ...]``, ``recertify NAME ...``.
+"""The command line: ``hrl list``, ``run``, ``sweep``, ``verify`` and ``recertify``.
 
 NAME is an experiment (a learning run of chapters 2-4) or a measurement of the humanoid
 (chapter 1: its gait's calibration, its stand-ups, its speed, its renders); the engine runs,
@@ -11,8 +11,17 @@ import argparse
 import sys
 
 from hrl.engine import identity, recertify, store
-from hrl.engine.runner import Interrupted, WorkerLost, check_out, parse_seeds, run
-from hrl.registry import EXPERIMENTS, get, measurements
+from hrl.engine.runner import (
+    ForeignWorker,
+    Interrupted,
+    WorkerLost,
+    check_out,
+    cluster_executor,
+    parse_seeds,
+    run,
+)
+from hrl.jobs.learning import Experiment
+from hrl.registry import EXPERIMENTS, get, measurements, sweeps
 
 
 def _everything(say_missing: bool = False) -> dict:
@@ -31,27 +40,97 @@ def _size(e, finished: int | None = None) -> str:
     return f"{seeds} seeds x {e.runs} runs"
 
 
+def _cached(e, out) -> str:
+    """How many of the declared seeds (or units) the cache under ``out`` holds."""
+    try:
+        listed = store.sound_records(store.load_manifest(e.name, out))
+    except (FileNotFoundError, store.CacheError):
+        listed = {}
+    return f"{len(set(listed) & set(range(e.seeds)))} cached"
+
+
 def _list(args) -> int:
     named = _everything(say_missing=True)
-    width, size = max(map(len, named)), max(len(_size(e)) for e in named.values())
-    for e in named.values():
-        print(f"{e.name:<{width}}  {_size(e):<{size}}  {e.description}")
+    out = check_out(args.out, create=False)
+    derived = sorted(p.name for p in (out or store.DATA_DIR).glob("*+*")
+                     if (p / store.MANIFEST).exists())
+    for name in derived:
+        try:
+            named[name] = get(name)
+        except ValueError:
+            continue
+    rows = [(e.name, _size(e), _cached(e, out), e.description) for e in named.values()]
+    widths = [max(len(r[i]) for r in rows) for i in range(3)]
+    for r in rows:
+        print("  ".join(f"{r[i]:<{widths[i]}}" for i in range(3)) + f"  {r[3]}")
     return 0
+
+
+def _executor(args):
+    """The cluster executor of ``--scheduler``, or None for the local pool."""
+    if getattr(args, "scheduler", None) is None:
+        return None
+    if args.jobs != 1:
+        raise ValueError("--jobs is the local pool's; with --scheduler the cluster's workers "
+                         "run the seeds")
+    return cluster_executor(args.scheduler)
 
 
 def _run(args) -> int:
     experiment = get(args.name)
+    if args.set:
+        changes = sweeps.parse_settings(experiment, args.set)
+        derived = sweeps.derive(experiment, changes)
+        if derived is experiment:
+            raise ValueError(f"--set {' '.join(args.set)} changes nothing of {args.name}")
+        experiment = sweeps.in_sweep(derived)
+        print(f"hrl: {experiment.name}: {experiment.description} Cached under that name; "
+              f"{args.name}'s own cache is untouched", file=sys.stderr)
     drop = parse_seeds(args.drop_seeds) if args.drop_seeds is not None else []
     if args.seeds is not None:
         seeds = parse_seeds(args.seeds)
     else:
         seeds = [] if drop else list(range(experiment.seeds))
-    folder = run(experiment, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet,
-                 fresh=args.fresh, beyond_declared=args.beyond_declared, drop=drop)
+    executor = _executor(args)
+    try:
+        sweep = sweeps.sweep_of(experiment.name)
+        folder = run(experiment, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet,
+                     fresh=args.fresh, beyond_declared=args.beyond_declared, drop=drop,
+                     executor=executor, labels={"sweep": sweep} if sweep else None)
+    finally:
+        if executor is not None:
+            executor.client.close()
     if drop:
         print(f"{experiment.name}: {store.seeds_named(drop)} set aside from {folder}")
     if seeds:
         print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}")
+    return 0
+
+
+def _sweep(args) -> int:
+    base = get(args.name)
+    if not isinstance(base, Experiment):
+        raise ValueError(f"{args.name} is a measurement; a sweep is over a learning experiment")
+    grid = sweeps.parse_grid(base, args.param)
+    sweep = sweeps.Sweep(base.name, tuple(grid.items()))
+    declared = sweeps.SWEEPS.get(sweep.name)
+    points = sweep.points(get)
+    for point in points:  # every value checked before anything runs
+        sweeps.parameters(point)
+    seeds = parse_seeds(args.seeds) if args.seeds is not None else list(
+        range(declared.seeds if declared else sweep.seeds))
+    print(f"hrl sweep {sweep.name}: {len(points)} points x {len(seeds)} seeds", file=sys.stderr)
+    executor = _executor(args)
+    try:
+        for i, point in enumerate(points, 1):
+            print(f"hrl: point {i}/{len(points)}: {point.name}", file=sys.stderr)
+            labels = None if point.name == base.name else {"sweep": sweep.name}
+            run(point, seeds, jobs=args.jobs, out=args.out, progress=not args.quiet,
+                executor=executor, labels=labels)
+    finally:
+        if executor is not None:
+            executor.client.close()
+    print(f"{sweep.name}: {len(points)} points, {store.seeds_named(seeds)} each")
     return 0
 
 
@@ -106,7 +185,13 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="hrl", description="Run the experiments of the replication and cache their results.")
     sub = p.add_subparsers(dest="command", required=True)
-    ls = sub.add_parser("list", help="list the named experiments and measurements")
+    ls = sub.add_parser(
+        "list", help="list the named experiments and measurements, with their cached seeds",
+        description="List every named experiment and measurement (and the experiments derived "
+                    "from them that are cached), its declared seeds and runs, how many of the "
+                    "declared seeds are cached, and what it is.")
+    ls.add_argument("--out", default=None,
+                    help="parent folder of the results (default: the repository's data/)")
     ls.set_defaults(func=_list)
     r = sub.add_parser(
         "run", help="run an experiment's seeds, resuming those already cached",
@@ -132,8 +217,35 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--beyond-declared", action="store_true",
                    help="allow seeds beyond the experiment's declared ones (the chapters and "
                         "`hrl verify` refuse such a folder)")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
+                   help="change a parameter (hedger.k_max, or k_max where unambiguous; "
+                        "repeatable): an experiment of your own, cached under a name derived "
+                        "from NAME and the changes (NAME+k_max=20), leaving NAME's cache valid")
+    r.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="send the seeds to the dask.distributed scheduler at ADDRESS (e.g. "
+                        "tcp://127.0.0.1:8786; needs the cluster extra); this process writes "
+                        "the results")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_run)
+    sw = sub.add_parser(
+        "sweep", help="run an experiment over the product of parameter values",
+        description="Run every point of the product of the given values over the experiment "
+                    "NAME: each point is an experiment of its own (NAME+key=value+...), with "
+                    "its full configuration and the sweep's name in its manifest, cached, "
+                    "resumed and verified like any other. The point equal to NAME is NAME "
+                    "itself.")
+    sw.add_argument("name", help="the experiment to sweep over (see `hrl list`)")
+    sw.add_argument("--param", action="append", metavar="KEY=V1,V2,...", required=True,
+                    help="a parameter and its values (repeatable): e.g. lam=0.5,0.7,0.9")
+    sw.add_argument("--seeds", help="seeds of every point (default: 0-9, or the sweep's own "
+                                    "where the book declares it)")
+    sw.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                    help="send the seeds to the dask.distributed scheduler at ADDRESS")
+    sw.add_argument("--out", default=None,
+                    help="parent folder of the results (default: the repository's data/)")
+    sw.add_argument("--quiet", action="store_true", help="no progress bars")
+    sw.set_defaults(func=_sweep)
     v = sub.add_parser(
         "verify", help="check cached experiments as the chapters' loaders do",
         description="Check each cached experiment (all by default) as the chapters' loaders "
@@ -181,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
     except Interrupted as stop:
         print(f"hrl: {stop.message()}", file=sys.stderr)
         return stop.exit_code
-    except (ValueError, FileNotFoundError, WorkerLost) as err:
+    except (ValueError, FileNotFoundError, WorkerLost, ForeignWorker) as err:
         print(f"hrl: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:

@@ -153,7 +153,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         raise store.CacheError(f"{folder}: no cached results to recertify; make them with "
                                f"`{store._command(job.name, out)}`")
     with store.exclusive(folder):
-        manifest = store.read_json(folder / store.MANIFEST)
+        manifest = store.read_manifest(folder / store.MANIFEST)
         modules = identity.modules(job)
         current = identity.of(modules)
         stale = store.stale_seeds(manifest, current)
@@ -174,8 +174,10 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                 if baseline is None:
                     expected = _from_cache(folder, todo)
                 else:
-                    expected, commit, seconds = _from_baseline(job, todo, jobs, baseline,
-                                                               set(stale.values()), progress)
+                    made = set(stale.values())
+                    expected, commit, seconds = _from_baseline(
+                        job, todo, jobs, baseline, made, progress,
+                        lambda code: made <= store.certified(manifest, code))
                     method = {"against": "earlier code", "baseline_commit": commit,
                               "baseline_wall_seconds": round(seconds, 3),
                               "machine": store.machine()}
@@ -205,13 +207,15 @@ def _from_cache(folder: Path, todo) -> dict:
             for seed, k in todo}
 
 
-def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progress: bool
-                   ) -> tuple[dict, str, float]:
+def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progress: bool,
+                   stands_for=lambda code: False) -> tuple[dict, str, float]:
     """Each unit of ``todo`` rerun by the code at git ``commit`` on this machine.
 
-    That code's identity for the job must be one of ``made`` (the seeds'), and its config the
-    registry's; both are checked before any rerun. Returns the units' rows and arrays, the
-    commit in full, and the wall seconds its processes took (summed over them).
+    That code's identity for the job must be one of ``made`` (the seeds'), or one the seeds are
+    certified for (``stands_for(identity)``: an exact rerun showed that it behaves as the code
+    that made them), and its config the registry's; both are checked before any rerun. Returns
+    the units' rows and arrays, the commit in full, and the wall seconds its processes took
+    (summed over them).
     """
     sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"],
                          cwd=REPOSITORY, capture_output=True, text=True)
@@ -240,11 +244,12 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progr
             if said["config"] != job.config():
                 raise NotCertified(f"{job.name}: the code at {commit} configures it otherwise "
                                    "than the registry; nothing to compare")
-            if said["identity"] not in made:
+            if said["identity"] not in made and not stands_for(said["identity"]):
                 raise NotCertified(f"{job.name}: the code at {commit} has identity "
                                    f"{said['identity'][:12]}, but the seeds were made by "
-                                   f"{', '.join(sorted(h[:12] for h in made))}; give the "
-                                   "commit that made them")
+                                   f"{', '.join(sorted(h[:12] for h in made))} and are not "
+                                   "certified for it; give the commit that made them, or one "
+                                   "they are certified for")
             if seed == "identity":
                 return None
             rows = pd.read_csv(rows_path, dtype=str, na_filter=False)
@@ -276,7 +281,7 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
     wall = cpu = 0.0
     try:
         job.prepare()  # once here; forked workers inherit it
-        for seed, rows, arrays, seconds, _, cpu_seconds in runner.results(job, todo, jobs):
+        for seed, rows, arrays, seconds, _, cpu_seconds, _ in runner.results(job, todo, jobs):
             k = runs_of[seed]
             want_rows, want_arrays = expected[seed]
             difference = (store.first_difference(want_rows, rows)

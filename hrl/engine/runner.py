@@ -9,6 +9,7 @@ recertification alike.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import ctypes
 import functools
@@ -19,11 +20,14 @@ import multiprocessing.connection
 import os
 import re
 import signal
+import socket
 import sys
 import threading
 import time
 from pathlib import Path
+from typing import NamedTuple
 
+import pandas as pd
 from tqdm.auto import tqdm
 
 from hrl.engine import identity, store
@@ -86,13 +90,65 @@ def check_extra(job: Job) -> None:
                          f"installed): pip install -e '.[{job.extra}]'")
 
 
-def _unit(job: Job, task: tuple[int, int | None]):
+class Unit(NamedTuple):
+    """A finished unit: a seed's rows and arrays, with what it cost and where it ran."""
+
+    seed: int
+    rows: pd.DataFrame
+    arrays: dict
+    wall_seconds: float
+    load_average: float
+    cpu_seconds: float
+    cpu: str
+    """The processor it ran on (the model name): results differ by processor in the last digits."""
+
+
+def _unit(job: Job, task: tuple[int, int | None]) -> Unit:
     seed, runs = task
     start, load = time.perf_counter(), os.getloadavg()[0]
     cpu = time.process_time()
     rows, arrays = job.run(seed, runs)
-    return (seed, rows, arrays, time.perf_counter() - start, (load + os.getloadavg()[0]) / 2,
-            time.process_time() - cpu)
+    return Unit(seed, rows, arrays, time.perf_counter() - start,
+                (load + os.getloadavg()[0]) / 2, time.process_time() - cpu,
+                store.machine()["cpu"])
+
+
+class ForeignWorker(RuntimeError):
+    """A worker of a cluster runs other code or other package versions than this process."""
+
+
+#: The jobs this process has prepared (compiled or loaded their kernels) as a cluster's worker.
+_PREPARED: set[str] = set()
+
+
+def _remote_unit(job: Job, task: tuple[int, int | None]) -> tuple[Unit, dict]:
+    """A unit on a cluster's worker, with the code identity and versions it ran under.
+
+    The first unit of a job in a worker process prepares the job there (its kernels compiled or
+    loaded), so that no unit's time includes it, as in the local pool.
+    """
+    if job.name not in _PREPARED:
+        job.prepare()
+        _PREPARED.add(job.name)
+    unit = _unit(job, task)
+    return unit, {"identity": identity.identity(job), "packages": store.package_versions(),
+                  "host": socket.gethostname(), "pid": os.getpid()}
+
+
+def _check_worker(job: Job, said: dict, current: str, versions: dict, worker: str) -> None:
+    """A :class:`ForeignWorker` error unless the worker ran this code with these versions."""
+    if said["identity"] != current:
+        raise ForeignWorker(
+            f"worker {worker} ran {job.name} with other code (identity "
+            f"{said['identity'][:12]}, here {current[:12]}): install this checkout there "
+            "(the same commit, `pip install -c constraints.txt -e .`); nothing of it written")
+    differ = {k: (v, said["packages"].get(k)) for k, v in versions.items()
+              if said["packages"].get(k) != v}
+    if differ:
+        what = ", ".join(f"{k} {theirs} (here {ours})" for k, (ours, theirs) in differ.items())
+        raise ForeignWorker(f"worker {worker} ran {job.name} with other package versions: "
+                            f"{what}; install constraints.txt's pins there; nothing of it "
+                            "written")
 
 
 def _worker_start(parent: int) -> None:
@@ -133,7 +189,8 @@ def check_out(out, create: bool = True) -> Path | None:
 
 def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = None,
         progress: bool = True, fresh: bool = False, beyond_declared: bool = False,
-        drop: list[int] = ()) -> Path:
+        drop: list[int] = (), executor: concurrent.futures.Executor | None = None,
+        labels: dict | None = None) -> Path:
     """Runs ``seeds`` of ``experiment`` into ``out/NAME`` (``data/NAME`` by default).
 
     Seeds already cached whole are skipped; a seed that is incomplete or damaged (rows missing,
@@ -146,7 +203,10 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     Results of another configuration or other code are refused; ``fresh`` remakes ``seeds``
     (setting their cached results aside), and, where ``seeds`` covers every cached seed, the
     whole folder whatever made it. ``drop`` sets those seeds aside (seeds beyond the declared
-    ones, say). Seeds beyond the declared ones need ``beyond_declared``. Archives
+    ones, say). Seeds beyond the declared ones need ``beyond_declared``. ``executor`` sends the
+    seeds elsewhere (:func:`results`); this process stays the only writer. ``labels`` are
+    fields for the manifest beyond the config (the ``sweep`` a derived experiment is a point
+    of). Archives
     (:data:`hrl.engine.store.ARCHIVES`) are refused. A signal (Ctrl-C, SIGTERM) stops the
     workers and raises :class:`Interrupted`, keeping every finished seed. Returns the folder.
     """
@@ -165,7 +225,24 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
                          "runner (its README says how it was made); write elsewhere with --out")
     folder.mkdir(parents=True, exist_ok=True)
     with store.exclusive(folder):
-        return _run_locked(experiment, seeds, jobs, folder, progress, fresh, list(drop))
+        return _run_locked(experiment, seeds, jobs, folder, progress, fresh, list(drop),
+                           executor, labels or {})
+
+
+def kernels_compiled() -> bool:
+    """Whether numba holds this machine's compiled kernels in its cache (the first run compiles).
+
+    Read from numba's cache index of every compiled function of the library's core.
+    """
+    import hrl.core.discovery
+    import hrl.core.kernels  # noqa: F401  (imported to be read)
+    for module in (sys.modules["hrl.core.kernels"], sys.modules["hrl.core.discovery"]):
+        for value in vars(module).values():
+            index = getattr(getattr(getattr(value, "_cache", None), "_cache_file", None),
+                            "_index_path", None)
+            if index and not os.path.exists(index):
+                return False
+    return True
 
 
 def _say(text: str) -> None:
@@ -191,7 +268,8 @@ def _read_manifest(folder: Path, quarantine: store.Quarantine) -> dict | None:
         return None
 
 
-def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop) -> Path:
+def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor,
+                labels) -> Path:
     for p in store.remove_temporary(folder):
         _say(f"removed {p}, left by an interrupted write")
     quarantine = store.Quarantine(folder)
@@ -224,7 +302,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop) -> Path:
     if manifest is None:
         manifest = {"seeds": {}}
     manifest.update(experiment=experiment.name, description=experiment.description,
-                    config=config)
+                    config=config, **labels)
     stale = store.stale_seeds(manifest, current)
     if fresh:
         stale = {s: h for s, h in stale.items() if s not in seeds}
@@ -261,18 +339,23 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop) -> Path:
              "says why); nothing was deleted")
     if not todo:
         return folder
-    bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
+    bar = None
     kept: list[int] = []
     with _signals() as caught:
         try:
-            experiment.prepare()  # once here; forked workers inherit it
-            for result in results(experiment, [(s, None) for s in todo], jobs):
+            if executor is None:  # once here, before the bar; forked workers inherit it
+                if progress and not kernels_compiled():
+                    _say("compiling the numerical kernels for this machine (once, about 30 s)")
+                experiment.prepare()
+            bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
+            for unit in results(experiment, [(s, None) for s in todo], jobs, executor):
                 with caught.deferred():
-                    state.add(*result)
-                    kept.append(result[0])
+                    state.add(*unit)
+                    kept.append(unit.seed)
                 bar.update(1)
         except _Signal as sig:
-            bar.close()
+            if bar is not None:
+                bar.close()
             store.remove_temporary(folder)
             raise Interrupted(sig.signum, folder, experiment.name, kept,
                               sorted(set(todo) - set(kept))) from None
@@ -393,14 +476,21 @@ def _worker_loop(conn, job: Job, parent: int) -> None:
             conn.send(("failed", err))
 
 
-def results(job: Job, todo: list[tuple[int, int | None]], jobs: int):
-    """Units of ``job`` as they finish: ``todo`` holds (seed, runs) pairs (runs None: whole).
+def results(job: Job, todo: list[tuple[int, int | None]], jobs: int = 1,
+            executor: concurrent.futures.Executor | None = None):
+    """Units of ``job`` as they finish (:class:`Unit`): ``todo`` holds (seed, runs) pairs.
 
-    Each comes as (seed, rows, arrays, wall seconds, load average, CPU seconds), computed in
-    this process or in ``jobs`` forked workers that stop with it. A worker that dies while it
-    runs a seed (killed by a signal, as the out-of-memory killer does) is replaced and its seed
-    run again once; a second death raises :class:`WorkerLost` naming the seed.
+    ``runs`` None runs a seed whole. The units are computed in this process, in ``jobs`` forked
+    workers that stop with it, or, given an ``executor`` (the ``concurrent.futures`` interface:
+    a dask.distributed client's, :func:`cluster_executor`), wherever it sends them. A worker
+    that dies while it runs a seed (killed by a signal, as the out-of-memory killer does) is
+    replaced and its seed run again once; a second death raises :class:`WorkerLost` naming the
+    seed. A unit from an executor's worker that ran other code or other package versions raises
+    :class:`ForeignWorker` naming the worker.
     """
+    if executor is not None:
+        yield from _executor_results(job, todo, executor)
+        return
     if jobs == 1 or len(todo) == 1:
         yield from map(functools.partial(_unit, job), todo)
         return
@@ -463,6 +553,64 @@ def results(job: Job, todo: list[tuple[int, int | None]], jobs: int):
             conn.close()
 
 
+def _died(err: BaseException) -> bool:
+    """Whether a future's error says that the worker running it died (not that the unit failed)."""
+    return type(err).__name__ in ("KilledWorker", "BrokenProcessPool", "BrokenExecutor")
+
+
+def _executor_results(job: Job, todo: list[tuple[int, int | None]],
+                      executor: concurrent.futures.Executor):
+    current, versions = identity.identity(job), store.package_versions()
+    pending = {executor.submit(_remote_unit, job, task): task for task in todo}
+    died: dict[int, int] = {}
+    try:
+        while pending:
+            done, _ = concurrent.futures.wait(pending, timeout=1.0,
+                                              return_when=concurrent.futures.FIRST_COMPLETED)
+            for future in done:
+                task = pending.pop(future)
+                try:
+                    unit, said = future.result()
+                except Exception as err:
+                    if not _died(err):
+                        raise
+                    died[task[0]] = died.get(task[0], 0) + 1
+                    if died[task[0]] > 1:
+                        raise WorkerLost(
+                            f"the worker running seed {task[0]} of {job.name} died twice "
+                            f"({type(err).__name__}: killed, out of memory?); the seeds "
+                            "finished before are kept") from None
+                    print(f"hrl: the worker running seed {task[0]} of {job.name} died "
+                          f"({type(err).__name__}); running it again", file=sys.stderr)
+                    pending[executor.submit(_remote_unit, job, task)] = task
+                    continue
+                _check_worker(job, said, current, versions, f"{said['host']}:{said['pid']}")
+                yield unit
+    finally:
+        for future in pending:
+            future.cancel()
+
+
+def cluster_executor(address: str):
+    """A ``concurrent.futures`` executor that sends units to the dask scheduler at ``address``.
+
+    Needs the ``cluster`` extra. The caller closes the returned client (``executor.client``).
+    """
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError("--scheduler needs the cluster extra (distributed not installed): "
+                         "pip install -c constraints.txt -e '.[cluster]'") from None
+    try:
+        client = Client(address, timeout="30s")
+    except (OSError, TimeoutError) as err:
+        raise ValueError(f"no dask scheduler answers at --scheduler {address} ({err}); start "
+                         "one (`dask scheduler`) or check the address") from None
+    executor = client.get_executor(pure=False)
+    executor.client = client
+    return executor
+
+
 class _Writer:
     """Writes finished seeds into an experiment's folder: seed file, runs.csv, manifest."""
 
@@ -519,7 +667,7 @@ class _Writer:
         m["updated"] = store.now()
         store.write_json(path, m)
 
-    def add(self, seed, rows, arrays, wall, load, cpu) -> None:
+    def add(self, seed, rows, arrays, wall, load, cpu_seconds, cpu) -> None:
         self._check_folder()
         columns = self.manifest.get("columns")
         if columns is not None and self.manifest["seeds"] and list(rows.columns) != columns:
@@ -532,7 +680,7 @@ class _Writer:
         self.header, self.lines[seed] = header, lines
         self.write_table()
         self.manifest["columns"] = list(rows.columns)
-        here = store.machine()
+        here = store.machine()  # this process's: the manifest's machine (workers have theirs)
         made_on = self.manifest.get("machine", {}).get("cpu")
         for record in self.manifest["seeds"].values():  # before the manifest's machine changes
             record.setdefault("cpu", made_on)
@@ -540,7 +688,7 @@ class _Writer:
             "runs": len(lines), "rows_sha256": store.rows_digest(lines),
             "npz_sha256": store.sha256_file(path), "wall_seconds": round(wall, 3),
             "finished": store.now(), "load_average": round(load, 2), "jobs": self.jobs,
-            "code": self.code, "cpu": here["cpu"]}
+            "code": self.code, "cpu": cpu}
         self.manifest.setdefault("identities", {})[self.code["identity"]] = self.modules
         self.manifest.update(packages=store.package_versions(), machine=here, jobs=self.jobs)
         self.write_manifest()

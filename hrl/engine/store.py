@@ -327,7 +327,8 @@ HEX64 = re.compile(r"[0-9a-f]{64}")
 #: The fields of a manifest, each with the JSON type it must have (the first two are required).
 MANIFEST_FIELDS = {"seeds": dict, "config": dict, "columns": list, "certifications": list,
                    "identities": dict, "experiment": str, "description": str, "packages": dict,
-                   "machine": dict, "updated": str, "jobs": int, "wall_seconds": (int, float)}
+                   "machine": dict, "updated": str, "jobs": int, "wall_seconds": (int, float),
+                   "sweep": str}
 REQUIRED_FIELDS = ("seeds", "config")
 
 

@@ -11,6 +11,7 @@ in full instead).
 from __future__ import annotations
 
 import dataclasses
+import difflib
 
 from hrl.core.agent import AgentParams
 from hrl.core.discovery import DiscoveryParams
@@ -191,9 +192,16 @@ def of_chapter(chapter: int) -> dict[str, Experiment]:
 
 
 def get(name: str) -> Job:
-    """The experiment or measurement called ``name``; a clear error lists the known ones."""
+    """The experiment or measurement called ``name``; a clear error names the nearest ones.
+
+    A name ``BASE+key=value+...`` is an experiment derived from BASE (:mod:`hrl.registry.sweeps`).
+    """
     if name in EXPERIMENTS:
         return EXPERIMENTS[name]
+    if "+" in name:
+        from hrl.registry import sweeps
+        return sweeps.parse_name(name, get)
+    known = list(EXPERIMENTS)
     if name.startswith(MEASUREMENT_PREFIX):
         try:
             found = measurements()
@@ -201,6 +209,13 @@ def get(name: str) -> Job:
             raise ValueError(f"{name}: {err}") from None
         if name in found:
             return found[name]
-    known = ", ".join(EXPERIMENTS)
-    raise ValueError(f"unknown experiment {name!r}; known experiments: {known}, and the "
-                     f"humanoid's measurements {MEASUREMENT_PREFIX}* (see `hrl list`)")
+        known += list(found)
+    else:
+        try:
+            known += list(measurements())
+        except ImportError:
+            pass
+    near = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+    hint = f"did you mean {' or '.join(near)}? " if near else ""
+    raise ValueError(f"unknown experiment {name!r}; {hint}`hrl list` lists the experiments "
+                     f"and the humanoid's measurements ({MEASUREMENT_PREFIX}*)")

@@ -1,0 +1,104 @@
+"""The runner on a dask.distributed cluster: a LocalCluster of two worker processes here.
+
+The parent stays the only writer; the rows equal the committed cache; a killed worker is
+survived; a worker that runs other code is refused.
+"""
+
+import dataclasses
+import os
+import signal
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from hrl.engine import identity, runner, store
+from hrl.engine.runner import ForeignWorker, WorkerLost, run
+from hrl.jobs.measurement import Measurement
+from hrl.registry import get
+
+distributed = pytest.importorskip("distributed")
+dask = pytest.importorskip("dask")
+
+
+@pytest.fixture(scope="module")
+def executor():
+    """A client's executor on a LocalCluster of two single-threaded worker processes.
+
+    ``allowed-failures`` 0: the scheduler gives up on a task at its first dead worker, so the
+    runner's own resubmission is what is tested.
+    """
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                           host="127.0.0.1", dashboard_address=None)
+        client = distributed.Client(cluster)
+        yield client.get_executor(pure=False)
+        client.close()
+        cluster.close()
+
+
+@pytest.mark.parametrize("name, seeds", [("2d-flat-wa", [0, 1, 2]), ("2d-discovery-filter", [3])])
+def test_a_cluster_gives_the_cached_rows(tmp_path, executor, name, seeds):
+    job = get(name)
+    folder = run(job, seeds, out=tmp_path, progress=False, executor=executor)
+    cached = store.load_runs(name)
+    assert store.rows_equal(pd.read_csv(folder / "runs.csv"), cached[cached.seed.isin(seeds)])
+    records = store.load_manifest(name, tmp_path)["seeds"]
+    assert all(r["code"]["identity"] == identity.identity(job) for r in records.values())
+    for seed in seeds:
+        assert store.load_seed(name, seed, tmp_path).keys() == store.load_seed(name, seed).keys()
+
+
+@dataclasses.dataclass(frozen=True)
+class DyingTask:
+    """A task whose worker process is killed in unit 1, ``deaths`` times (marks in files)."""
+
+    marks: str
+    deaths: int
+    units: int = 3
+
+    def run(self, unit):
+        if unit == 1 and len(list(Path(self.marks).glob("*"))) < self.deaths:
+            (Path(self.marks) / f"{os.getpid()}").write_text("died")
+            os.kill(os.getpid(), signal.SIGKILL)
+        return pd.DataFrame({"square": [unit * unit]}), {}
+
+
+def test_a_killed_worker_is_survived_and_a_second_death_named(tmp_path, executor, capsys):
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    once = Measurement("dying", "a worker killed once", DyingTask(str(marks), deaths=1))
+    folder = run(once, [0, 1, 2], out=tmp_path / "once", progress=False, executor=executor)
+    assert sorted(pd.read_csv(folder / "runs.csv").square) == [0, 1, 4]
+    assert "the worker running seed 1 of dying died (KilledWorker); running it again" in \
+        capsys.readouterr().err
+    twice = Measurement("dying", "a worker killed twice", DyingTask(str(marks), deaths=3))
+    start = time.monotonic()
+    with pytest.raises(WorkerLost, match="the worker running seed 1 of dying died twice"):
+        run(twice, [0, 1, 2], out=tmp_path / "twice", progress=False, executor=executor)
+    assert time.monotonic() - start < 60
+    assert "1" not in store.load_manifest("dying", tmp_path / "twice")["seeds"]
+
+
+def test_a_worker_with_other_code_is_refused(tmp_path, executor, monkeypatch):
+    job = get("2d-flat-wa")
+    real = identity.identity(job)
+    monkeypatch.setattr(runner.identity, "identity", lambda j: "0" * 64 if j is job else real)
+    with pytest.raises(ForeignWorker, match=r"worker \S+:\d+ ran 2d-flat-wa with other code "
+                                            r"\(identity [0-9a-f]{12}, here 000000000000\)"):
+        run(job, [0], out=tmp_path, progress=False, executor=executor)
+    assert not store.load_manifest("2d-flat-wa", tmp_path)["seeds"]
+
+
+def test_other_package_versions_are_refused():
+    job = get("2d-flat-wa")
+    said = {"identity": "a" * 64, "packages": {"numpy": "1.0"}}
+    with pytest.raises(ForeignWorker, match="numpy 1.0 \\(here 2"):
+        runner._check_worker(job, said, "a" * 64, store.package_versions(), "w:1")
+
+
+def test_no_scheduler_is_a_clear_error():
+    with pytest.raises(ValueError, match="no dask scheduler answers at --scheduler "
+                                         "tcp://127.0.0.1:9"):
+        runner.cluster_executor("tcp://127.0.0.1:9")
