@@ -117,8 +117,9 @@ class ForeignWorker(RuntimeError):
     """A worker of a cluster runs other code or other package versions than this process."""
 
 
-#: The jobs this process has prepared (compiled or loaded their kernels) as a cluster's worker.
-_PREPARED: set[str] = set()
+#: What this process, as a cluster's worker, runs each job with (by the job's name): its code
+#: identity and package versions, read when it first ran the job, as the code it then loaded.
+_PREPARED: dict[str, dict] = {}
 
 
 def _remote_unit(job: Job, task: tuple[int, int | None]) -> tuple[Unit, dict]:
@@ -129,10 +130,10 @@ def _remote_unit(job: Job, task: tuple[int, int | None]) -> tuple[Unit, dict]:
     """
     if job.name not in _PREPARED:
         job.prepare()
-        _PREPARED.add(job.name)
-    unit = _unit(job, task)
-    return unit, {"identity": identity.identity(job), "packages": store.package_versions(),
-                  "host": socket.gethostname(), "pid": os.getpid()}
+        _PREPARED[job.name] = {"identity": identity.identity(job),
+                               "packages": store.package_versions(),
+                               "host": socket.gethostname(), "pid": os.getpid()}
+    return _unit(job, task), _PREPARED[job.name]
 
 
 def _check_worker(job: Job, said: dict, current: str, versions: dict, worker: str) -> None:

@@ -27,9 +27,11 @@ def executor():
     """A client's executor on a LocalCluster of two single-threaded worker processes.
 
     ``allowed-failures`` 0: the scheduler gives up on a task at its first dead worker, so the
-    runner's own resubmission is what is tested.
+    runner's own resubmission is what is tested; ``worker-saturation`` 1: a worker holds only
+    the task it runs, so that a death fails no other seed's task.
     """
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                          "distributed.scheduler.worker-saturation": 1.0}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                            host="127.0.0.1", dashboard_address=None)
         client = distributed.Client(cluster)

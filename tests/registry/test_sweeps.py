@@ -1,0 +1,102 @@
+"""Experiments of one's own: ``--set``, ``hrl sweep`` and the names they are cached under."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from hrl.engine import store
+from hrl.engine.cli import main
+from hrl.registry import get, sweeps
+
+
+def test_a_derived_experiment_is_named_from_its_changes_and_found_by_that_name():
+    base = get("2d-discovery-filter")
+    derived = sweeps.derive(base, {"theta_rho": 1.0, "lam": 0.5})
+    assert derived.name == "2d-discovery-filter+lam=0.5+theta_rho=1.0"  # keys sorted
+    assert derived.discovery.lam == 0.5 and derived.discovery.theta_rho == 1.0
+    assert derived.hedger == base.hedger and derived.env == base.env
+    assert derived.ablation_of == base.name
+    again = get(derived.name)
+    assert again.config() == derived.config() and again.name == derived.name
+    changed = {k for k in base.config() if base.config()[k] != derived.config()[k]}
+    assert changed == {"discovery"}
+
+
+def test_changes_equal_to_the_base_are_dropped():
+    base = get("2d-flat-wa")
+    assert sweeps.derive(base, {"k_max": 10}) is base
+    assert sweeps.derive(base, {"k_max": 20, "hedger.h": 10.0}).name == "2d-flat-wa+k_max=20"
+    with pytest.raises(ValueError, match="changes nothing of 2d-flat-wa"):
+        get("2d-flat-wa+k_max=10")
+
+
+@pytest.mark.parametrize("name, message", [
+    ("2d-flat-wa+zz=1", "2d-flat-wa has no parameter 'zz'; allowed: runs, hedger.alpha"),
+    ("2d-flat-wa+k_max=2.5", "hedger.k_max='2.5': 2d-flat-wa's hedger.k_max is an integer"),
+    ("2d-flat-wa+k_max=1", r"HedgerParams.k_max must be an integer in \[5, inf\), got 1"),
+    ("2d-flat-wa+d_max=nan", "HedgerParams.d_max must be a finite number"),
+    ("2d-discovery-filter+h=3.0", "ambiguous: say hedger.h or discovery.h"),
+    ("2d-flat-wa+k_max", "'k_max' is not KEY=VALUE"),
+    ("2d-flat-wa+k_max=20.0", "hedger.k_max='20.0'"),
+    ("2d-flat-wa+hedger.k_max=20", "not the canonical name of that experiment: "
+                                   "'2d-flat-wa\\+k_max=20'"),
+])
+def test_bad_names_are_refused_in_one_line(name, message):
+    with pytest.raises(ValueError, match=message):
+        get(name)
+
+
+def test_a_misspelt_name_gets_the_nearest_names():
+    with pytest.raises(ValueError, match="did you mean 2d-flat-wa"):
+        get("2d-flat-wx")
+
+
+def test_the_books_sweeps_have_the_thesis_values_at_their_centre():
+    for sweep in sweeps.SWEEPS.values():
+        points = sweep.points(get)
+        assert len(points) == 27 and len({p.name for p in points}) == 27
+        base = get(sweep.base)
+        assert base in points   # the centre is the base itself, its cache reused
+        assert all(p.seeds == sweep.seeds for p in points if p is not base)
+        assert all(sweeps.sweep_of(p.name) == sweep.name for p in points if p is not base)
+    assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2") is None
+
+
+def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
+    assert main(["run", "2d-flat-wa", "--set", "k_max=20", "--seeds", "0", "--out",
+                 str(tmp_path), "--quiet"]) == 0
+    assert "2d-flat-wa's own cache is untouched" in capsys.readouterr().err
+    manifest = store.load_manifest("2d-flat-wa+k_max=20", tmp_path)
+    assert manifest["config"]["hedger"]["k_max"] == 20
+    assert manifest["sweep"] == "2d-flat-wa:k_max,d_max,h"
+    assert main(["verify", "2d-flat-wa+k_max=20", "--out", str(tmp_path)]) == 0
+    assert main(["sweep", "2d-flat-wa", "--param", "k_max=5,20", "--param", "epsilon=0.1",
+                 "--seeds", "0", "--out", str(tmp_path), "--quiet"]) == 0
+    assert "2 points x 1 seeds" in capsys.readouterr().err
+    assert store.verify(get("2d-flat-wa+k_max=5"), tmp_path) == []
+    five = json.loads((tmp_path / "2d-flat-wa+k_max=5" / "manifest.json").read_text())
+    assert five["sweep"] == "2d-flat-wa:k_max,epsilon"
+    twenty = pd.read_csv(tmp_path / "2d-flat-wa+k_max=20" / "runs.csv")
+    assert len(twenty) == 100   # resumed: the --set run's seed, not run again
+    capsys.readouterr()
+    assert main(["list", "--out", str(tmp_path)]) == 0
+    assert any(line.startswith("2d-flat-wa+k_max=20 ") and "1 cached" in line
+               for line in capsys.readouterr().out.splitlines())
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["sweep", "2d-flat-wa", "--param", "zz=1,2"], "has no parameter 'zz'"),
+    (["sweep", "2d-flat-wa", "--param", "k_max=5,x"], "hedger.k_max='x'"),
+    (["sweep", "2d-flat-wa", "--param", "k_max"], "give KEY=V1,V2"),
+    (["sweep", "2d-flat-wa", "--param", "k_max=5", "--param", "k_max=6"], "given twice"),
+    (["run", "2d-flat-wa", "--set", "k_max=10"], "changes nothing of 2d-flat-wa"),
+    (["run", "2d-flat-wa", "--set", "k_max"], "give KEY=VALUE"),
+    (["run", "2d-flat-wa", "--scheduler", "tcp://127.0.0.1:9", "--jobs", "2"],
+     "--jobs is the local pool's"),
+])
+def test_bad_sweeps_and_settings_are_one_line(tmp_path, capsys, argv, message):
+    assert main([*argv, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())
