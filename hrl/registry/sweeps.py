@@ -85,7 +85,8 @@ def _shown(value) -> str:
 def _short(base: Experiment, key: str) -> str:
     """The shortest unambiguous name of dotted ``key``: the field alone where it is unique."""
     field = key.split(".")[-1]
-    return field if resolve(base, field) == key else key
+    matches = [k for k in parameters(base) if k.split(".")[-1] == field]
+    return field if matches == [key] else key
 
 
 def derive(base: Experiment, changes: dict) -> Experiment:
@@ -202,6 +203,11 @@ SWEEPS = {s.name: s for s in (
     Sweep("2d-flat-wa", (("hedger.k_max", (5, 10, 20)), ("hedger.d_max", (15.0, 30.0, 60.0)),
                          ("hedger.h", (5.0, 10.0, 20.0))),
           description="Flat HEDGER over its neighbourhood and bandwidth"),
+    # The thesis's own proposal (§6): sub-goals in field position and heading. The 2D world's
+    # discovery kernel, h = 10 m across its 105 m, scaled to the humanoid's 5 m field is
+    # h = 0.48 m; the sweep brackets it (the ledger's "Discovery in field position and heading").
+    Sweep("3d-discovery-pose", (("discovery.h", (0.25, 0.5, 1.0)),),
+          description="Discovery in field position and heading over its kernel's width"),
 )}
 
 
@@ -209,7 +215,7 @@ def sweep_of(name: str) -> str | None:
     """The name of the book's sweep that point ``name`` belongs to, if any."""
     for sweep in SWEEPS.values():
         if name.startswith(sweep.base + "+"):
-            keys = {k.split(".")[-1] for k, _ in sweep.grid}
+            keys = {k for k, _ in sweep.grid} | {k.split(".")[-1] for k, _ in sweep.grid}
             if {part.split("=")[0] for part in name.split("+")[1:]} <= keys:
                 return sweep.name
     return None

@@ -57,15 +57,15 @@ def test_rerun_reproduces_cached_rows(name):
 
 @pytest.mark.parametrize("name", ["3d-flat", "3d-option-uninit", "3d-discovery-filter",
                                   "3d-discovery-pose"])
-def test_rerun_reproduces_cached_humanoid_rows(name, on_the_cache_machine):
-    # The humanoid's cache too: its first three runs of seed 0 again, physics and stand-ups
+def test_rerun_reproduces_cached_humanoid_rows(name, seed_made_here):
+    # The humanoid's cache too: the first three runs of a seed again, physics and stand-ups
     # included, exactly (times aside), on the kind of processor that made it.
-    on_the_cache_machine(name)
+    seed = seed_made_here(name)
     cached = common.load_humanoid(name)
-    rows, arrays = run_seed(get(name), 0, runs=3)
-    assert rows_equal(rows, cached[(cached.seed == 0) & (cached.run < 3)])
+    rows, arrays = run_seed(get(name), seed, runs=3)
+    assert rows_equal(rows, cached[(cached.seed == seed) & (cached.run < 3)])
     np.testing.assert_array_equal(arrays["trajectory_1"],
-                                  store.load_seed(name, 0)["trajectory_1"])
+                                  store.load_seed(name, seed)["trajectory_1"])
 
 
 def test_flat_agent_is_the_options_agent_with_primitives_only():

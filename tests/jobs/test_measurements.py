@@ -232,7 +232,7 @@ def test_rerunning_a_cached_unit_gives_its_rows(name, unit, on_the_cache_machine
     # The measurements' caches are what the committed code makes, like the experiments': the
     # unit's rows again, as runs.csv holds them, have the digest its manifest vouches for (on
     # the kind of processor that made them).
-    on_the_cache_machine(name)
+    on_the_cache_machine(name, unit)
     rows, _ = registry.get(name).run(unit)
     assert len(rows) > 0
     _, lines = store.csv_lines(rows)

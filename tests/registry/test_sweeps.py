@@ -55,12 +55,19 @@ def test_a_misspelt_name_gets_the_nearest_names():
 def test_the_books_sweeps_have_the_thesis_values_at_their_centre():
     for sweep in sweeps.SWEEPS.values():
         points = sweep.points(get)
-        assert len(points) == 27 and len({p.name for p in points}) == 27
+        size = 1
+        for _, values in sweep.grid:
+            size *= len(values)
+        assert len(points) == size >= 3 and len({p.name for p in points}) == size
         base = get(sweep.base)
-        assert base in points   # the centre is the base itself, its cache reused
+        if sweep.base.startswith("2d-"):   # centred on the thesis's values: the base itself
+            assert base in points
         assert all(p.seeds == sweep.seeds for p in points if p is not base)
         assert all(sweeps.sweep_of(p.name) == sweep.name for p in points if p is not base)
     assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2") is None
+    assert [p.name for p in sweeps.SWEEPS["3d-discovery-pose:h"].points(get)] == [
+        "3d-discovery-pose+discovery.h=0.25", "3d-discovery-pose+discovery.h=0.5",
+        "3d-discovery-pose+discovery.h=1.0"]
 
 
 def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
