@@ -16,6 +16,9 @@ parts:
       - file: book/ch2_rl
       - file: book/ch3_options
       - file: book/ch4_discovery
+  - caption: Beyond the thesis
+    chapters:
+      - file: book/sensitivity
   # The thesis's appendices, lettered as the thesis letters them. Not numbered: numbering
   # continues across parts (use_multitoc_numbering), which would give them chapter numbers.
   - caption: Appendices

@@ -49,12 +49,16 @@ def _cached(e, out) -> str:
     return f"{len(set(listed) & set(range(e.seeds)))} cached"
 
 
+def _derived(out) -> list[str]:
+    """The experiments derived by --set or hrl sweep that are cached under ``out``."""
+    return sorted(p.name for p in (out or store.DATA_DIR).glob("*+*")
+                  if (p / store.MANIFEST).exists())
+
+
 def _list(args) -> int:
     named = _everything(say_missing=True)
     out = check_out(args.out, create=False)
-    derived = sorted(p.name for p in (out or store.DATA_DIR).glob("*+*")
-                     if (p / store.MANIFEST).exists())
-    for name in derived:
+    for name in _derived(out):
         try:
             named[name] = get(name)
         except ValueError:
@@ -136,7 +140,7 @@ def _sweep(args) -> int:
 
 def _verify(args) -> int:
     out = check_out(args.out, create=False)
-    names = args.names or list(_everything())
+    names = args.names or [*_everything(), *_derived(out)]
     failed = 0
     for name in names:
         experiment = get(name)
@@ -248,7 +252,8 @@ def parser() -> argparse.ArgumentParser:
     sw.set_defaults(func=_sweep)
     v = sub.add_parser(
         "verify", help="check cached experiments as the chapters' loaders do",
-        description="Check each cached experiment (all by default) as the chapters' loaders "
+        description="Check each cached experiment (by default all: the named ones and those "
+                    "derived from them that are cached) as the chapters' loaders "
                     "do: configuration, code, seeds, runs and checksums. One line each: ok, or "
                     "what is wrong and the command that fixes it. Exit status 1 if any fails.")
     v.add_argument("names", nargs="*", metavar="NAME", help="experiments (default: all)")
