@@ -149,6 +149,9 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     runner.check_extra(job)
     folder = store.experiment_dir(job.name, runner.check_out(out, create=False))
+    if store._archived(folder):
+        raise ValueError(f"{folder} is an archive of earlier code's results: it is not "
+                         "recertified (its README says how it was made)")
     if not (folder / store.MANIFEST).exists():
         raise store.CacheError(f"{folder}: no cached results to recertify; make them with "
                                f"`{store._command(job.name, out)}`")

@@ -235,11 +235,18 @@ def test_archives_are_read_only_and_verified_against_their_own_manifests(tmp_pat
 
 
 def test_the_committed_archive_is_refused_by_the_command_line(capsys):
-    before = snapshot(store.PREVIOUS_CORE_DIR)
+    def files():
+        base = store.PREVIOUS_CORE_DIR / "2d-flat-wa"
+        return {p.name: p.read_bytes() for p in base.rglob("*") if p.is_file()}
+    before = files()
+    assert set(before) == {"manifest.json", "runs.csv"}
     assert main(["run", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR), "--fresh",
                  "--quiet"]) == 2
     assert "read-only to the runner" in capsys.readouterr().err
-    assert snapshot(store.PREVIOUS_CORE_DIR) == before
+    assert files() == before
+    assert main(["recertify", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR)]) == 2
+    assert "it is not recertified" in capsys.readouterr().err
+    assert files() == before
     assert main(["verify", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR)]) == 0
     assert "an archive of earlier code" in capsys.readouterr().out
 
