@@ -321,6 +321,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
         mismatch = store.columns_mismatch(folder, manifest, header)
         if mismatch:
             raise store.CacheError(mismatch)
+    for seed in sorted(set(drop) - {int(k) for k in manifest["seeds"] if k.isdigit()}):
+        _say(f"seed {seed} of {experiment.name} is not cached in {folder}: nothing to set aside")
     repaired = _repair(experiment, folder, manifest, lines, junk, quarantine,
                        set(drop) | (set(seeds) if fresh else set()))
     done = {int(s) for s in manifest["seeds"]}
