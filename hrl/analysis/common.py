@@ -58,8 +58,26 @@ LABELS = {
 }
 
 
+#: What the parameters that ``--set`` and the sweeps change are called on the page.
+PARAMETERS = {"lam": "λ", "theta_rho": "θ_ρ", "theta_zeta": "θ_ζ", "k_max": "k_max",
+              "d_max": "d_max (m)", "h": "h (m)", "discovery.h": "kernel h (m)",
+              "hedger.h": "h (m)", "epsilon": "ε", "alpha": "α", "gamma": "γ", "runs": "runs"}
+
+
 def label(name: str) -> str:
-    """The reader's label of experiment ``name``."""
+    """The reader's label of experiment ``name``.
+
+    An experiment derived from a named one (``BASE+key=value``) is the base's label with its
+    changes: "WA, k_max = 20".
+    """
+    if "+" in name:
+        base, *changes = name.split("+")
+        said = []
+        for change in changes:
+            key, _, value = change.partition("=")
+            said.append(f"{PARAMETERS.get(key, key).removesuffix(' (m)')} = {value}"
+                        + (" m" if PARAMETERS.get(key, "").endswith("(m)") else ""))
+        return f"{label(base)}, {', '.join(said)}"
     try:
         return LABELS[name]
     except KeyError:
@@ -366,12 +384,26 @@ def cache_table(names) -> pd.DataFrame:
     ``names``: the experiments and measurements, in the order the page shows them.
     """
     from hrl.engine import store
+    from hrl.registry import sweeps
 
-    rows = []
+    rows, grouped = [], {}
     for name in names:
+        sweep = sweeps.sweep_of(name)
+        if sweep is not None:  # a sweep's points: one row for all of them
+            grouped.setdefault(sweep, []).append(name)
+            continue
         seeds = len(store.load_manifest(name)["seeds"])
         rows.append({"Results": label(name), "Experiments (units)": str(seeds),
                      "The code that made them": cache_status(name)})
+    for sweep, points in grouped.items():
+        s = sweeps.SWEEPS[sweep]
+        over = ", ".join(PARAMETERS.get(k.split(".")[-1], k).removesuffix(" (m)")
+                         for k, _ in s.grid)
+        seeds = sum(len(store.load_manifest(n)["seeds"]) for n in points)
+        status = sorted({cache_status(n) for n in points})
+        rows.append({"Results": f"{label(s.base)}: {len(points)} points of the sweep over "
+                                f"{over}", "Experiments (units)": str(seeds),
+                     "The code that made them": "; ".join(status)})
     return pd.DataFrame(rows)
 
 

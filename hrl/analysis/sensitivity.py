@@ -22,10 +22,12 @@ FLAT = "2d-flat-wa"
 NEAR = 10.0
 #: The significance level of the verdicts.
 ALPHA = 0.05
-#: What the parameters are called on the page.
-SYMBOLS = {"discovery.lam": "λ", "discovery.theta_rho": "θ_ρ", "discovery.theta_zeta": "θ_ζ",
-           "hedger.k_max": "k_max", "hedger.d_max": "d_max (m)", "hedger.h": "h (m)",
-           "discovery.h": "kernel h (m)"}
+#: What the swept parameters are called on the page (by dotted name).
+SYMBOLS = {f"{part}.{key}": common.PARAMETERS[key if part != "discovery" or key != "h"
+                                              else "discovery.h"]
+           for part, key in (("discovery", "lam"), ("discovery", "theta_rho"),
+                             ("discovery", "theta_zeta"), ("hedger", "k_max"),
+                             ("hedger", "d_max"), ("hedger", "h"), ("discovery", "h"))}
 
 
 def _first(frame: pd.DataFrame, seeds: int) -> pd.DataFrame:
@@ -38,11 +40,13 @@ def per_point(sweep: sweeps.Sweep) -> pd.DataFrame:
 
     Columns: each swept parameter; ``name``; ``n`` (experiments); ``steps`` and ``steps_se``
     (mean cumulative steps after all runs and its standard error); against the flat learner on
-    the common seeds, ``diff``, ``low``, ``high``, ``p`` (Welch's) and ``p_paired``; for
+    the common seeds, ``diff``, ``low``, ``high``, ``p`` (Welch's) and ``p_paired``, and
+    ``identical`` (every experiment the flat learner's own, run for run); for
     discovery ``subgoals`` (per experiment) and ``near`` (their share within :data:`NEAR` m of
     the doorway); ``core_seconds`` (the experiments' summed wall time, as the manifest records).
     """
-    flat = common.cumulative(_first(store.load_runs(FLAT), sweep.seeds)).steps
+    flat_runs = _first(store.load_runs(FLAT), sweep.seeds)
+    flat = common.cumulative(flat_runs).steps
     rows = []
     for point in sweep.points(get):
         runs = _first(store.load_runs(point), sweep.seeds)
@@ -56,6 +60,8 @@ def per_point(sweep: sweeps.Sweep) -> pd.DataFrame:
             row["p_paired"] = stats.paired(steps, flat).p
         except ValueError:  # identical to flat on every seed: no paired test
             row["p_paired"] = float("nan")
+        row["identical"] = common.identical_experiments(runs, _first(flat_runs, sweep.seeds)) \
+            == len(steps)
         if point.discovery is not None:
             found = common.load_subgoals(point)
             found = _first(found, sweep.seeds)
@@ -73,62 +79,111 @@ def _value(point, key: str):
     return getattr(getattr(point, part), field) if part else getattr(point, field)
 
 
-def conclusions(table: pd.DataFrame) -> pd.DataFrame:
-    """At how many points each of chapter 4's conclusions holds, and where it does not.
+def said(key: str, value) -> str:
+    """A parameter's setting for the page: "λ = 0.7", "d_max = 15 m"."""
+    symbol = SYMBOLS[key]
+    unit = " m" if symbol.endswith(" (m)") else ""
+    return f"{symbol.removesuffix(' (m)')} = {value:g}{unit}"
 
-    Conclusions: discovery with the filter finds the doorway (most sub-goals near it); it is
-    not significantly slower than the flat learner (Welch, two-sided, :data:`ALPHA`); it is
-    significantly faster. Counted over the points of the sweep.
+
+def uniform_share(config, centre, radius: float, step: float = 0.1) -> float:
+    """The share of the free field (outside the obstacles) within ``radius`` of ``centre``.
+
+    What a sub-goal placed uniformly at random in the reachable field would give as its share
+    near the doorway: counted on a grid of ``step``-metre cells, by their centres.
+    """
+    xs = np.arange(step / 2, config.width, step)
+    ys = np.arange(step / 2, config.height, step)
+    x, y = np.meshgrid(xs, ys)
+    free = np.ones_like(x, dtype=bool)
+    for x0, x1, y0, y1 in config.obstacles:
+        free &= ~((x >= x0) & (x <= x1) & (y >= y0) & (y <= y1))
+    near = np.hypot(x - centre[0], y - centre[1]) <= radius
+    return float((near & free).sum() / free.sum())
+
+
+def ceiling(lam: float) -> float:
+    """The largest value the running average ρ reaches: a peak every run adds 1, then ρ ← λρ.
+
+    ρ_n = 1 + λ + … + λ^(n−1) < 1/(1 − λ), so θ_ρ ≥ 1/(1 − λ) lets no peak become a sub-goal.
+    """
+    return 1.0 / (1.0 - lam)
+
+
+def conclusions(table: pd.DataFrame, uniform: float) -> pd.DataFrame:
+    """At how many points of a discovery sweep each of chapter 4's conclusions holds.
+
+    Conclusions: discovery with the filter makes sub-goals; more of them lie near the doorway
+    than ``uniform`` (the share a uniform spread over the free field would put there,
+    :func:`uniform_share`); it is not significantly slower than the flat learner (Welch,
+    two-sided, :data:`ALPHA`); it is significantly faster. Where a conclusion fails at a few
+    points, they are named; otherwise counted.
     """
     keys = [c for c in table.columns if c in SYMBOLS]
-    found = table.near >= 0.5
+    made = table.subgoals > 0
+    gathered = table.near > uniform
     slower = (table.p < ALPHA) & (table["diff"] > 0)
     faster = (table.p < ALPHA) & (table["diff"] < 0)
 
     def where(mask):
         if not mask.any():
             return "none"
-        return "; ".join(", ".join(f"{SYMBOLS[k]} = {row[k]:g}" for k in keys)
+        if mask.sum() > 6:
+            return f"{int(mask.sum())} points (Figure S.A)"
+        return "; ".join(", ".join(said(k, row[k]) for k in keys)
                          for _, row in table[mask].iterrows())
 
     return pd.DataFrame([
-        {"conclusion": "most sub-goals lie near the doorway", "holds at": int(found.sum()),
-         "fails at": where(~found)},
+        {"conclusion": "makes sub-goals", "holds at": int(made.sum()), "fails at": where(~made)},
+        {"conclusion": f"more sub-goals near the doorway than a uniform spread ({uniform:.1%})",
+         "holds at": int(gathered.sum()), "fails at": where(~gathered)},
         {"conclusion": "not significantly slower than flat", "holds at": int((~slower).sum()),
          "fails at": where(slower)},
         {"conclusion": "significantly faster than flat", "holds at": int(faster.sum()),
-         "fails at": "the other points"},
+         "fails at": where(~faster)},
     ])
 
 
 def heatmaps(table: pd.DataFrame, row: str, col: str, panel: str, values: dict,
-             width: float = 6.8):
+             width: float = 6.0, same: str | None = None):
     """A grid of heat maps, each cell written with its number.
 
     One row of maps per measure in ``values`` (column → label), one column per value of
-    ``panel``; each map over ``row`` × ``col``.
+    ``panel``; each map over ``row`` × ``col``. ``width`` (inches) fits the book's column
+    (hrl.analysis.figures.COLUMN_INCHES), so that the cells' numbers are shown at 9 pt.
+    ``same``: a boolean column; its cells are written "= flat" (the flat learner's own runs).
     """
     panels = sorted(table[panel].unique())
     fig, axes = plt.subplots(len(values), len(panels), squeeze=False, constrained_layout=True,
                              figsize=(width, 2.1 * len(values) + 0.4))
     for i, (measure, label) in enumerate(values.items()):
         lo, hi = np.nanmin(table[measure]), np.nanmax(table[measure])
+        scale = 1000.0 if hi >= 10_000 else 1.0   # five-digit counts in thousands: they fit
+        if scale != 1.0:
+            label = f"{label} (thousands)"
         for j, p in enumerate(panels):
             ax = axes[i][j]
             sub = table[table[panel] == p].pivot(index=row, columns=col, values=measure)
             image = ax.imshow(sub.to_numpy(), origin="lower", cmap="viridis", vmin=lo, vmax=hi,
                               aspect="auto")
+            flat = (table[table[panel] == p].pivot(index=row, columns=col, values=same)
+                    .to_numpy() if same else np.zeros(sub.shape, dtype=bool))
             for (r, c), v in np.ndenumerate(sub.to_numpy()):
-                ax.text(c, r, f"{v:.2f}" if hi <= 1 else f"{v:,.0f}", ha="center",
+                text = ("–" if np.isnan(v) else f"{v:.2f}" if hi <= 1 else
+                        f"{v / scale:.1f}" if scale != 1.0 else f"{v:,.0f}")
+                ax.text(c, r, text + ("\n= flat" if flat[r, c] else ""), ha="center",
                         va="center", fontsize=9,
-                        color="white" if v < (lo + hi) / 2 else "black")
+                        color="black" if np.isnan(v) or v >= (lo + hi) / 2 else "white")
             ax.set_xticks(range(len(sub.columns)), [f"{v:g}" for v in sub.columns])
             ax.set_yticks(range(len(sub.index)), [f"{v:g}" for v in sub.index])
             ax.set_xlabel(SYMBOLS[col])
             if j == 0:
                 ax.set_ylabel(f"{SYMBOLS[row]}")
-            ax.set_title(f"{SYMBOLS[panel]} = {p:g}", fontsize=10)
-        fig.colorbar(image, ax=axes[i], label=label, shrink=0.9)
+            ax.set_title(said(panel, p), fontsize=10)
+        bar = fig.colorbar(image, ax=axes[i], label=label, shrink=0.9)
+        if scale != 1.0:
+            bar.formatter = plt.FuncFormatter(lambda v, _, scale=scale: f"{v / scale:g}")
+            bar.update_ticks()
     return fig
 
 

@@ -20,12 +20,35 @@ def table():
 
 
 def test_conclusions_count_the_points_where_each_holds_and_name_the_others():
-    found = sensitivity.conclusions(table()).set_index("conclusion")
-    assert found.loc["most sub-goals lie near the doorway", "holds at"] == 2
-    assert found.loc["most sub-goals lie near the doorway", "fails at"] == "λ = 0.5"
+    t = table().assign(subgoals=[0.0, 2.0, 3.0], near=[float("nan"), 0.05, 0.3])
+    found = sensitivity.conclusions(t, uniform=0.1).set_index("conclusion")
+    assert found.loc["makes sub-goals", "holds at"] == 2
+    assert found.loc["makes sub-goals", "fails at"] == "λ = 0.5"
+    near = "more sub-goals near the doorway than a uniform spread (10.0%)"
+    assert found.loc[near, "holds at"] == 1
+    assert found.loc[near, "fails at"] == "λ = 0.5; λ = 0.7"
     assert found.loc["not significantly slower than flat", "holds at"] == 2
     assert found.loc["not significantly slower than flat", "fails at"] == "λ = 0.5"
     assert found.loc["significantly faster than flat", "holds at"] == 1
+
+
+def test_the_running_averages_ceiling_is_never_passed():
+    # rho after n consecutive peaks: 1 + lam + ... + lam^(n-1), below 1/(1 - lam)
+    for lam in (0.5, 0.7, 0.9):
+        rho = 0.0
+        for _ in range(500):
+            rho = lam * rho + 1
+            assert rho < sensitivity.ceiling(lam) or abs(rho - sensitivity.ceiling(lam)) < 1e-9
+    assert sensitivity.ceiling(0.5) == 2.0
+
+
+def test_the_uniform_share_is_the_free_discs_area_over_the_free_fields():
+    from hrl.envs.two_room import TwoRoomConfig
+    open_field = TwoRoomConfig(obstacles=())
+    share = sensitivity.uniform_share(open_field, (50.0, 25.0), 10.0, step=0.05)
+    assert abs(share - 3.141592653589793 * 100 / (105 * 50)) < 2e-4
+    walled = sensitivity.uniform_share(TwoRoomConfig(), (50.0, 25.0), 10.0, step=0.05)
+    assert walled < share   # the obstacles take part of the disc and of the field
 
 
 def test_cost_sums_the_experiments_and_their_wall_time():
