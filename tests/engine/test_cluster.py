@@ -104,3 +104,26 @@ def test_no_scheduler_is_a_clear_error():
     with pytest.raises(ValueError, match="no dask scheduler answers at --scheduler "
                                          "tcp://127.0.0.1:9"):
         runner.cluster_executor("tcp://127.0.0.1:9")
+
+
+def test_sigterm_cancels_the_cluster_run_and_keeps_what_was_written(tmp_path, executor):
+    import json
+    import subprocess
+    import sys
+    address = executor._client.scheduler.address
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-9",
+           "--scheduler", address, "--quiet", "--out", str(tmp_path)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    manifest = tmp_path / "2d-flat-wa" / "manifest.json"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (manifest.exists()
+                                          and json.loads(manifest.read_text())["seeds"]):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 143, err
+    lines = [line for line in err.splitlines() if line.startswith("hrl:")]
+    assert lines and "interrupted by SIGTERM" in lines[-1] and "Traceback" not in err
+    kept = json.loads(manifest.read_text())["seeds"]
+    assert 0 < len(kept) < 10
+    assert store.verify(get("2d-flat-wa"), tmp_path)[0].endswith("runs them")  # resumable
