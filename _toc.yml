@@ -7,6 +7,7 @@ root: book/intro
 parts:
   - caption: Reading this replication
     chapters:
+      - file: book/scorecard
       - file: book/deviations
       - file: book/reproduction
   - caption: The replication

@@ -7,8 +7,14 @@ HRL_BOOK_HTML_REQUIRED=1 in the environment (as .ci/run sets it) those are failu
 Each page is opened in a fresh browser context (empty local storage), served from 127.0.0.1, and
 the test fails on: a console error, an uncaught page error, a failed request or an HTTP error
 status, a request to anything but the local server, a broken image, a link to a missing local
-page or #anchor, a MathJax error, or TeX left in the visible text. A full-page screenshot of each
-page goes to _build/screenshots/.
+page or #anchor, a MathJax error, or TeX left in the visible text; and, for reading at normal
+size, on a table wider than its container (the reader would have to scroll it sideways) and on
+a figure with text (a plot or a diagram) shown below MIN_FIGURE_SCALE of its natural width. A
+picture without text, such as a render, is exempt when it, or the figure it is in, has a class
+whose name says ``render`` or ``photo`` (``:figclass: render`` on a ``{glue:figure}``). The
+figures are drawn for the content column that test_figures_are_drawn_for_the_column measures
+(hrl.analysis.figures.COLUMN_PX). A full-page screenshot of each page goes to
+_build/screenshots/.
 """
 
 from __future__ import annotations
@@ -47,6 +53,11 @@ RAW_TEX = re.compile(r"\\\(|\\\[|\$\$|\\begin\{")
 FIGURE_AS_TEXT = re.compile(r"<Figure size \d+x\d+ with \d+ Axes>")
 # At most this many raw-TeX excerpts are listed per page.
 MAX_EXCERPTS = 5
+# A figure with text may be shown no smaller than this share of its natural width: its text,
+# set at 9 pt or more (hrl.analysis.figures.SMALLEST_PT), then stays readable.
+MIN_FIGURE_SCALE = 0.7
+# The window the pages are opened in (a laptop's).
+VIEWPORT = {"width": 1280, "height": 900}
 
 REQUIRED = os.environ.get("HRL_BOOK_HTML_REQUIRED") == "1"
 
@@ -160,10 +171,37 @@ async () => {
   }
   const mathErrors = Array.from(document.querySelectorAll("mjx-merror, .mjx-merror"))
     .map((el) => el.textContent);
-  return {brokenImages, links, text: texts.join(" "), mathErrors,
+  // what a table or figure is called: its caption, else the nearest id, else its first cell
+  const name = (el) => {
+    const caption = el.querySelector("caption, figcaption");
+    const text = caption ? caption.textContent : "";
+    const labelled = el.closest("[id]");
+    const cell = el.querySelector("th, td");
+    return (text || (labelled ? "#" + labelled.id : "") || (cell ? cell.textContent : ""))
+      .trim().replace(/\\s+/g, " ").slice(0, 80);
+  };
+  const article = document.querySelector("article.bd-article") || document.body;
+  const wideTables = Array.from(article.querySelectorAll("table")).map((table) => {
+    const box = table.parentElement;
+    const width = Math.max(table.getBoundingClientRect().width, table.scrollWidth);
+    return {name: name(table), width: Math.round(width), container: box.clientWidth,
+            scrolls: box.scrollWidth > box.clientWidth + 1};
+  }).filter((t) => t.scrolls || t.width > t.container + 1);
+  const smallFigures = images.filter((img) => article.contains(img) && img.naturalWidth > 0)
+    .filter((img) => !img.closest("[class*=render], [class*=photo]"))
+    .map((img) => ({name: name(img.closest("figure, .figure, div.cell_output, p") || img),
+                    natural: img.naturalWidth,
+                    shown: Math.round(img.getBoundingClientRect().width)}))
+    .filter((f) => f.shown > 0 && f.shown < MIN_SCALE * f.natural);
+  const figureBoxes = Array.from(article.querySelectorAll("figure")).map((figure) => {
+    const style = getComputedStyle(figure);
+    return figure.clientWidth - parseFloat(style.paddingLeft) - parseFloat(style.paddingRight);
+  });
+  return {brokenImages, links, text: texts.join(" "), mathErrors, wideTables, smallFigures,
+          figureWidth: figureBoxes.length ? Math.max(...figureBoxes) : null,
           typeset: document.querySelectorAll("mjx-container").length};
 }
-"""
+""".replace("MIN_SCALE", str(MIN_FIGURE_SCALE))
 
 
 def _local_target(url: str, base_url: str) -> tuple[str, str] | None:
@@ -180,7 +218,7 @@ def _local_target(url: str, base_url: str) -> tuple[str, str] | None:
 @pytest.mark.parametrize("page", PAGES)
 def test_page(page, base_url, browser):
     problems: list[str] = []
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    context = browser.new_context(viewport=VIEWPORT)
     tab = context.new_page()
 
     def on_console(message):
@@ -213,6 +251,12 @@ def test_page(page, base_url, browser):
         context.close()
 
     problems += [f"broken image: {src}" for src in report["brokenImages"]]
+    problems += [f"a table wider than its container ({t['width']} px in {t['container']} px): "
+                 f"{t['name']}" for t in report["wideTables"]]
+    problems += [f"a figure shown at {f['shown'] / f['natural']:.2f} of its natural width "
+                 f"({f['shown']} of {f['natural']} px; at least {MIN_FIGURE_SCALE}, or a "
+                 f"'render' class if it has no text): {f['name']}"
+                 for f in report["smallFigures"]]
     problems += [f"MathJax error: {text}" for text in report["mathErrors"]]
     if 'class="math' in (HTML / page).read_text(encoding="utf-8") and not report["typeset"]:
         problems.append("the page has math but MathJax typeset none of it")
@@ -239,6 +283,27 @@ def test_page(page, base_url, browser):
 
 def test_the_book_has_pages():
     assert "book/intro.html" in PAGES, PAGES
+
+
+def test_figures_are_drawn_for_the_column(base_url, browser):
+    """The theme's content column is as wide as the figures are drawn for.
+
+    hrl.analysis.figures draws a figure COLUMN_PX wide at most, so that it is shown at its
+    natural size; if the theme's column changes, COLUMN_PX has to follow it.
+    """
+    from hrl.analysis import figures
+
+    context = browser.new_context(viewport=VIEWPORT)
+    tab = context.new_page()
+    try:
+        tab.goto(base_url + "book/ch2_rl.html", wait_until="load", timeout=60_000)
+        width = tab.evaluate(_INSPECT)["figureWidth"]
+    finally:
+        context.close()
+    assert width is not None, "chapter 2 shows no figure"
+    assert abs(width - figures.COLUMN_PX) <= 2, (
+        f"the theme's figure column is {width} px wide; hrl.analysis.figures.COLUMN_PX is "
+        f"{figures.COLUMN_PX}")
 
 
 def test_math_is_served_from_the_build():

@@ -174,14 +174,16 @@ def lateral_turn_plot(stage2: pd.DataFrame):
     """Stage 2's mean turn of the left gait against its scale, one line per sideways hip pitch."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = plt.subplots(figsize=(6.0, 3.4))
     for h, d in stage2.groupby("lateral_hip_pitch_offset"):
         d0 = d[d.turn_overlay == 0].sort_values("lateral_scale")
         ax.plot(d0.lateral_scale, d0.left_turn_mean, "o-", label=f"hip pitch C = {h:.0f}°")
     ax.axhspan(-20, 20, color="0.9", label="|turn| < 20°")
     ax.set_xlabel("sideways overlay scale")
     ax.set_ylabel("mean turn per 'left' option (deg)")
-    ax.legend(fontsize=7, ncols=2)
+    # below the axes, so that it covers no line
+    ax.legend(fontsize=9, ncols=3, loc="upper center", bbox_to_anchor=(0.5, -0.18),
+              frameon=False)
     fig.tight_layout()
     return fig
 
@@ -190,7 +192,7 @@ def gait_cycle_plot(cycle: pd.DataFrame):
     """One 0.5-s cycle of the left hip, knee and ankle pitch: commanded and achieved angles."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(10, 3.2), sharex=True)
+    fig, axes = plt.subplots(1, 3, figsize=(6.0, 2.9), sharex=True)
     for ax, (joint, what) in zip(axes, (("LLEG2", "hip pitch"), ("LLEG4", "knee"),
                                         ("LLEG5", "ankle pitch")), strict=True):
         for variant, colour in (("literal", "tab:blue"), ("calibrated", "tab:red")):
@@ -200,11 +202,11 @@ def gait_cycle_plot(cycle: pd.DataFrame):
             ax.plot(d.t, d.achieved_deg, "-", color=colour,
                     label=f"{VARIANTS[variant]}, achieved")
         ax.set_title(f"{joint} ({what})", fontsize=10)
-        ax.set_xlabel("time in the cycle (s)")
+        ax.set_xlabel("time (s)")
     axes[0].set_ylabel("angle (deg)")
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncols=4, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.legend(handles, labels, loc="lower center", ncols=2, fontsize=9, frameon=False)
+    fig.tight_layout(rect=(0, 0.17, 1, 1))
     return fig
 
 
@@ -476,32 +478,45 @@ def speed_table(speed: pd.DataFrame) -> pd.DataFrame:
 
 
 # ------------------------------------------------------------------------- the renders
-def football_figure(image: np.ndarray, dpi: int = 160):
-    """Fig. 1.1: the football field's render with the server's score bar drawn on top."""
+def football_figure(image: np.ndarray, width_in: float = 5.8):
+    """Fig. 1.1: the football field's render with the server's score bar drawn on top.
+
+    Drawn ``width_in`` inches wide, the book's column, so that the score bar's text is shown at
+    the size it is set in.
+    """
     import matplotlib.pyplot as plt
 
     height, width = image.shape[:2]
-    fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    fig = plt.figure(figsize=(width_in, width_in * height / width))
     ax = fig.add_axes((0, 0, 1, 1))
     ax.imshow(image)
     ax.axis("off")
     ax.text(0.5, 0.975, "Red 0 : 0 Blue      BeforeKickOff      t = 0.00", transform=ax.transAxes,
-            ha="center", va="top", fontsize=11, family="monospace", color="white",
+            ha="center", va="top", fontsize=10, family="monospace", color="white",
             bbox=dict(fc="black", alpha=0.55, lw=0, pad=4))
     return fig
 
 
-def field_figure(perspective: np.ndarray, top: np.ndarray):
-    """Fig. 2.2: the task field in perspective (a) and from above (b)."""
+def field_figure(perspective: np.ndarray, top: np.ndarray, gap_px: int = 24):
+    """Fig. 2.2: the task field in perspective (left) and from above (right).
+
+    A picture without text (the caption names the views), drawn at the renders' own resolution,
+    one image pixel per figure pixel at the figure's dpi; the book shows it as a render, scaled
+    to the column.
+    """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.9))
-    for ax, image, title in zip(axes, (perspective, top), ("(a) in perspective",
-                                                           "(b) from above"), strict=True):
-        ax.imshow(image)
-        ax.set_title(title, fontsize=10)
+    height = max(perspective.shape[0], top.shape[0])
+    widths = (perspective.shape[1], top.shape[1])
+    dpi = 100
+    total = sum(widths) + gap_px
+    fig = plt.figure(figsize=(total / dpi, height / dpi), dpi=dpi)
+    x0 = 0
+    for image, width in zip((perspective, top), widths, strict=True):
+        ax = fig.add_axes((x0 / total, 0, width / total, image.shape[0] / height))
+        ax.imshow(image, interpolation="none")
         ax.axis("off")
-    fig.tight_layout()
+        x0 += width + gap_px
     return fig
 
 
@@ -550,7 +565,7 @@ def short_names(joints: list[str]) -> str:
     return ", ".join([joints[0]] + [j[-1] for j in joints[1:]])
 
 
-def robot_figure(views: Mapping[str, np.ndarray], ppi: float = 160.0):
+def robot_figure(views: Mapping[str, np.ndarray], ppi: float = 230.0):
     """Fig. 1.3: the robot from the front (a) and the right (b), every joint labelled.
 
     ``views``: field3d-renders' 'robot' arrays (``front``, ``side`` and their ``*_anchors``,
@@ -628,7 +643,7 @@ def standup_grid(frames: Mapping[str, np.ndarray], seconds: Mapping[str, float],
     shown = {side: images[1:] for side, images in frames.items()}
     rows = {side: -(-len(images) // GRID_COLUMNS) for side, images in shown.items()}
     n_rows = sum(rows.values())
-    fig = plt.figure(figsize=(10, 2.0 * n_rows + 0.5 * len(rows)))
+    fig = plt.figure(figsize=(6.0, 1.45 * n_rows + 0.4 * len(rows)))
     grid = fig.add_gridspec(n_rows + len(rows), GRID_COLUMNS,
                             height_ratios=sum(([0.22] + [1.0] * rows[s] for s in shown), []),
                             hspace=0.25, wspace=0.04)
@@ -637,7 +652,7 @@ def standup_grid(frames: Mapping[str, np.ndarray], seconds: Mapping[str, float],
         head = fig.add_subplot(grid[row, :])
         head.axis("off")
         head.text(0.0, 0.0, f"From the {side}: the attempt takes {seconds[side]:.2f} s",
-                  fontsize=11, fontweight="bold", va="bottom")
+                  fontsize=10, fontweight="bold", va="bottom")
         row += 1
         for k, image in enumerate(images):
             ax = fig.add_subplot(grid[row + k // GRID_COLUMNS, k % GRID_COLUMNS])

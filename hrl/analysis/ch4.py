@@ -49,3 +49,33 @@ def headings_spread(subgoals: pd.DataFrame) -> float:
     theta = np.radians(subgoals.heading_deg.to_numpy(float))
     r = float(np.hypot(np.cos(theta).mean(), np.sin(theta).mean()))
     return float(np.degrees(np.sqrt(-2.0 * np.log(r)))) if r > 1e-12 else float("inf")
+
+
+def first_usable_experiment(subgoals: pd.DataFrame, centre, radius: float,
+                            exclude=()) -> int | None:
+    """The first experiment (by seed) whose first sub-goal lies within ``radius`` of ``centre``.
+
+    The thesis's Fig. 4.2 pairs the experiment of its Fig. 4.1 with "another experiment in which
+    the first selected sub-goal is usable"; a usable sub-goal is one near the doorway. Seeds in
+    ``exclude`` are passed over; None if no experiment qualifies.
+    """
+    firsts = subgoals.sort_values(["seed", "run"]).groupby("seed").first()
+    near = np.hypot(firsts.x - centre[0], firsts.y - centre[1]) <= radius
+    seeds = [int(s) for s in firsts.index[near] if int(s) not in set(exclude)]
+    return min(seeds) if seeds else None
+
+
+def uniform_share(config, centre, radius: float, step: float = 0.1) -> float:
+    """The share of the free field (outside the obstacles) within ``radius`` of ``centre``.
+
+    What a sub-goal placed uniformly at random in the reachable field would give as its share
+    near the doorway: counted on a grid of ``step``-metre cells, by their centres.
+    """
+    xs = np.arange(step / 2, config.width, step)
+    ys = np.arange(step / 2, config.height, step)
+    x, y = np.meshgrid(xs, ys)
+    free = np.ones_like(x, dtype=bool)
+    for x0, x1, y0, y1 in config.obstacles:
+        free &= ~((x >= x0) & (x <= x1) & (y >= y0) & (y <= y1))
+    near = np.hypot(x - centre[0], y - centre[1]) <= radius
+    return float((near & free).sum() / free.sum())

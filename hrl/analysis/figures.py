@@ -6,11 +6,14 @@ No function here reads files or trains: the chapters load ``data/`` and hand the
 from __future__ import annotations
 
 import itertools
+import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Circle, Patch, Rectangle
+from matplotlib.text import Text
+from matplotlib.transforms import offset_copy
 
 from hrl.envs.two_room import ACTION_NAMES, TwoRoomConfig
 
@@ -23,6 +26,56 @@ UNDEFINED_COLOUR = "#000000"
 START_COLOUR, GOAL_COLOUR, OBSTACLE_COLOUR = "#b8e6b8", "#d62728", "#444444"
 #: The markers of the reference points on learning curves (the thesis's values), in turn.
 REF_MARKERS = ("x", "+", "^", "v", "D")
+
+# ----------------------------------------------------------------------------------------------
+# The page. The book's content column (sphinx-book-theme at a 1280-px window, measured by
+# tests/test_book_html.py) shows a figure at most COLUMN_PX CSS pixels wide. The chapters draw
+# at DPI, so a figure COLUMN_INCHES wide (after the tight crop) is shown at its natural size and
+# its text at the size it was set in; a wider one is scaled down, and its text with it.
+
+#: The width (CSS px) of the book's content column, which a figure is shown at most.
+COLUMN_PX = 672
+#: The resolution the chapters draw their figures at (dots per inch).
+DPI = 110
+#: The widest figure (inches, after the tight crop) shown at its natural size.
+COLUMN_INCHES = COLUMN_PX / DPI
+#: The smallest text (pt) a figure may show once it is scaled to the column.
+SMALLEST_PT = 9.0
+#: What the chapters draw with (``plt.rcParams.update(figures.STYLE)``): no text below
+#: SMALLEST_PT, figures that fit the column by default.
+STYLE = {
+    "figure.dpi": DPI,
+    "savefig.bbox": "tight",
+    "figure.figsize": (6.0, 3.6),
+    "font.size": 10,
+    "axes.titlesize": 10,
+    "axes.labelsize": 10,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": 9,
+    "legend.title_fontsize": 9,
+    "figure.titlesize": 11,
+}
+
+
+def legibility(fig) -> dict:
+    """How ``fig`` reads in the book's column.
+
+    Returns ``natural_px`` (its width in pixels once cropped, at DPI), ``scale`` (the factor the
+    column scales it by, at most 1), ``smallest_pt`` (its smallest visible text, as set) and
+    ``shown_pt`` (that text once scaled).
+    """
+    fig.set_dpi(DPI)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    width = fig.get_tightbbox(renderer).width + 2 * plt.rcParams["savefig.pad_inches"]
+    sizes = [t.get_fontsize() for t in fig.findobj(Text)
+             if t.get_visible() and t.get_text().strip() and t.figure is not None
+             and t.get_window_extent(renderer).width > 0]
+    smallest = min(sizes) if sizes else float("inf")
+    scale = min(1.0, COLUMN_PX / (width * DPI))
+    return {"natural_px": width * DPI, "scale": scale, "smallest_pt": smallest,
+            "shown_pt": smallest * scale}
 
 
 def draw_world(ax, config: TwoRoomConfig, start: bool = True) -> None:
@@ -44,7 +97,7 @@ def draw_world(ax, config: TwoRoomConfig, start: bool = True) -> None:
 
 def world_figure(config: TwoRoomConfig):
     """Fig. 2.1: the 2D world with its start area and goal."""
-    fig, ax = plt.subplots(figsize=(8, 4.2))
+    fig, ax = plt.subplots(figsize=(6.0, 3.2))
     draw_world(ax, config)
     ax.set_title("The 2D world (105 × 50 m): start area green, goal red")
     return fig
@@ -61,14 +114,15 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         floor: a horizontal line drawn at this value (e.g. the best ε-greedy policy's steps).
         floor_label: its legend entry.
         refs: label → (run, value) points to mark, e.g. the thesis's reported values; each
-            has its own black marker, named in the legend.
+            has its own black marker, named in the legend. Marks at the same run stand a few
+            points apart sideways, so that two of similar value stay told apart.
         ax: where to draw (a new figure by default).
         logy: a logarithmic vertical axis.
         bands: whether to draw the 95% bands.
         smooth: draw the centred rolling mean over this many runs (1: the curves as they are).
     """
     if ax is None:
-        _, ax = plt.subplots(figsize=(8, 4.5))
+        _, ax = plt.subplots(figsize=(6.0, 3.6))
     for label, c in curves.items():
         if smooth > 1:
             c = c.rolling(smooth, center=True, min_periods=1).mean()
@@ -79,8 +133,17 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         ax.axhline(floor, color="black", ls="--", lw=1, label=floor_label)
     # the marks are named in the legend, not beside them, so that no label can cover a curve,
     # another label or the title
-    for (label, (x, y)), marker in zip((refs or {}).items(), itertools.cycle(REF_MARKERS)):
-        ax.plot(x, y, marker, color="black", ms=8, mew=2, ls="none", label=label)
+    refs = refs or {}
+    at_run = {}
+    for x, _ in refs.values():
+        at_run[x] = at_run.get(x, 0) + 1
+    seen = {}
+    for (label, (x, y)), marker in zip(refs.items(), itertools.cycle(REF_MARKERS)):
+        k = seen[x] = seen.get(x, -1) + 1
+        shift = (k - (at_run[x] - 1) / 2) * 9.0  # points sideways, the marks side by side
+        where = offset_copy(ax.transData, fig=ax.figure, x=shift, y=0, units="points")
+        ax.plot(x, y, marker, color="black", ms=8, mew=2, ls="none", label=label,
+                transform=where, zorder=5)
     if logy:
         ax.set_yscale("log")
     else:
@@ -88,7 +151,7 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
     ax.set_xlabel("run")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend()
     return ax.figure
 
 
@@ -115,7 +178,7 @@ def policy_map(policy: np.ndarray, xs: np.ndarray, ys: np.ndarray, config: TwoRo
         raise ValueError(f"{len(names)} choices but only {len(colours)} colours; extend "
                          "OPTION_COLOURS")
     if ax is None:
-        _, ax = plt.subplots(figsize=(8, 4.2))
+        _, ax = plt.subplots(figsize=(6.0, 3.1))
     cmap = ListedColormap((UNDEFINED_COLOUR, NO_PREFERENCE, *colours))
     dx, dy = xs[1] - xs[0], ys[1] - ys[0]
     extent = (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)
@@ -129,7 +192,8 @@ def policy_map(policy: np.ndarray, xs: np.ndarray, ys: np.ndarray, config: TwoRo
     handles.append(Patch(color=NO_PREFERENCE, label="no preference"))
     if (policy == -2).any():
         handles.append(Patch(color=UNDEFINED_COLOUR, label="not defined"))
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1), fontsize=8)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.2),
+              ncol=5 if len(handles) <= 5 else 4, frameon=False)
     ax.set_title(title)
     return ax.figure
 
@@ -147,7 +211,7 @@ def dd_history(rows, subgoals, ax=None, label_first: int = 2):
         label_first: how many sub-goals get their coordinates written.
     """
     if ax is None:
-        _, ax = plt.subplots(figsize=(8, 4.2))
+        _, ax = plt.subplots(figsize=(6.0, 3.4))
     ax.plot(rows.run, rows.log_dd_max, label="largest log DD′", lw=1.6)
     ax.plot(rows.run, rows.log_dd_min, label="smallest log DD′", lw=1.6)
     for k, g in enumerate(subgoals.itertuples()):
@@ -155,36 +219,59 @@ def dd_history(rows, subgoals, ax=None, label_first: int = 2):
         ax.plot(g.run, y, "kv", ms=6, label="a sub-goal made" if k == 0 else None)
         if k < label_first:
             ax.annotate(f"({g.x:.0f}, {g.y:.0f})", (g.run, y), textcoords="offset points",
-                        xytext=(-8, 14 + 14 * k), fontsize=8, ha="right",
+                        xytext=(-8, 14 + 14 * k), fontsize=9, ha="right",
                         arrowprops={"arrowstyle": "-", "lw": 0.6})
     ax.set_xlabel("run")
     ax.set_ylabel("log DD′ (natural logarithm)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(loc="lower left")
     return ax.figure
 
 
-def zeta_history(curves: dict, theta: float, ax=None):
+def zeta_history(curves: dict, theta: float, ax=None, label_first: int = 2):
     """Fig. 4.2: ζ per run for some experiments, with the threshold θ_ζ.
+
+    As in the thesis's figure, the runs at which sub-goals were made are marked, the first
+    ``label_first`` of each experiment labelled with their coordinates.
 
     Args:
         curves: label → (rows with columns run and zeta, sub-goals with columns run, x, y).
         theta: θ_ζ, drawn dashed.
         ax: where to draw (a new figure by default).
+        label_first: how many sub-goals of each experiment get their coordinates written.
     """
     if ax is None:
-        _, ax = plt.subplots(figsize=(8, 4.2))
-    for label, (rows, subgoals) in curves.items():
+        _, ax = plt.subplots(figsize=(6.0, 3.6))
+    labels = []  # (experiment's row, run, ζ, text, colour)
+    top = theta
+    for n, (label, (rows, subgoals)) in enumerate(curves.items()):
         line, = ax.plot(rows.run, rows.zeta, label=label, lw=1.6)
-        for g in subgoals.itertuples():
+        top = max(top, float(rows.zeta.max()))
+        for k, g in enumerate(subgoals.itertuples()):
             y = float(rows.loc[rows.run == g.run, "zeta"].iloc[0])
             ax.plot(g.run, y, "v", color=line.get_color(), ms=6)
+            if k < label_first:
+                labels.append((n, g.run, y, f"({g.x:.0f}, {g.y:.0f})", line.get_color()))
+    # the coordinates stand in a row per experiment above the curves, each at least a label's
+    # width from the next, with a line down to its mark
+    rows_n = max((n for n, *_ in labels), default=-1) + 1
+    ax.set_ylim(0, top * (1.12 + 0.1 * rows_n))
+    width = max(0.12 * (ax.get_xlim()[1] - ax.get_xlim()[0]), 1)
+    for n in range(rows_n):
+        mine = sorted((lab for lab in labels if lab[0] == n), key=lambda lab: lab[1])
+        x_prev = -float("inf")
+        for _, run, y, text, colour in mine:
+            x_text = max(run, x_prev + width)
+            x_prev = x_text
+            ax.annotate(text, (run, y), xytext=(x_text, top * (1.06 + 0.1 * (rows_n - 1 - n))),
+                        textcoords="data", fontsize=9, ha="left", va="bottom", color=colour,
+                        arrowprops={"arrowstyle": "-", "lw": 0.6, "color": colour,
+                                    "shrinkA": 0, "shrinkB": 3})
     ax.axhline(theta, color="black", ls="--", lw=1, label=f"θ_ζ = {theta:g}")
     ax.set_xlabel("run")
     ax.set_ylabel("ζ")
-    ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend()
     return ax.figure
 
 
@@ -197,7 +284,7 @@ def subgoal_map(config: TwoRoomConfig, panels: dict, centre=None, radius: float 
         centre: the centre of a dashed circle to draw (the doorway's), if any.
         radius: its radius (what counts as near).
     """
-    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 3.9 * len(panels)), squeeze=False)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(6.0, 3.1 * len(panels)), squeeze=False)
     for ax, (title, points) in zip(axes[:, 0], panels.items(), strict=True):
         draw_world(ax, config)
         ax.plot(points.x, points.y, "o", ms=4, mfc="none", mec="#4477aa", mew=1.2)
@@ -213,13 +300,16 @@ def draw_field(ax, field) -> None:
 
     ``field``: an :class:`hrl.envs.field3d.geometry.FieldConfig`.
     """
-    ax.add_patch(Rectangle((0, 0), field.size, field.size, fill=False, lw=2, ec="black"))
+    border = ax.add_patch(Rectangle((0, 0), field.size, field.size, fill=False, lw=2,
+                                    ec="black"))
     x0, x1, y0, y1 = field.start_area
     ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=START_COLOUR, zorder=0))
     for bx0, bx1, by0, by1 in field.obstacles:
         ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, color=OBSTACLE_COLOUR))
     goal = field.corner_f2
-    ax.add_patch(Circle(goal, field.goal_radius, fill=False, ec=GOAL_COLOUR, lw=2))
+    # the goal is a corner of the field: only the quarter of its circle inside the field is drawn
+    ring = ax.add_patch(Circle(goal, field.goal_radius, fill=False, ec=GOAL_COLOUR, lw=2))
+    ring.set_clip_path(border)
     ax.text(goal[0] - 0.45, goal[1] - 0.45, "G", ha="center", va="center", color=GOAL_COLOUR,
             weight="bold")
     ax.set_xlim(-0.3, field.size + 0.3)
@@ -238,14 +328,14 @@ def field_paths(field, paths: dict, arrow: float = 0.3):
             after each decision, the start first.
         arrow: the length (m) of the arrows showing the heading.
     """
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = plt.subplots(figsize=(5.6, 5.6))
     draw_field(ax, field)
     for label, pose in paths.items():
         line, = ax.plot(pose[:, 0], pose[:, 1], lw=1.0, label=label)
         ends = pose[[0, -1]]
         ax.quiver(ends[:, 0], ends[:, 1], -np.sin(ends[:, 2]) * arrow, np.cos(ends[:, 2]) * arrow,
                   angles="xy", scale_units="xy", scale=1, width=0.006, color=line.get_color())
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(loc="lower right")
     fig.tight_layout()
     return fig
 
@@ -258,14 +348,15 @@ def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
         panels: title → sub-goals (columns x, y, heading_deg: 0 facing +y, counter-clockwise).
         arrow: the length (m) of the arrow drawn from each sub-goal along its heading.
     """
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 5.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(COLUMN_INCHES - 0.1, 3.4), squeeze=False)
     for ax, (title, points) in zip(axes[0], panels.items(), strict=True):
         draw_field(ax, field)
         theta = np.radians(points.heading_deg.to_numpy(float))
         ax.quiver(points.x, points.y, -np.sin(theta) * arrow, np.cos(theta) * arrow,
                   angles="xy", scale_units="xy", scale=1, width=0.004, color="#4477aa")
         ax.plot(points.x, points.y, "o", ms=3, color="#4477aa")
-        ax.set_title(title)
+        # a panel is half the column wide: its title wraps to fit it
+        ax.set_title("\n".join(textwrap.fill(line, 34) for line in title.split("\n")))
     fig.tight_layout()
     return fig
 
@@ -287,7 +378,7 @@ def sine_figure(t: np.ndarray, y: np.ndarray, amplitude: float, period: float, p
         phase: φ, shown in the legend.
         offset: C, drawn as a dashed line.
     """
-    fig, ax = plt.subplots(figsize=(8, 3.6))
+    fig, ax = plt.subplots(figsize=(6.0, 3.0))
     label = f"y(t), A = {amplitude:g}, T = {period:g}, φ = {phase / np.pi:g}π, C = {offset:g}"
     ax.plot(t, y, lw=1.8, color="#4477aa", label=label)
     ax.axhline(offset, color="black", ls="--", lw=1, label=f"offset C = {offset:g}")
@@ -307,7 +398,7 @@ def sine_figure(t: np.ndarray, y: np.ndarray, amplitude: float, period: float, p
     ax.set_xlabel("t")
     ax.set_ylabel("y(t)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right", ncol=2)
+    ax.legend(loc="lower right", ncol=2)
     return fig
 
 
@@ -321,7 +412,7 @@ def sine_sum_figure(t: np.ndarray, waves: dict, total: np.ndarray,
         total: their sum at ``t``.
         printed: the sum as eq. A.6 as printed predicts it (drawn dotted), if given.
     """
-    fig, ax = plt.subplots(figsize=(8, 4.2))
+    fig, ax = plt.subplots(figsize=(6.0, 3.4))
     for (label, y), colour in zip(waves.items(), ("#4477aa", "#ee6677"), strict=False):
         ax.plot(t, y, lw=1.4, color=colour, label=label)
     ax.plot(t, total, lw=2.2, color="black", label="y₁(t) + y₂(t)")
@@ -332,7 +423,7 @@ def sine_sum_figure(t: np.ndarray, waves: dict, total: np.ndarray,
     ax.set_xlabel("t")
     ax.set_ylabel("y(t)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
     return fig
 
 
@@ -353,7 +444,7 @@ def metrics_figure(a, b, distances: dict, unit_balls: dict):
     dx, dy = b - a
     if dx < dy or dy < 1:
         raise ValueError("b must lie up and to the right of a, with dx >= dy >= 1")
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 4.2), width_ratios=(1.35, 1))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(6.0, 3.4), width_ratios=(1.35, 1))
     lo, hi = a.min() - 1, b.max() + 1
     for v in range(lo, hi + 1):
         ax.axhline(v, color="#dddddd", lw=0.8, zorder=0)
@@ -381,9 +472,11 @@ def metrics_figure(a, b, distances: dict, unit_balls: dict):
     ax.set_aspect("equal")
     ax.set_xticks(range(lo, hi + 1))
     ax.set_yticks(range(lo, hi + 1))
-    ax.tick_params(labelsize=9)
-    ax.legend(fontsize=9, loc="upper left", title="dist(a, b)", title_fontsize=9)
-    ax.set_title("Between two points", fontsize=11)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=2, title="dist(a, b)",
+              handlelength=1.5, columnspacing=1.0)
+    ax.set_title("Between two points")
     colours = {"Manhattan": "#cc3311", "Euclidean": "#228833", "Chebyshev": "#0077bb"}
     for label, pts in unit_balls.items():
         colour = next((c for k, c in colours.items() if label.startswith(k)), None)
@@ -393,8 +486,10 @@ def metrics_figure(a, b, distances: dict, unit_balls: dict):
     bx.set_ylim(-1.25, 1.25)
     bx.set_aspect("equal")
     bx.grid(alpha=0.3)
-    bx.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=1)
-    bx.set_title("Points at distance 1 from the origin", fontsize=11)
+    bx.set_xlabel("x")
+    bx.set_ylabel("y")
+    bx.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=1)
+    bx.set_title("At distance 1 from (0, 0)")
     fig.tight_layout()
     return fig
 
@@ -407,17 +502,17 @@ def kernels_figure(distance: np.ndarray, kernels: dict, xlabel: str = "dist(x, r
         kernels: kernel name → {h: weights at ``distance``}.
         xlabel: the horizontal axis's label.
     """
-    fig, axes = plt.subplots(1, len(kernels), figsize=(4 * len(kernels), 3.4), sharey=True,
+    fig, axes = plt.subplots(1, len(kernels), figsize=(6.0, 3.0), sharey=True,
                              squeeze=False)
     for ax, (name, curves) in zip(axes[0], kernels.items(), strict=True):
         for h, w in curves.items():
             ax.plot(distance, w, lw=1.6, label=f"h = {h:g}")
-        ax.set_title(name, fontsize=10)
+        ax.set_title(name)
         ax.set_xlabel(xlabel)
         ax.set_xlim(distance[0], distance[-1])
         ax.set_ylim(0, 1.05)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="upper right")
+        ax.legend(loc="upper right")
     axes[0, 0].set_ylabel("kernel(x, r, h)")
-    fig.tight_layout(w_pad=2.5)
+    fig.tight_layout(w_pad=1.5)
     return fig

@@ -86,22 +86,6 @@ def said(key: str, value) -> str:
     return f"{symbol.removesuffix(' (m)')} = {value:g}{unit}"
 
 
-def uniform_share(config, centre, radius: float, step: float = 0.1) -> float:
-    """The share of the free field (outside the obstacles) within ``radius`` of ``centre``.
-
-    What a sub-goal placed uniformly at random in the reachable field would give as its share
-    near the doorway: counted on a grid of ``step``-metre cells, by their centres.
-    """
-    xs = np.arange(step / 2, config.width, step)
-    ys = np.arange(step / 2, config.height, step)
-    x, y = np.meshgrid(xs, ys)
-    free = np.ones_like(x, dtype=bool)
-    for x0, x1, y0, y1 in config.obstacles:
-        free &= ~((x >= x0) & (x <= x1) & (y >= y0) & (y <= y1))
-    near = np.hypot(x - centre[0], y - centre[1]) <= radius
-    return float((near & free).sum() / free.sum())
-
-
 def ceiling(lam: float) -> float:
     """The largest value the running average ρ reaches: a peak every run adds 1, then ρ ← λρ.
 
@@ -115,9 +99,9 @@ def conclusions(table: pd.DataFrame, uniform: float) -> pd.DataFrame:
 
     Conclusions: discovery with the filter makes sub-goals; more of them lie near the doorway
     than ``uniform`` (the share a uniform spread over the free field would put there,
-    :func:`uniform_share`); it is not significantly slower than the flat learner (Welch,
-    two-sided, :data:`ALPHA`); it is significantly faster. Where a conclusion fails at a few
-    points, they are named; otherwise counted.
+    :func:`hrl.analysis.ch4.uniform_share`); it is not significantly slower than the flat
+    learner (Welch, two-sided, :data:`ALPHA`); it is significantly faster. Where a conclusion
+    fails at a few points, they are named; otherwise counted.
     """
     keys = [c for c in table.columns if c in SYMBOLS]
     made = table.subgoals > 0

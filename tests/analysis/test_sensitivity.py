@@ -3,7 +3,7 @@
 import matplotlib
 import pandas as pd
 
-from hrl.analysis import sensitivity
+from hrl.analysis import ch4, sensitivity
 
 matplotlib.use("Agg")
 
@@ -45,9 +45,9 @@ def test_the_running_averages_ceiling_is_never_passed():
 def test_the_uniform_share_is_the_free_discs_area_over_the_free_fields():
     from hrl.envs.two_room import TwoRoomConfig
     open_field = TwoRoomConfig(obstacles=())
-    share = sensitivity.uniform_share(open_field, (50.0, 25.0), 10.0, step=0.05)
+    share = ch4.uniform_share(open_field, (50.0, 25.0), 10.0, step=0.05)
     assert abs(share - 3.141592653589793 * 100 / (105 * 50)) < 2e-4
-    walled = sensitivity.uniform_share(TwoRoomConfig(), (50.0, 25.0), 10.0, step=0.05)
+    walled = ch4.uniform_share(TwoRoomConfig(), (50.0, 25.0), 10.0, step=0.05)
     assert walled < share   # the obstacles take part of the disc and of the field
 
 

@@ -1,0 +1,839 @@
+"""The scorecard: each claim of the thesis, the statistic that tests it on our caches, a verdict.
+
+The claims are data (:data:`CLAIMS`): a paraphrase, the thesis's section and evidence, the
+experiments and the per-experiment statistic that measure it, the claimed direction and the
+unit. :func:`evaluate` computes one claim's row from the cached results and gives it a verdict
+by :func:`hrl.analysis.stats.verdict`; :func:`scorecard` does all of them, :func:`table` prints
+them for reading and :func:`counts` tallies the verdicts.
+
+How a verdict follows from the statistics (the page states the same rule):
+
+* a claimed difference between two learners (direction ±1): Welch's two-sided test of the
+  difference of their per-experiment means on the seeds both have (:func:`stats.
+  unpaired_on_common`), the thesis's own test; the paired test on the same seeds is shown
+  beside when the two start every run from the same place (:func:`shared_starts`);
+* a claimed change within one learner (run 1 against run 0, late runs against early ones):
+  the paired test over its experiments;
+* a claim about one learner's level (under 200 steps, within a day): the one-sample t-test
+  against the thesis's number;
+* a claim of no difference (direction 0): the Welch interval and the two one-sided tests
+  (TOST) at the margin :data:`MARGIN` × the reference's mean (the second learner's, or the
+  thesis's number), the thesis's p-value beside; a claim that a learner is *not slower* uses
+  the one-sided half of the TOST (non-inferiority);
+* a claim of a size ("40% fewer", "one sixth"): the ratio of means, tested as a − ρ·b against
+  0 with the same margin on ρ;
+* a claim that holds for several cases at once ("every learner"): each case tested alone, and
+  the verdict of the weakest (an intersection–union test: all must hold, no correction needed);
+* an exact identity (eq. A.6): computed without sampling error, so a difference beyond
+  rounding is shown (p taken as 0) and none is an equivalence (p taken as 0 for the TOST).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy import optimize
+from scipy import stats as sps
+
+from hrl.analysis import ch4, common, stats, thesis
+from hrl.analysis.tables import p_value, sig, whole
+from hrl.envs.two_room import TwoRoomConfig
+
+#: The equivalence margin: a difference smaller than this share of the reference's mean
+#: counts as none. The thesis calls its own 4% difference in steps (4160 against 4340)
+#: "almost equal" and its fifth less run time a real, if not significant, advantage (§2.5);
+#: a tenth lies between the two.
+MARGIN = 0.10
+
+#: The significance level of every verdict.
+ALPHA = 0.05
+
+#: Runs whose mean steps at most this count as learned (the book's Table 2.E, "learned after").
+LEARNED_STEPS = 100.0
+
+#: How near the doorway's centre a 2D sub-goal counts as at the doorway (m, chapter 4's 10 m).
+NEAR_DOORWAY = 10.0
+#: The share of the 2D world's free field within that distance of the doorway's centre: what a
+#: uniform spread of sub-goals would put there.
+_WORLD = TwoRoomConfig()
+UNIFORM_NEAR = ch4.uniform_share(_WORLD, _WORLD.doorway, NEAR_DOORWAY)
+
+#: Of the verdicts, the weakest first: for a claim that must hold in every case.
+_ORDER = (stats.NOT_TESTABLE, stats.CONTRADICTED, stats.NOT_REPRODUCED, stats.SAME_DIRECTION,
+          stats.REPRODUCED)
+
+
+# --- Where the numbers come from -------------------------------------------------------------
+
+class Source:
+    """The cached results a scorecard reads: runs, per-seed arrays and sub-goals, checked.
+
+    The humanoid's experiments are read with :func:`hrl.analysis.common.load_humanoid`
+    (however many seeds are finished), the others with :func:`hrl.engine.store.load_runs`.
+    Each table is read once. A test may hand :func:`evaluate` another source with the same
+    three methods.
+    """
+
+    def __init__(self):
+        self._runs: dict[str, pd.DataFrame] = {}
+        self._starts: dict[tuple[str, int], tuple] = {}
+
+    def runs(self, name: str) -> pd.DataFrame:
+        """The checked runs of experiment or measurement ``name``."""
+        if name not in self._runs:
+            from hrl.engine import store
+            self._runs[name] = (common.load_humanoid(name) if name.startswith("3d-")
+                                else store.load_runs(name))
+        return self._runs[name]
+
+    def seed(self, name: str, seed: int) -> dict:
+        """The checked arrays of one seed of ``name``."""
+        from hrl.engine import store
+        return store.load_seed(name, seed)
+
+    def starts(self, name: str, seed: int) -> tuple:
+        """Where runs 0 and 1 of seed ``seed`` of ``name`` start (None where not cached)."""
+        if (name, seed) not in self._starts:
+            arrays = self.seed(name, seed)
+            self._starts[name, seed] = tuple(
+                None if f"trajectory_{r}" not in arrays else
+                np.asarray(arrays[f"trajectory_{r}"][0]) for r in (0, 1))
+        return self._starts[name, seed]
+
+    def subgoals(self, name: str) -> pd.DataFrame:
+        """The checked sub-goals of discovery experiment ``name``."""
+        return common.load_subgoals(name, minimum=2 if name.startswith("3d-") else None)
+
+
+# --- Per-experiment statistics ---------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Stat:
+    """A number per experiment (seed), computed from a condition's runs.
+
+    ``kind``: ``"cumulative"`` (the sum of ``column`` over all runs, times ``scale``),
+    ``"ratio"`` (sum of ``column`` over sum of ``over``), ``"window"`` (the mean of ``column``
+    over runs ``start <= run < stop``), ``"cut"`` (the % of those runs cut before the goal),
+    ``"near_doorway"`` (the % of the experiment's sub-goals within :data:`NEAR_DOORWAY` of
+    the doorway, experiments without sub-goals left out). ``what`` says it for a reader.
+    """
+
+    kind: str
+    what: str
+    column: str = "steps"
+    over: str = ""
+    start: int = 0
+    stop: int | None = None
+    scale: float = 1.0
+
+
+def per_seed(stat: Stat, name: str, source: Source) -> pd.Series:
+    """``stat`` for each experiment of condition ``name``, indexed by seed."""
+    if stat.kind == "near_doorway":
+        from hrl.registry import get
+        found = source.subgoals(name)
+        door = get(name).env.doorway
+        near = np.hypot(found.x - door[0], found.y - door[1]) <= NEAR_DOORWAY
+        return 100.0 * near.groupby(found.seed).mean().astype(float)
+    runs = source.runs(name)
+    if stat.kind == "cumulative":
+        return common.cumulative(runs)[stat.column].astype(float) * stat.scale
+    g = runs.groupby("seed")
+    if stat.kind == "ratio":
+        return g[stat.column].sum() / g[stat.over].sum() * stat.scale
+    window = runs[(runs.run >= stat.start) & (True if stat.stop is None
+                                              else runs.run < stat.stop)]
+    if window.empty:
+        raise ValueError(f"no runs in [{stat.start}, {stat.stop}) of {name}")
+    g = window.groupby("seed")
+    if stat.kind == "window":
+        return g[stat.column].mean().astype(float) * stat.scale
+    if stat.kind == "cut":
+        return 100.0 * (1.0 - g.reached_goal.mean().astype(float))
+    raise ValueError(f"unknown statistic kind {stat.kind!r}")
+
+
+CUM_STEPS = Stat("cumulative", "cumulative primitive steps after 100 runs")
+CUM_DECISIONS = Stat("cumulative", "cumulative decisions after 100 runs", "decisions")
+CUM_HOURS = Stat("cumulative", "cumulative simulated hours after 100 runs", "sim_seconds",
+                 scale=1 / 3600)
+CUM_SECONDS = Stat("cumulative", "cumulative run time after 100 runs (s, wall clock)",
+                   "seconds")
+SECONDS_PER_STEP = Stat("ratio", "run time per primitive step (µs, wall clock)", "seconds",
+                        "steps", scale=1e6)
+REAL_TIME = Stat("ratio", "simulated seconds per computing second", "sim_seconds", "seconds")
+
+
+def window(start: int, stop: int | None, column: str = "steps", unit: str = "primitive steps"
+           ) -> Stat:
+    """The mean of ``column`` per run over runs ``start`` … ``stop − 1``."""
+    last = 99 if stop is None else stop - 1
+    runs = f"run {start}" if last == start else f"runs {start}–{last}"
+    return Stat("window", f"mean {unit} per run, {runs}", column, start=start, stop=stop)
+
+
+def cut(start: int, stop: int | None) -> Stat:
+    """The % of runs ``start`` … ``stop − 1`` cut before the goal."""
+    last = 99 if stop is None else stop - 1
+    runs = f"run {start}" if last == start else f"runs {start}–{last}"
+    return Stat("cut", f"% of runs cut before the goal, {runs}", start=start, stop=stop)
+
+
+# --- The claims ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the thesis and how our caches test it.
+
+    ``test``: ``"two"`` (condition ``a`` against ``b``, per-experiment ``stat``), ``"within"``
+    (in condition ``a``, ``stat`` against ``stat_b`` on the same experiments), ``"one"``
+    (``a``'s ``stat`` against the number ``value``), ``"ratio"`` (mean ``a`` / mean ``b`` against
+    ``value``), ``"spread"`` (the relative spread of ``a``'s ``stat`` against ``value``),
+    ``"all"`` (every one of ``parts`` holds), ``"exact"`` (``compute`` returns ours and the
+    thesis's number, no sampling), ``"none"`` (nothing of ours can test it; ``compute`` returns
+    what we can say).
+
+    ``direction``: +1 claims a > b (or a > value), −1 a < b, 0 no difference; ``one_sided``
+    for a claim of no difference only one way (a not above b by more than the margin).
+    """
+
+    key: str
+    where: str
+    text: str
+    thesis: str
+    test: str
+    ref: str
+    section: str
+    a: str = ""
+    b: str = ""
+    stat: Stat | None = None
+    stat_b: Stat | None = None
+    direction: int = 0
+    value: float | None = None
+    unit: str = ""
+    why_unit: str = ""
+    one_sided: bool = False
+    parts: tuple = ()
+    sample: str = "experiments"
+    compute: Callable | None = field(default=None, compare=False)
+
+
+def _eq_a6(source: Source):
+    """Fig. A.2's two waves: the amplitude of their sum, measured, and eq. A.6's as printed."""
+    from hrl.analysis import functions
+    (a1, period, ph1, c1), (a2, _, ph2, c2) = thesis.FIG_A_2
+    t = np.linspace(0.0, 3 * period, 1501)
+    measured = functions.fit_sine(t, functions.sine_sum(t, thesis.FIG_A_2), period)[0]
+    printed = functions.sine_sum_as_printed(a1, ph1, a2, ph2)[0]
+    measured, printed = (float(abs(v)) if abs(v) > 1e-12 else 0.0 for v in (measured, printed))
+    return (measured, printed, f"the sum of Fig. A.2's two waves is a sine of amplitude "
+            f"{sig(measured)}; eq. A.6 gives {sig(printed)}")
+
+
+def _door_used(source: Source):
+    from hrl.analysis import ch3
+    shares = [100 * ch3.chosen_when_offered(source.runs(n))
+              for n in ("2d-option-init", "2d-option-uninit")]
+    return (f"the thesis shows one policy map; ours: to-door chosen at {sig(shares[0])}% "
+            f"(pre-initialised) and {sig(shares[1])}% (uninitialised) of the decisions where "
+            "it was offered, so most of the left room is crossed by moves")
+
+
+def _headings(source: Source):
+    from hrl.analysis import ch4
+    flat, pose = source.runs("3d-flat"), source.runs("3d-discovery-pose")
+    same = common.identical_experiments(flat, pose)
+    both = len(set(flat.seed) & set(pose.seed))
+    found = source.subgoals("3d-discovery-filter")
+    spread = ch4.headings_spread(found) if len(found) else float("nan")
+    made = len(source.subgoals("3d-discovery-pose"))
+    pose = (f"made no sub-goal and is the flat learner run for run in {same} of the {both} "
+            "experiments both have" if made == 0 else
+            f"made {made} sub-goals; chapter 4 compares it with the others")
+    return (f"the sub-goals' headings spread {whole(spread)}° (circular standard deviation); "
+            f"the condition that would test the cause (sub-goals in field position and "
+            f"heading) {pose}")
+
+
+def _step_length(source: Source) -> pd.Series:
+    """Each primitive option's distance along its gait on open ground (m), falls left out."""
+    from hrl.engine import store
+    from hrl.registry import FIELD3D_FLAT
+    options = store.load_runs("field3d-open-ground")
+    options = options[(options.variant == FIELD3D_FLAT.env.variant)
+                      & ~options.fell.astype(bool)]
+    return options.along.astype(float).reset_index(drop=True)
+
+
+def _two(key, where, text, thesis_text, a, b, direction, ref, section, stat=CUM_STEPS,
+         unit="primitive steps", why="", **kw) -> Claim:
+    return Claim(key, where, text, thesis_text, "two", ref, section, a=a, b=b, stat=stat,
+                 direction=direction, unit=unit, why_unit=why, **kw)
+
+
+_STEPS_WHY = "the unit of learning speed; one decision of an option spans several steps"
+_TIME_WHY = "what a humanoid's run costs; one decision lasts from 2 s to minutes"
+_COST_WHY = "computation per step, the thesis's second measure (§1.5)"
+
+_LEARNERS_2D = ("2d-flat-wa", "2d-flat-lwr", "2d-option-init", "2d-option-uninit",
+                "2d-discovery-filter", "2d-discovery-nofilter")
+_LEARNERS_3D = ("3d-flat", "3d-option-uninit", "3d-discovery-filter")
+
+CLAIMS: tuple[Claim, ...] = (
+    # §2.5
+    Claim("learned-2d", "§2.5", "After about 20 runs the flat learner, WA or LWR, reaches the "
+          "goal quickly and reliably",
+          f"Fig. 2.3, about {thesis.LEARNED_AFTER_RUNS} runs; no test", "all", "tab-2-e",
+          "2", direction=-1, unit="primitive steps", why_unit=_STEPS_WHY, parts=tuple(
+              Claim(f"learned-2d-{m}", "§2.5", m.upper(), "", "one", "tab-2-e", "2",
+                    a=f"2d-flat-{m}", stat=window(20, None), direction=-1,
+                    value=LEARNED_STEPS, unit="primitive steps") for m in ("wa", "lwr"))),
+    Claim("run0", "§2.5", "Run 0 takes under 200 steps on average",
+          f"under {whole(thesis.RUN0_UNDER)} (Fig. 2.3); no test", "one", "ch2-run0", "2",
+          a="2d-flat-wa", stat=window(0, 1), direction=-1, value=thesis.RUN0_UNDER,
+          unit="primitive steps", why_unit="run 0 is the same random walk for WA and LWR"),
+    Claim("run1-rise", "§2.5", "From run 0 to run 1 the mean steps rise steeply",
+          "Fig. 2.3: under 200, then about 600; no test", "within", "fig-2-3", "2",
+          a="2d-flat-wa", stat=window(1, 2), stat_b=window(0, 1), direction=+1,
+          unit="primitive steps", why_unit="the same experiments, paired"),
+    Claim("run1-level", "§2.5", "Run 1 takes about 600 steps on average",
+          f"about {whole(thesis.RUN1_ABOUT)} (Fig. 2.3); no test", "one", "fig-2-3", "2",
+          a="2d-flat-wa", stat=window(1, 2), direction=0, value=thesis.RUN1_ABOUT,
+          unit="primitive steps"),
+    Claim("run1-stuck", "§2.5", "Run 1 fails in many experiments: the policy learned from "
+          "run 0 leads the agent astray (Fig. 2.8)", "Fig. 2.8, one example; no count",
+          "within", "fig-2-8", "2", a="2d-flat-wa", stat=cut(1, 2), stat_b=cut(0, 1),
+          direction=+1, unit="% of runs cut", why_unit="the same experiments, paired"),
+    _two("online", "§2.5", "Learning during the run, instead of from the stack after a "
+         "rewarded run, would let the agent escape the trap of run 1",
+         "a suggestion; not run", "2d-flat-wa-replay-online", "2d-flat-wa", -1, "ch2-gap",
+         "2", stat=window(1, 2), why="run 1 is where the thesis sees the trap"),
+    _two("wa-lwr-steps", "§2.5, ch. 5", "WA and LWR learn equally fast",
+         f"Welch, two-sided: p = {p_value(thesis.WELCH_2_5['steps'][1])} (Table 2.3a)",
+         "2d-flat-wa", "2d-flat-lwr", 0, "tab-2-d", "2", why=_STEPS_WHY),
+    _two("wa-lwr-time", "§2.5", "WA's total run time is shorter than LWR's (by about a "
+         "fifth, not significantly)",
+         f"Welch, H₁ μ_WA < μ_LWR: p = {p_value(thesis.WELCH_2_5['seconds'][1])} (Table 2.3b)",
+         "2d-flat-wa", "2d-flat-lwr", -1, "tab-2-d", "2", stat=CUM_SECONDS, unit="seconds",
+         why=_COST_WHY + ", summed over the runs"),
+    _two("wa-lwr-step-time", "§2.5, ch. 5", "WA costs less time per step than LWR",
+         f"Welch, H₁ μ_WA < μ_LWR: p = {p_value(thesis.WELCH_2_5['seconds_per_step'][1])} "
+         "(Table 2.3c)", "2d-flat-wa", "2d-flat-lwr", -1, "tab-2-d", "2",
+         stat=SECONDS_PER_STEP, unit="µs per primitive step", why=_COST_WHY),
+    Claim("table-2-3c", "Table 2.3c", "Run time per step varies between experiments as much "
+          "as Table 2.3c's variances say", "s² = 3.05·10⁻⁴ s² for WA, a standard deviation "
+          "of 0.77 of the mean; §2.5's p = 2.2·10⁻¹¹ does not follow from them",
+          "spread", "tab-c-b", "C", a="2d-flat-wa", stat=SECONDS_PER_STEP, direction=0,
+          value=float(np.sqrt(thesis.TABLE_2_3["seconds_per_step"]["wa"][1])
+                      / thesis.TABLE_2_3["seconds_per_step"]["wa"][0]),
+          unit="standard deviation / mean", why_unit="machine-independent: our machine and "
+          "implementation differ from the thesis's"),
+    Claim("learned-3d", "§2.5", "On the humanoid, too, the time to the goal falls clearly "
+          "over the 100 runs", "Fig. 2.7, 'a clear downwards trend'; no test", "within",
+          "fig-2-7", "2", a="3d-flat", stat=window(90, None, "sim_seconds", "simulated seconds"),
+          stat_b=window(0, 10, "sim_seconds", "simulated seconds"), direction=-1,
+          unit="simulated seconds", why_unit=_TIME_WHY),
+    # §3.5
+    _two("flat-init", "§3.5, ch. 5", "The pre-initialised to-door option learns faster than "
+         "the flat learner", f"Welch, H₁ μ_flat > μ_init: p = {p_value(thesis.WELCH_3_5[0][3])}"
+         " (Table 3.3)", "2d-flat-wa", "2d-option-init", +1, "tab-3-a", "3", why=_STEPS_WHY),
+    _two("flat-uninit", "§3.5, ch. 5", "So does the uninitialised option: a sub-goal without "
+         "its policy already helps", "Welch, H₁ μ_flat > μ_uninit: p = "
+         f"{p_value(thesis.WELCH_3_5[1][3])} (Table 3.3)", "2d-flat-wa", "2d-option-uninit",
+         +1, "tab-3-a", "3", why=_STEPS_WHY),
+    _two("init-uninit", "§3.5", "The pre-initialised option learns faster than the "
+         "uninitialised one", "Welch, H₁ μ_init < μ_uninit: p = "
+         f"{p_value(thesis.WELCH_3_5[2][3])} (Table 3.3)", "2d-option-init",
+         "2d-option-uninit", -1, "tab-3-a", "3", why=_STEPS_WHY),
+    Claim("init-early", "§3.5", "With the pre-initialised option the first runs take about "
+          "40% fewer steps", f"about {whole(100 * thesis.FIRST_RUNS_FEWER)}% fewer (Fig. 3.2);"
+          " no test", "ratio", "fig-3-2", "3", a="2d-option-init", b="2d-flat-wa",
+          stat=window(0, 5), value=1 - thesis.FIRST_RUNS_FEWER, unit="primitive steps",
+          why_unit=_STEPS_WHY),
+    Claim("init-learned", "§3.5", "With the pre-initialised option a good policy is learned "
+          "after about 10 runs", f"about {thesis.INIT_LEARNED_AFTER_RUNS} runs (Fig. 3.2); no "
+          "test", "one", "fig-3-2", "3", a="2d-option-init", stat=window(10, None),
+          direction=-1, value=LEARNED_STEPS, unit="primitive steps", why_unit=_STEPS_WHY),
+    _two("init-stuck", "§3.5", "After the first runs the agent with the pre-initialised "
+         "option hardly gets stuck any more", "Fig. 3.2, fewer fluctuations; no test",
+         "2d-option-init", "2d-flat-wa", -1, "fig-3-2", "3", stat=cut(10, None),
+         unit="% of runs cut", why="a stuck run is cut at 1000 steps"),
+    Claim("door-used", "§3.5", "The gain comes from choosing to-door in the left room",
+          "Figs. 3.4 and 3.5, one experiment each", "none", "fig-3-4", "3",
+          compute=_door_used),
+    _two("3d-option", "§3.5", "On the humanoid the to-door option also learns faster than "
+         "the flat learner", "'almost 3 hours faster'; no test", "3d-flat",
+         "3d-option-uninit", +1, "tab-3-b", "3", stat=CUM_HOURS, unit="simulated hours",
+         why=_TIME_WHY),
+    Claim("3d-option-size", "§3.5", "On the humanoid the to-door option saves about one "
+          "sixth of the flat learner's time",
+          "about 3 h of about 18 h; no test", "ratio", "tab-3-b", "3", a="3d-option-uninit",
+          b="3d-flat", stat=CUM_HOURS, value=1 - thesis.SAVED_3D_SHARE_ABOUT,
+          unit="simulated hours", why_unit=_TIME_WHY + "; a share, since our gait's shorter "
+          "steps lengthen every run"),
+    # §4.5
+    Claim("doorway", "§4.5", "The sub-goals that discovery finds (with the filter) lie "
+          "close to the doorway, the to-door option's goal", "Fig. 4.5; no count", "one",
+          "tab-4-a", "4",
+          a="2d-discovery-filter", stat=Stat("near_doorway", "% of an experiment's "
+                                             f"sub-goals within {whole(NEAR_DOORWAY)} m of "
+                                             "the doorway"),
+          direction=+1, value=100 * UNIFORM_NEAR, unit="% of sub-goals",
+          why_unit=f"'close': within {whole(NEAR_DOORWAY)} m of the doorway's centre, "
+          "chapter 4's radius; held if more of them lie there than a uniform spread over the "
+          f"free field would put there ({100 * UNIFORM_NEAR:.1f}%, the disc's share of it)"),
+    _two("filter-closer", "§4.5", "With the filter the sub-goals lie closer round the doorway "
+         "than without", "Figs. 4.5 and 4.6; no count", "2d-discovery-filter",
+         "2d-discovery-nofilter", +1, "tab-4-a", "4",
+         stat=Stat("near_doorway", f"% of an experiment's sub-goals within "
+                   f"{whole(NEAR_DOORWAY)} m of the doorway"), unit="% of sub-goals",
+         why="experiments without sub-goals left out"),
+    _two("nofilter-flat", "§4.5, ch. 5", "Without the filter discovery learns slower than "
+         "the flat learner (premature sub-goals hurt)", "Welch, H₁ μ_flat < μ_nofilter: p = "
+         f"{p_value(thesis.WELCH_4_5[1][3])} (Table 4.2)", "2d-flat-wa",
+         "2d-discovery-nofilter", -1, "tab-4-b", "4", why=_STEPS_WHY),
+    _two("filter-nofilter", "§4.5", "With the filter discovery learns faster than without",
+         f"Welch, H₁ μ_filter < μ_nofilter: p = {p_value(thesis.WELCH_4_5[2][3])} "
+         "(Table 4.2)", "2d-discovery-filter", "2d-discovery-nofilter", -1, "tab-4-b", "4",
+         why=_STEPS_WHY),
+    _two("filter-flat", "§4.5, ch. 5", "With the filter discovery seems faster than the flat "
+         "learner, not significantly", f"Welch, H₁ μ_flat > μ_filter: p = "
+         f"{p_value(thesis.WELCH_4_5[0][3])} (Table 4.2)", "2d-flat-wa",
+         "2d-discovery-filter", +1, "tab-4-b", "4", why=_STEPS_WHY),
+    _two("3d-level", "§4.5", "On the humanoid, discovery does nearly as well as the flat "
+         "learner until run 50", "Figs. 4.7 and 4.8; no test", "3d-discovery-filter",
+         "3d-flat", 0, "tab-4-d", "4",
+         stat=window(0, thesis.DISCOVERY_3D_LEVEL_UNTIL_RUN, "sim_seconds", "simulated seconds"),
+         unit="simulated seconds", why=_TIME_WHY),
+    _two("3d-later", "§4.5", "On the humanoid, discovery does worse than the flat learner "
+         "after run 50", "Figs. 4.7 and 4.8; no test",
+         "3d-discovery-filter", "3d-flat", +1, "tab-4-d", "4",
+         stat=window(thesis.DISCOVERY_3D_LEVEL_UNTIL_RUN, None, "sim_seconds", "simulated seconds"),
+         unit="simulated seconds", why=_TIME_WHY),
+    _two("3d-discovery", "§4.5", "After 100 runs the humanoid's discovery and flat learner "
+         "do not differ significantly", "'not significant'; no p-value printed",
+         "3d-discovery-filter", "3d-flat", 0, "tab-4-d", "4", stat=CUM_HOURS,
+         unit="simulated hours", why=_TIME_WHY),
+    Claim("3d-headings", "§4.5", "The humanoid's sub-goals fix headings far from the robot's, "
+          "which is why they do not help", "an explanation; not tested", "none", "fig-4-9",
+          "4", compute=_headings),
+    # chapter 5
+    Claim("all-learn", "ch. 5", "Every learner cuts its time to the goal significantly within "
+          "100 runs", "Figs. 2.3–4.8; no test", "all", "tab-2-e", "2", direction=-1,
+          unit="primitive steps (2D), simulated seconds (humanoid)", why_unit=(
+              "runs 90–99 against runs 0–9 of the same experiments, paired"),
+          parts=tuple(
+              Claim(f"all-learn-{n}", "ch. 5", common.label(n), "", "within", "", "",
+                    a=n, stat=window(90, None, *(("sim_seconds", "simulated seconds")
+                                                 if n.startswith("3d-") else ())),
+                    stat_b=window(0, 10, *(("sim_seconds", "simulated seconds")
+                                           if n.startswith("3d-") else ())), direction=-1,
+                    unit="simulated seconds" if n.startswith("3d-") else "primitive steps")
+              for n in (*_LEARNERS_2D, *_LEARNERS_3D))),
+    Claim("3d-day", "ch. 5", "On the humanoid a reliable policy is learned within a day",
+          "'within a day' (100 runs); no test", "one", "fig-2-7", "2", a="3d-flat",
+          stat=CUM_HOURS, direction=-1, value=24.0, unit="simulated hours",
+          why_unit="the thesis's simulator runs in real time"),
+    Claim("knowledge", "ch. 5", "The more the designer gives, the fewer trials: "
+          "pre-initialised option, then uninitialised option, then discovery, then flat",
+          "chapters 3 and 4's tests", "all", "tab-4-b", "4", direction=-1,
+          unit="primitive steps", why_unit=_STEPS_WHY, parts=(
+              _two("k1", "", "pre-initialised < uninitialised", "", "2d-option-init",
+                   "2d-option-uninit", -1, "", ""),
+              _two("k2", "", "uninitialised < discovery", "", "2d-option-uninit",
+                   "2d-discovery-filter", -1, "", ""),
+              _two("k3", "", "discovery < flat", "", "2d-discovery-filter", "2d-flat-wa", -1,
+                   "", ""))),
+    _two("discovery-not-slower", "ch. 5", "Good sub-goal discovery does not increase "
+         "learning time", "Table 4.2: 3860 against 4160 steps (p = 0.33)",
+         "2d-discovery-filter", "2d-flat-wa", 0, "tab-4-b", "4", why=_STEPS_WHY,
+         one_sided=True),
+    Claim("real-time", "ch. 5", "The methods run in real time in a realistic environment",
+          "on the league's real-time simulator; no measure", "all", "tab-2-g", "2",
+          direction=+1, unit="simulated seconds per computing second",
+          why_unit="above 1: faster than real time, physics and learning together",
+          parts=tuple(Claim(f"real-time-{n}", "ch. 5", common.label(n), "", "one", "", "",
+                            a=n, stat=REAL_TIME, direction=+1, value=1.0)
+                      for n in _LEARNERS_3D)),
+    # §1.3.4 and §2.3.2, Appendix A
+    Claim("step-length", "§1.3.4, §2.3.2", "One primitive option (2 s of a gait) moves the "
+          "robot about half a metre", f"about {thesis.OPTION_DISTANCE_ABOUT:g} m; not "
+          "measured", "one", "ch2-3d", "2", a="field3d-open-ground", direction=0,
+          stat=Stat("cumulative", "distance one option carries the robot along its gait"),
+          sample="options",
+          value=thesis.OPTION_DISTANCE_ABOUT, unit="m per option",
+          why_unit="options on open ground that did not fall", compute=_step_length),
+    Claim("eq-a-6", "App. A", "Two sines of one period add up to a sine of amplitude "
+          "2√(A₁² + A₂²)·cos((φ₁ − φ₂)/2) (eq. A.6)", "Fig. A.2 'shows' it", "exact",
+          "tab-a-a", "A", direction=0, unit="amplitude", compute=_eq_a6),
+)
+
+
+# --- Evaluating one claim --------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Result:
+    """One claim's row: our statistic, its interval, the test and the verdict.
+
+    ``diff`` is ours minus the claim's reference (a − b, a − value, or the ratio minus ρ);
+    ``low``/``high`` its 95% interval; ``p`` the two-sided p-value of a difference, ``tost_p``
+    the equivalence (or non-inferiority) p-value, ``paired`` the paired test where valid, and
+    ``seeds`` how many experiments stand behind each side.
+    """
+
+    claim: Claim
+    verdict: str
+    ours: str
+    p: float | None = None
+    diff: float | None = None
+    tost_p: float | None = None
+    low: float | None = None
+    high: float | None = None
+    paired: stats.Paired | None = None
+    seeds: str = ""
+    margin: float | None = None
+    parts: tuple = ()
+
+
+def shared_starts(a: str, b: str, seeds, source: Source) -> bool:
+    """Whether conditions ``a`` and ``b`` start runs 0 and 1 of every one of ``seeds`` alike.
+
+    Each seed's world draws its starts from a generator of its own, spawned first from the
+    seed and used for nothing else (:func:`hrl.jobs.learning.seed_generators`), so run r of
+    experiment i starts at the same point in every condition; this reads it off the cached
+    trajectories.
+    """
+    for seed in seeds:
+        for x, y in zip(source.starts(a, int(seed)), source.starts(b, int(seed)), strict=True):
+            if x is None or y is None or not np.array_equal(x, y):
+                return False
+    return True
+
+
+def _num(x: float, unit: str = "") -> str:
+    """A number of a row in its unit: counts and seconds whole from 100 on, shares to 2 figures."""
+    if unit.startswith("standard deviation"):
+        text = sig(x, 2)
+    elif unit.startswith("m ") or unit.startswith("%"):
+        text = f"{x:.2f}" if unit.startswith("m ") else f"{x:.1f}"
+    elif unit in ("primitive steps", "seconds", "simulated seconds") and abs(x) >= 100:
+        text = whole(x)
+    else:
+        text = sig(x)
+    return text.replace("-", "−")
+
+
+def _interval(low, high, unit) -> str:
+    return f"{_num(low, unit)} to {_num(high, unit)}"
+
+
+def _pick(results):
+    """The weakest of several results (the first of :data:`_ORDER`, then the largest p)."""
+    return min(results, key=lambda r: (_ORDER.index(r.verdict),
+                                       -(r.p if r.p is not None else 1.0)))
+
+
+def _one(claim: Claim, x: np.ndarray, value: float) -> Result:
+    n = len(x)
+    mean, se = float(x.mean()), float(x.std(ddof=1) / np.sqrt(n))
+    diff, q = mean - value, float(sps.t.ppf(0.975, n - 1))
+    p = float(2 * sps.t.sf(abs(diff) / se, n - 1)) if se > 0 else float(diff == 0) * 1.0
+    tost_p = margin = None
+    if claim.direction == 0:
+        margin = MARGIN * abs(value)
+        tost_p = max(float(sps.t.sf((diff + margin) / se, n - 1)),
+                     float(sps.t.cdf((diff - margin) / se, n - 1)))
+    u = claim.unit
+    ours = (f"{_num(mean, u)} (95%: {_interval(mean - q * se, mean + q * se, u)}) against "
+            f"{_num(value, u)}; t-test p = {p_value(p)}")
+    if tost_p is not None:
+        ours += f"; equivalence within ±{_num(margin, u)}: p = {p_value(tost_p)}"
+    return Result(claim, stats.verdict(claim.direction, p, diff, tost_p, ALPHA), ours, p, diff,
+                  tost_p, diff - q * se, diff + q * se, seeds=f"{n}", margin=margin)
+
+
+def _ratio_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """The 95% interval of mean(a) / mean(b): the ρ for which Welch's interval of a − ρb holds 0.
+
+    Fieller's construction with Welch's standard error; NaN where a bound does not exist.
+    """
+    r = a.mean() / b.mean()
+
+    def bound(rho, side):
+        w = stats.welch_interval(a, rho * b)
+        return w.low if side == "low" else w.high
+
+    out = []
+    for side, lo, hi in (("low", r * 1e-3, r), ("high", r, r * 1e3)):
+        try:
+            out.append(float(optimize.brentq(bound, lo, hi, args=(side,))))
+        except ValueError:
+            out.append(float("nan"))
+    return out[0], out[1]
+
+
+def _ratio(claim: Claim, a: pd.Series, b: pd.Series) -> Result:
+    seeds = stats.common_seeds(a, b)
+    x, y = a[seeds].to_numpy(), b[seeds].to_numpy()
+    rho = float(claim.value)
+    w = stats.welch_interval(x, rho * y)
+    margin = MARGIN * rho * float(y.mean())
+    eq = stats.tost_welch(x, rho * y, margin)
+    lo, hi = _ratio_interval(x, y)
+    ratio = float(x.mean() / y.mean())
+    ours = (f"ratio {sig(ratio)} (95%: {sig(lo)} to {sig(hi)}) against {sig(rho)}; Welch "
+            f"p = {p_value(w.p)}; equivalence within ±{whole(100 * MARGIN)}% of "
+            f"{sig(rho)}: p = {p_value(eq.p)}")
+    return Result(claim, stats.verdict(0, w.p, ratio - rho, eq.p, ALPHA), ours, w.p,
+                  ratio - rho, eq.p, lo - rho, hi - rho, seeds=_seed_text(len(x), a, b),
+                  margin=MARGIN * rho)
+
+
+def _seed_text(n: int, a: pd.Series, b: pd.Series) -> str:
+    return f"{n}" if len(a) == len(b) == n else f"{n} common (of {len(a)} and {len(b)})"
+
+
+def _two_result(claim: Claim, a: pd.Series, b: pd.Series, source: Source | None) -> Result:
+    seeds = stats.common_seeds(a, b)
+    w = stats.unpaired_on_common(a, b)
+    tost_p = margin = None
+    u = claim.unit
+    if claim.direction == 0:
+        x, y = a[seeds].to_numpy(), b[seeds].to_numpy()
+        margin = MARGIN * abs(float(y.mean()))
+        eq = stats.tost_welch(x, y, margin)
+        tost_p = eq.p_upper if claim.one_sided else eq.p
+    pair = None
+    if source is not None and shared_starts(claim.a, claim.b, seeds, source):
+        pair = stats.paired(a, b)
+    ours = (f"{_num(w.diff, u)} (95%: {_interval(w.low, w.high, u)}); Welch p = "
+            f"{p_value(w.p)}")
+    if tost_p is not None:
+        ours += (f"; {'not above' if claim.one_sided else 'equivalence within'} "
+                 f"±{_num(margin, u)}: p = {p_value(tost_p)}")
+    if pair is not None:
+        ours += f"; paired: p = {p_value(pair.p)}"
+    if source is not None and claim.stat == CUM_STEPS:
+        da, db = (per_seed(CUM_DECISIONS, n, source) for n in (claim.a, claim.b))
+        if not (da.equals(a) and db.equals(b)):  # a learner with options: decisions differ
+            ours += (f"; in decisions (not a unit of learning speed): Welch p = "
+                     f"{p_value(stats.unpaired_on_common(da, db).p)}")
+    return Result(claim, stats.verdict(claim.direction, w.p, w.diff, tost_p, ALPHA), ours,
+                  w.p, w.diff, tost_p, w.low, w.high, pair, _seed_text(len(seeds), a, b),
+                  margin)
+
+
+def _within(claim: Claim, source: Source) -> Result:
+    a, b = per_seed(claim.stat, claim.a, source), per_seed(claim.stat_b, claim.a, source)
+    pair = stats.paired(a, b)
+    u = claim.unit
+    ours = (f"{_num(pair.diff, u)} (95%: {_interval(pair.low, pair.high, u)}); paired "
+            f"p = {p_value(pair.p)}")
+    return Result(claim, stats.verdict(claim.direction, pair.p, pair.diff, None, ALPHA), ours,
+                  pair.p, pair.diff, None, pair.low, pair.high, pair, f"{pair.n}")
+
+
+def _spread(claim: Claim, source: Source) -> Result:
+    x = per_seed(claim.stat, claim.a, source).to_numpy()
+    n, mean, s = len(x), float(x.mean()), float(x.std(ddof=1))
+    cv, cv0 = s / mean, float(claim.value)
+
+    def chi(c):  # the statistic of H0: s.d. = c · mean
+        return (n - 1) * s**2 / (c * mean) ** 2
+
+    p = float(min(1.0, 2 * min(sps.chi2.cdf(chi(cv0), n - 1), sps.chi2.sf(chi(cv0), n - 1))))
+    tost_p = max(float(sps.chi2.sf(chi(cv0 * (1 - MARGIN)), n - 1)),
+                 float(sps.chi2.cdf(chi(cv0 * (1 + MARGIN)), n - 1)))
+    lo = cv * np.sqrt((n - 1) / sps.chi2.ppf(0.975, n - 1))
+    hi = cv * np.sqrt((n - 1) / sps.chi2.ppf(0.025, n - 1))
+    (mw, vw), (ml, vl) = (thesis.TABLE_2_3["seconds_per_step"][m] for m in ("wa", "lwr"))
+    printed_p = stats.p_from_t(*stats.welch_from_summary(mw, vw, 30, ml, vl, 30), "less")
+    ours = (f"{sig(cv, 2)} (95%: {sig(lo, 2)} to {sig(hi, 2)}) against {sig(cv0, 2)}; "
+            f"χ² test p = {p_value(p)}. The printed variances give §2.5's test p = "
+            f"{p_value(printed_p)}")
+    return Result(claim, stats.verdict(0, p, cv - cv0, tost_p, ALPHA), ours, p, cv - cv0,
+                  tost_p, lo - cv0, hi - cv0, seeds=f"{n}", margin=MARGIN * cv0)
+
+
+def _exact(claim: Claim, source: Source) -> Result:
+    ours_value, printed, text = claim.compute(source)
+    diff = ours_value - printed
+    shown = abs(diff) > 1e-9  # beyond rounding
+    p, tost_p = (0.0, 1.0) if shown else (1.0, 0.0)
+    return Result(claim, stats.verdict(0, p, diff, tost_p, ALPHA), f"{text} (exact)", p, diff,
+                  tost_p, diff, diff)
+
+
+def evaluate(claim: Claim, source: Source | None = None) -> Result:
+    """``claim``'s row computed from the cached results in ``source`` (the checked caches)."""
+    source = Source() if source is None else source
+    if claim.test == "none":
+        return Result(claim, stats.NOT_TESTABLE, claim.compute(source))
+    if claim.test == "exact":
+        return _exact(claim, source)
+    if claim.test == "within":
+        return _within(claim, source)
+    if claim.test == "spread":
+        return _spread(claim, source)
+    if claim.test == "one":
+        x = (claim.compute(source) if claim.compute is not None
+             else per_seed(claim.stat, claim.a, source))
+        return _one(claim, np.asarray(x, dtype=float), float(claim.value))
+    if claim.test == "two":
+        return _two_result(claim, per_seed(claim.stat, claim.a, source),
+                           per_seed(claim.stat, claim.b, source), source)
+    if claim.test == "ratio":
+        return _ratio(claim, per_seed(claim.stat, claim.a, source),
+                      per_seed(claim.stat, claim.b, source))
+    if claim.test == "all":
+        parts = tuple(evaluate(part, source) for part in claim.parts)
+        weakest = _pick(parts)
+        return dataclasses.replace(weakest, claim=claim, parts=parts)
+    raise ValueError(f"unknown test {claim.test!r} of claim {claim.key!r}")
+
+
+def scorecard(source: Source | None = None, claims=CLAIMS) -> list[Result]:
+    """Every claim's row, computed from the cached results."""
+    source = Source() if source is None else source
+    return [evaluate(c, source) for c in claims]
+
+
+def _flat(results):
+    """The results and the parts of results that hold several cases, one level deep."""
+    for r in results:
+        yield r
+        yield from r.parts
+
+
+def paired_checks(results) -> tuple[int, int]:
+    """Of the comparisons of two learners, how many could be paired (same starts), of all."""
+    two = [r for r in _flat(results) if r.claim.test == "two"]
+    return sum(r.paired is not None for r in two), len(two)
+
+
+def paired_would_change(results) -> list[tuple[Result, str]]:
+    """The comparisons whose verdict the paired test (where valid) would change, and to what."""
+    out = []
+    for r in _flat(results):
+        if r.claim.test != "two" or r.paired is None or r.claim.direction == 0:
+            continue
+        other = stats.verdict(r.claim.direction, r.paired.p, r.paired.diff, None, ALPHA)
+        if other != r.verdict:
+            out.append((r, other))
+    return out
+
+
+def inline(text: str) -> str:
+    """A claim's text for the middle of a sentence: its first letter lower, unless an acronym's."""
+    if len(text) > 1 and text[1].isupper():
+        return text.rstrip(".")
+    return f"{text[:1].lower()}{text[1:]}".rstrip(".")
+
+
+def paired_note(results) -> str:
+    """In a sentence, which verdicts the paired test would change (:func:`paired_would_change`)."""
+    changes = paired_would_change(results)
+    if not changes:
+        return "The paired test would change none of the verdicts."
+    said = [f"that {inline(r.claim.text)} ({r.claim.where}; p = {p_value(r.paired.p)} on "
+            f"{r.paired.n} experiments, {r.verdict} unpaired, {other} paired)"
+            for r, other in changes]
+    listed = said[0] if len(said) == 1 else "; ".join(said[:-1]) + "; and " + said[-1]
+    n = len(changes)
+    return (f"The paired test would change {n} verdict{'s' if n > 1 else ''}: the claim"
+            f"{'s' if n > 1 else ''} {listed}.")
+
+
+def identical_condition(a: str = "3d-discovery-pose", b: str = "3d-flat",
+                        source: Source | None = None) -> tuple[int, int]:
+    """How many experiments of ``a`` repeat ``b``'s run for run, of those both have."""
+    source = Source() if source is None else source
+    ra, rb = source.runs(a), source.runs(b)
+    return (common.identical_experiments(ra, rb), len(set(ra.seed) & set(rb.seed)))
+
+
+def counts(results) -> dict[str, int]:
+    """How many claims got each verdict, in the order of :data:`stats.VERDICTS`."""
+    return {v: sum(r.verdict == v for r in results) for v in stats.VERDICTS}
+
+
+def _label(name: str, other: str) -> str:
+    """A condition's label in a comparison: chapter 2's WA is the flat learner beside options."""
+    if name == "2d-flat-wa" and other != "2d-flat-lwr":
+        return "Flat (WA)"
+    return common.label(name)
+
+
+def describe(claim: Claim) -> str:
+    """What our number of ``claim`` is, for a reader: the statistic and who it compares."""
+    c = claim
+    if c.stat is None:
+        return ""
+    if c.test in ("two", "ratio"):
+        sign = "−" if c.test == "two" else "/"
+        return f"{c.stat.what}: {_label(c.a, c.b)} {sign} {_label(c.b, c.a)}"
+    if c.test == "within":
+        head, _, first = c.stat.what.rpartition(", ")
+        return f"{head}, {first} less {c.stat_b.what.rpartition(', ')[2]}"
+    if c.test == "spread":
+        return f"{c.stat.what}: its standard deviation over its mean ({common.label(c.a)})"
+    return c.stat.what
+
+
+def _ours(r: Result) -> str:
+    """The row's "ours" cell: the statistic, our number with its interval and the tests."""
+    if r.parts:
+        weakest = _pick(r.parts)
+        held = sum(p.verdict == stats.REPRODUCED for p in r.parts)
+        what = describe(weakest.claim)
+        return (f"{held} of {len(r.parts)} cases hold. The weakest, "
+                f"{weakest.claim.text}: {what + ', ' if what else ''}{weakest.ours}.")
+    what = describe(r.claim)
+    text = f"{what}: {r.ours}" if what else r.ours
+    return f"{text[:1].upper()}{text[1:]}."
+
+
+#: How :func:`summary` says each verdict of a number of claims.
+_SAID = {stats.REPRODUCED: "reproduced",
+         stats.SAME_DIRECTION: "go the thesis's way without being significant",
+         stats.NOT_REPRODUCED: "not reproduced (neither shown nor refuted)",
+         stats.CONTRADICTED: "contradicted",
+         stats.NOT_TESTABLE: "not testable here"}
+
+
+def summary(tally: dict[str, int]) -> str:
+    """The verdicts' counts in a sentence: "Of the 36 claims, 3 are reproduced, …"."""
+    total = sum(tally.values())
+    parts = []
+    for word, n in tally.items():
+        if n:
+            verb = "" if word == stats.SAME_DIRECTION else ("is " if n == 1 else "are ")
+            said = _SAID[word].replace("go ", "goes ") if n == 1 else _SAID[word]
+            parts.append(f"{n} {verb}{said}")
+    if not parts:
+        return "There are no claims."
+    listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+    return f"Of the {total} claims, {listed}."
+
+
+def table(results) -> pd.DataFrame:
+    """The scorecard for reading: claim, the thesis's evidence, ours, verdict, where shown."""
+    rows = []
+    for r in results:
+        c = r.claim
+        seeds = f" {c.sample.capitalize()}: {r.seeds}." if r.seeds else ""
+        unit = (f" Unit: {c.unit}" + (f" ({c.why_unit})." if c.why_unit else ".")
+                if c.unit else "")
+        rows.append({"Claim": f"{c.text} ({c.where})", "Thesis": c.thesis,
+                     "Ours (95% interval)": f"{_ours(r)}{seeds}{unit}", "Verdict": r.verdict,
+                     "Shown in": f"{{ref}}`{_SECTION.get(c.section, c.section)} <{c.ref}>`"})
+    return pd.DataFrame(rows)
+
+
+_SECTION = {"2": "chapter 2", "3": "chapter 3", "4": "chapter 4", "A": "Appendix A",
+            "C": "Appendix C"}
+

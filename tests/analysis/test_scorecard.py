@@ -1,0 +1,167 @@
+"""The scorecard: its rule on hand-made data, every claim on the cache, pairing on common seeds."""
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hrl.analysis import scorecard as sc
+from hrl.analysis import stats
+from hrl.analysis.tables import markdown
+
+
+class Fake(sc.Source):
+    """A source of hand-made runs: ``cumulative`` maps a condition to {seed: steps of run 0}.
+
+    Every condition has one run per seed, so its cumulative steps are that run's steps; its
+    start positions are ``starts[name][seed]`` (the seed's number by default) and asking for a
+    seed a condition does not have fails, as the store does.
+    """
+
+    def __init__(self, cumulative, starts=None):
+        super().__init__()
+        self._runs = {name: pd.DataFrame({"seed": list(values), "run": 0,
+                                          "steps": list(values.values()),
+                                          "reached_goal": True, "seconds": 1.0})
+                      for name, values in cumulative.items()}
+        self._given = starts or {}
+        self.asked: list[tuple[str, int]] = []
+
+    def seed(self, name, seed):
+        if seed not in set(self._runs[name].seed):
+            raise KeyError(f"{name} has no seed {seed}")
+        self.asked.append((name, seed))
+        start = self._given.get(name, {}).get(seed, float(seed))
+        return {"trajectory_0": np.array([[start, 0.0]]), "trajectory_1": np.array([[start, 1.0]])}
+
+
+def two(direction, **kw):
+    return sc.Claim("t", "§0", "a against b", "", "two", "x", "2", a="a", b="b",
+                    stat=sc.CUM_STEPS, direction=direction, unit="primitive steps", **kw)
+
+
+RNG = np.random.default_rng(0)
+NOISE = RNG.normal(0, 1, 30)
+NOISE2 = NOISE[::-1]  # the same mean and spread: the difference of means is exactly the shift
+
+
+def fake(mean_a, mean_b, sd=1.0):
+    a = {s: 1000 + mean_a + sd * NOISE[s] for s in range(30)}
+    b = {s: 1000 + mean_b + sd * NOISE2[s] for s in range(30)}
+    return Fake({"a": a, "b": b})
+
+
+@pytest.mark.parametrize(("direction", "mean_a", "mean_b", "sd", "expected"), [
+    (+1, 10.0, 0.0, 1.0, stats.REPRODUCED),           # clearly a > b, as claimed
+    (-1, 10.0, 0.0, 1.0, stats.CONTRADICTED),         # clearly a > b, a < b claimed
+    (+1, 0.1, 0.0, 5.0, stats.SAME_DIRECTION),        # a little above, far within the noise
+    (-1, 0.1, 0.0, 5.0, stats.NOT_REPRODUCED),        # the same, the other way claimed
+    (0, 0.0, 0.0, 1.0, stats.REPRODUCED),             # equal within 10% of 1000
+    (0, 500.0, 0.0, 1.0, stats.CONTRADICTED),         # a half more: a difference, beyond it
+    (0, 0.0, 0.0, 2000.0, stats.NOT_REPRODUCED),      # too spread to tell
+])
+def test_the_rule_on_two_hand_made_learners(direction, mean_a, mean_b, sd, expected):
+    source = fake(mean_a, mean_b, sd)
+    result = sc.evaluate(two(direction), source)
+    assert result.verdict == expected
+    assert result.paired is not None  # the fake's learners start alike: paired beside
+    if direction == 0:
+        assert result.margin == pytest.approx(0.1 * source.runs("b").steps.mean())
+
+
+def test_not_testable_and_the_exact_identity():
+    none = sc.Claim("n", "§0", "an explanation", "", "none", "x", "2",
+                    compute=lambda source: "nothing measures it")
+    assert sc.evaluate(none, Fake({})).verdict == stats.NOT_TESTABLE
+    exact = sc.Claim("e", "§0", "1 = 1", "", "exact", "x", "2",
+                     compute=lambda source: (1.0, 1.0, "one"))
+    assert sc.evaluate(exact, Fake({})).verdict == stats.REPRODUCED
+    wrong = dataclasses.replace(exact, compute=lambda source: (0.5, 0.0, "a half"))
+    assert sc.evaluate(wrong, Fake({})).verdict == stats.CONTRADICTED
+
+
+def test_one_sample_ratio_and_several_cases():
+    source = fake(0.0, 0.0, 1.0)
+    under = sc.Claim("o", "§0", "under 2000", "", "one", "x", "2", a="a", stat=sc.CUM_STEPS,
+                     direction=-1, value=2000.0, unit="primitive steps")
+    assert sc.evaluate(under, source).verdict == stats.REPRODUCED
+    about = dataclasses.replace(under, direction=0, value=1000.0)  # about 1000: within 100
+    assert sc.evaluate(about, source).verdict == stats.REPRODUCED
+    ratio = sc.Claim("r", "§0", "a half", "", "ratio", "x", "2", a="a", b="b",
+                     stat=sc.CUM_STEPS, value=0.5, unit="primitive steps")
+    assert sc.evaluate(ratio, source).verdict == stats.CONTRADICTED  # the ratio is 1
+    same = dataclasses.replace(ratio, value=1.0)
+    result = sc.evaluate(same, source)
+    assert result.verdict == stats.REPRODUCED and result.low < 0 < result.high
+    both = sc.Claim("all", "§0", "both", "", "all", "x", "2", parts=(under, ratio))
+    weakest = sc.evaluate(both, source)
+    assert weakest.verdict == stats.CONTRADICTED and len(weakest.parts) == 2
+    assert sc.counts([weakest, sc.evaluate(under, source)]) == {
+        stats.REPRODUCED: 1, stats.SAME_DIRECTION: 0, stats.NOT_REPRODUCED: 0,
+        stats.CONTRADICTED: 1, stats.NOT_TESTABLE: 0}
+
+
+def test_summary_says_every_verdict():
+    text = sc.summary({stats.REPRODUCED: 1, stats.SAME_DIRECTION: 2, stats.NOT_REPRODUCED: 0,
+                       stats.CONTRADICTED: 3, stats.NOT_TESTABLE: 1})
+    assert text == ("Of the 7 claims, 1 is reproduced, 2 go the thesis's way without being "
+                    "significant, 3 are contradicted and 1 is not testable here.")
+
+
+def test_pairing_uses_only_the_common_seeds():
+    # a has seeds 0-19, b seeds 5-29; off the common seeds the values are wild outliers
+    rng = np.random.default_rng(1)
+    a = {s: 100.0 + rng.normal() + (1e6 if s < 5 else 0.0) for s in range(20)}
+    b = {s: 100.0 + rng.normal() - (1e6 if s >= 20 else 0.0) for s in range(5, 30)}
+    source = Fake({"a": a, "b": b})
+    result = sc.evaluate(two(+1), source)
+    common = list(range(5, 20))
+    assert result.paired is not None and list(result.paired.seeds) == common
+    assert result.paired.n == len(common) and (result.paired.n_a, result.paired.n_b) == (20, 25)
+    assert result.seeds == "15 common (of 20 and 25)"
+    assert abs(result.diff) < 10 and abs(result.paired.diff) < 10  # no outlier got in
+    assert {seed for _, seed in source.asked} <= set(common)  # starts read on common seeds only
+    # and changing what lies off the common seeds changes nothing
+    moved = Fake({"a": {s: v * (3.0 if s < 5 else 1.0) for s, v in a.items()},
+                  "b": {s: v * (3.0 if s >= 20 else 1.0) for s, v in b.items()}})
+    again = sc.evaluate(two(+1), moved)
+    assert (again.p, again.diff, again.paired.p) == (result.p, result.diff, result.paired.p)
+
+
+def test_no_pairing_where_the_starts_differ():
+    source = fake(10.0, 0.0)
+    source._given = {"b": {3: -1.0}}  # experiment 3 of b starts elsewhere
+    result = sc.evaluate(two(+1), source)
+    assert result.paired is None and result.verdict == stats.REPRODUCED
+
+
+def test_every_claim_computes_from_the_cache():
+    results = sc.scorecard()
+    assert len(results) == len(sc.CLAIMS) >= 30
+    assert {r.claim.key for r in results} == {c.key for c in sc.CLAIMS}
+    for r in results:
+        assert r.verdict in stats.VERDICTS, r.claim.key
+        if r.verdict != stats.NOT_TESTABLE:
+            assert r.p is not None and 0 <= r.p <= 1, r.claim.key
+    table = sc.table(results)
+    assert list(table.Verdict) == [r.verdict for r in results]
+    text = markdown(table)
+    assert "3d-" not in text and "2d-" not in text  # no experiment's identifier on the page
+    assert sum(sc.counts(results).values()) == len(results)
+
+
+def test_the_claims_cover_the_thesis_s_conclusions():
+    where = " ".join(c.where for c in sc.CLAIMS)
+    for section in ("§2.5", "§3.5", "§4.5", "ch. 5", "Table 2.3c", "App. A", "§2.3.2"):
+        assert section in where
+    humanoid = [c for c in sc.CLAIMS if "3d-" in c.a + c.b or any(
+        "3d-" in p.a for p in c.parts)]
+    assert len(humanoid) >= 6
+    assert len({c.key for c in sc.CLAIMS}) == len(sc.CLAIMS)
+    assert all(c.direction in (-1, 0, 1) for c in sc.CLAIMS)
+
+
+def test_the_pose_condition_repeats_the_flat_learner():
+    same, both = sc.identical_condition()
+    assert both >= 2 and same == both
