@@ -1,5 +1,7 @@
 """What several tests share."""
 
+import re
+
 import pytest
 
 from hrl.engine import store
@@ -45,3 +47,15 @@ def on_the_cache_machine():
 def seed_made_here():
     """A test that reruns the humanoid asks it for a seed made on this kind of processor."""
     return _seed_made_here
+
+
+def _raises_naming(owner: str, field: str, shown: str):
+    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
+    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
+                                           rf".+, got {re.escape(shown)}$")
+
+
+@pytest.fixture
+def raises_naming():
+    """The config checks' tests: ``with raises_naming("HedgerParams", "k_min", "nan"): ...``."""
+    return _raises_naming

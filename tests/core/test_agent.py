@@ -1,4 +1,3 @@
-import re
 
 import numpy as np
 import pytest
@@ -143,17 +142,12 @@ def test_run_episode_counts_blocked_moves():
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 @pytest.mark.parametrize("kwargs,field,shown", [
     (dict(epsilon=NAN), "epsilon", "nan"), (dict(epsilon=INF), "epsilon", "inf"),
     (dict(epsilon=-0.01), "epsilon", "-0.01"), (dict(epsilon="0.1"), "epsilon", "'0.1'"),
     (dict(epsilon=True), "epsilon", "True"), (dict(replay=None), "replay", "None"),
 ])
-def test_agent_params_check_every_field(kwargs, field, shown):
+def test_agent_params_check_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("AgentParams", field, shown):
         AgentParams(**kwargs)

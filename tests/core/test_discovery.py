@@ -1,5 +1,4 @@
 import math
-import re
 
 import numpy as np
 import pytest
@@ -196,11 +195,6 @@ def test_subgoals_csv_is_derived_from_the_seed_files(tmp_path):
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 @pytest.mark.parametrize("kwargs,field,shown", [
     (dict(lam=NAN), "lam", "nan"), (dict(lam=0.0), "lam", "0.0"), (dict(lam="0.7"), "lam", "'0.7'"),
@@ -216,6 +210,6 @@ def raises_naming(owner, field, shown):
     (dict(static_radius=-1.0), "static_radius", "-1.0"),
     (dict(method=None), "method", "None"), (dict(new_concepts=0), "new_concepts", "0"),
 ])
-def test_discovery_params_check_every_field(kwargs, field, shown):
+def test_discovery_params_check_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("DiscoveryParams", field, shown):
         DiscoveryParams(**kwargs)

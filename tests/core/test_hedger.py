@@ -7,7 +7,6 @@ np.linalg.pinv, np.linalg.lstsq or numbers worked out by hand), so that a wrong 
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
@@ -602,11 +601,6 @@ def test_train_next_state_equal_to_state_and_few_neighbours():
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 @pytest.mark.parametrize("kwargs,field,shown", [
     (dict(alpha=NAN), "alpha", "nan"), (dict(alpha=INF), "alpha", "inf"),
@@ -624,7 +618,7 @@ def raises_naming(owner, field, shown):
     (dict(lwr_ridge=-1e-3), "lwr_ridge", "-0.001"), (dict(method=None), "method", "None"),
     (dict(hull=0), "hull", "0"), (dict(lwr_fit="svd"), "lwr_fit", "'svd'"),
 ])
-def test_hedger_params_check_every_field(kwargs, field, shown):
+def test_hedger_params_check_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("HedgerParams", field, shown):
         HedgerParams(**kwargs)
 

@@ -1,6 +1,5 @@
 import dataclasses
 import math
-import re
 
 import numpy as np
 import pytest
@@ -232,11 +231,6 @@ def test_gauss_is_eq_2_24():
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 @pytest.mark.parametrize("kwargs,field,shown", [
     (dict(centre=(NAN, 1.0)), "centre[0]", "nan"), (dict(centre=(1.0, INF)), "centre[1]", "inf"),
@@ -255,7 +249,7 @@ def raises_naming(owner, field, shown):
     (dict(pretrain_runs=-1), "pretrain_runs", "-1"), (dict(greedy=1), "greedy", "1"),
     (dict(reward=None), "reward", "None"),
 ])
-def test_subgoal_option_checks_every_field(kwargs, field, shown):
+def test_subgoal_option_checks_every_field(kwargs, field, shown, raises_naming):
     spec = dict(name="x", centre=(1.0, 2.0), initiation=((None, 50.0), (None, None)))
     with raises_naming("SubgoalOption('x')", field, shown):
         SubgoalOption(**dict(spec, **kwargs))

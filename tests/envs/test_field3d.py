@@ -2,7 +2,6 @@
 
 import dataclasses
 import os
-import re
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -372,11 +371,6 @@ def test_offscreen_rendering_works(model_and_data):
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 @pytest.mark.parametrize("kwargs,field,shown", [
     (dict(servo_gain=NAN), "servo_gain", "nan"), (dict(servo_gain=INF), "servo_gain", "inf"),
@@ -386,7 +380,7 @@ def raises_naming(owner, field, shown):
     (dict(timestep=NAN), "timestep", "nan"), (dict(timestep=INF), "timestep", "inf"),
     (dict(timestep="0.005"), "timestep", "'0.005'"),
 ])
-def test_walker_config_checks_every_field(kwargs, field, shown):
+def test_walker_config_checks_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("WalkerConfig", field, shown):
         walker.WalkerConfig(**kwargs)
 
@@ -396,7 +390,7 @@ def test_walker_config_checks_every_field(kwargs, field, shown):
                                    "turn_overlay", "turn_phase"])
 @pytest.mark.parametrize("value,shown", [(NAN, "nan"), (INF, "inf"), (-INF, "-inf"),
                                          ("1", "'1'"), (True, "True")])
-def test_gait_parameters_check_every_field(field, value, shown):
+def test_gait_parameters_check_every_field(field, value, shown, raises_naming):
     with raises_naming("GaitParameters", field, shown):
         gait.GaitParameters(**{field: value})
 
@@ -410,7 +404,7 @@ def test_gait_parameters_check_every_field(field, value, shown):
     (dict(centre_circle_radius=-1.0), "centre_circle_radius", "-1.0"),
     (dict(border=NAN), "border", "nan"), (dict(border=-0.5), "border", "-0.5"),
 ])
-def test_football_config_checks_every_field(kwargs, field, shown):
+def test_football_config_checks_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("FootballConfig", field, shown):
         arena.FootballConfig(**kwargs)
 

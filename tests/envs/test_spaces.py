@@ -2,7 +2,6 @@
 
 import dataclasses
 import math
-import re
 
 import numpy as np
 import pandas as pd
@@ -189,11 +188,6 @@ def test_the_humanoids_paths_are_drawn_from_their_poses():
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 @pytest.mark.parametrize("kwargs,field,shown", [
     (dict(size=NAN), "size", "nan"), (dict(size=INF), "size", "inf"),
@@ -209,7 +203,7 @@ def raises_naming(owner, field, shown):
     (dict(goal_radius=0.0), "goal_radius", "0.0"), (dict(goal_radius=2.6), "goal_radius", "2.6"),
     (dict(goal_radius="2"), "goal_radius", "'2'"),
 ])
-def test_field_config_checks_every_field(kwargs, field, shown):
+def test_field_config_checks_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("FieldConfig", field, shown):
         geometry.FieldConfig(**kwargs)
 
@@ -225,6 +219,6 @@ def test_field_config_checks_every_field(kwargs, field, shown):
     (dict(standup_motions=None), "standup_motions", "None"),
     (dict(field=None), "field", "None"),
 ])
-def test_humanoid_field_config_checks_every_field(kwargs, field, shown):
+def test_humanoid_field_config_checks_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("HumanoidFieldConfig", field, shown):
         HumanoidFieldConfig(**kwargs)

@@ -1,4 +1,3 @@
-import re
 
 import dm_env
 import numpy as np
@@ -133,11 +132,6 @@ def test_specs():
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 @pytest.mark.parametrize("kwargs,field,shown", [
     (dict(width=NAN), "width", "nan"), (dict(width=INF), "width", "inf"),
@@ -172,7 +166,7 @@ def raises_naming(owner, field, shown):
     (dict(obstacles=(50.0, 55.0, 0.0, 20.0)), "obstacles[0]", "50.0"),
     (dict(obstacles=None), "obstacles", "None"),
 ])
-def test_config_checks_every_field(kwargs, field, shown):
+def test_config_checks_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("TwoRoomConfig", field, shown):
         TwoRoomConfig(**kwargs)
 

@@ -1,7 +1,6 @@
 """An experiment's checks of its own fields, and that every registered configuration passes."""
 
 import dataclasses
-import re
 
 import pytest
 
@@ -11,11 +10,6 @@ from hrl.registry import EXPERIMENTS
 
 NAN, INF = float("nan"), float("inf")
 
-
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
 
 
 @pytest.mark.parametrize("kwargs,field,shown", [
@@ -29,7 +23,7 @@ def raises_naming(owner, field, shown):
     (dict(required_seeds=True), "required_seeds", "True"), (dict(chapter=0), "chapter", "0"),
     (dict(chapter=2.5), "chapter", "2.5"), (dict(chapter=NAN), "chapter", "nan"),
 ])
-def test_experiment_checks_every_field(kwargs, field, shown):
+def test_experiment_checks_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("Experiment('x')", field, shown):
         Experiment(name="x", description="x", env=TwoRoomConfig(), **kwargs)
 

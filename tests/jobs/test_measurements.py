@@ -4,7 +4,6 @@ the calibration's and the stand-up search's stages in the cached results."""
 import dataclasses
 import json
 import os
-import re
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -243,11 +242,6 @@ def test_rerunning_a_cached_unit_gives_its_rows(name, unit, on_the_cache_machine
 NAN, INF = float("nan"), float("inf")
 
 
-def raises_naming(owner, field, shown):
-    """pytest.raises for the checks' ValueError naming ``owner.field`` and the value shown."""
-    return pytest.raises(ValueError, match=rf"^{re.escape(owner)}\.{re.escape(field)} must be "
-                                           rf".+, got {re.escape(shown)}$")
-
 
 AXES = (("step_scale", (1.0, 2.0)),)
 
@@ -321,7 +315,7 @@ AXES = (("step_scale", (1.0, 2.0)),)
     (M.Renders, dict(standup_size=(0, 400)), "standup_size[0]", "0"),
     (M.Renders, dict(standup_every=0.0), "standup_every", "0.0"),
 ])
-def test_tasks_check_every_numeric_field(task, kwargs, field, shown):
+def test_tasks_check_every_numeric_field(task, kwargs, field, shown, raises_naming):
     required = dict(axes=AXES, gaits=("forward", "backward")) if task is M.PairGrid else (
         dict(axes=AXES) if task is M.LongChainGrid else {})
     with raises_naming(task.__name__, field, shown):
@@ -329,7 +323,7 @@ def test_tasks_check_every_numeric_field(task, kwargs, field, shown):
 
 
 @pytest.mark.parametrize("chapter,shown", [(0, "0"), (1.5, "1.5"), (NAN, "nan"), (True, "True")])
-def test_measurement_checks_its_chapter(chapter, shown):
+def test_measurement_checks_its_chapter(chapter, shown, raises_naming):
     with raises_naming("Measurement('x')", "chapter", shown):
         Measurement(name="x", description="x", task=M.Speed(), chapter=chapter)
 
