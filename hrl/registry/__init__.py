@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 
 from hrl.core.agent import AgentParams
 from hrl.core.discovery import DiscoveryParams
@@ -171,19 +172,21 @@ EXPERIMENTS: dict[str, Experiment] = {
 MEASUREMENT_PREFIX = "field3d-"
 
 
+@functools.cache
 def measurements() -> dict[str, Job]:
-    """The humanoid's named measurements.
+    """The humanoid's named measurements, the videos of its experiments' seeds last.
 
     They need the ``3d`` extra; without it an ``ImportError`` says so.
     """
     try:
-        from hrl.registry.field3d import MEASUREMENTS
+        from hrl.registry.field3d import MEASUREMENTS, videos
     except ModuleNotFoundError as err:
         if (err.name or "").split(".")[0] not in ("mujoco", "dm_control"):
             raise
         raise ImportError(f"the humanoid's measurements need the 3d extra ({err.name} is not "
                           "installed): pip install -e '.[3d]'") from None
-    return MEASUREMENTS
+    film = videos(EXPERIMENTS)  # it replays seeds of this registry's experiments
+    return {**MEASUREMENTS, film.name: film}
 
 
 def of_chapter(chapter: int) -> dict[str, Experiment]:

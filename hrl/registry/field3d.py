@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hrl.jobs.field3d.film import Film, Replay, Videos
 from hrl.jobs.field3d.tasks import (
     SAGITTAL_CHOICE,
     CombinedChains,
@@ -23,11 +24,33 @@ from hrl.jobs.field3d.tasks import (
     Standups,
     TimestepCheck,
 )
+from hrl.jobs.learning import Experiment
 from hrl.jobs.measurement import Measurement
 
 
-def _measurement(name: str, description: str, task) -> Measurement:
-    return Measurement(name=f"field3d-{name}", description=description, task=task)
+def _measurement(name: str, description: str, task, chapter: int = 1) -> Measurement:
+    return Measurement(name=f"field3d-{name}", description=description, task=task,
+                       chapter=chapter)
+
+
+def videos(experiments: dict[str, Experiment]) -> Measurement:
+    """The videos of the humanoid, replaying seeds of ``experiments`` (the registry's).
+
+    The seeds: of those made on the machine type at hand (AMD EPYC: 3d-flat's 20-29,
+    3d-option-uninit's 21-29), the one whose last run took nearest its condition's median last
+    run over all 30 experiments (3d-flat: seed 24, 108 s against 101 s; 3d-option-uninit: seed
+    29, 66 s against 58 s). A seed reproduces exactly on the machine type that made it.
+    """
+    flat, option = experiments["3d-flat"], experiments["3d-option-uninit"]
+    films = Videos(replays=(
+        Replay(flat, "flat agent", 24, (Film("flat-first", 0), Film("flat-learned", -1),
+                                        Film("flat-standup", 0, True))),
+        Replay(option, "to-door option agent", 29, (Film("option-learned", -1),)),
+    ))
+    return _measurement("videos", "Videos of a flat experiment's first and last runs and a "
+                        "stand-up, and of the to-door option's last run, replayed from their "
+                        "seeds (chapter 2's Videos 2.A-2.C, chapter 3's Video 3.A).", films,
+                        chapter=2)
 
 
 #: The named measurements, in the order chapter 1 shows them and in which to run them.

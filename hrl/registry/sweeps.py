@@ -187,7 +187,8 @@ class Sweep:
         """Every point of the sweep, in the grid's order (the base, where it is one)."""
         base = get(self.base)
         keys = [k for k, _ in self.grid]
-        return [dataclasses.replace(p, seeds=self.seeds) if p is not base else base
+        return [dataclasses.replace(p, seeds=POINT_SEEDS.get(p.name, self.seeds))
+                if p is not base else base
                 for p in (derive(base, dict(zip(keys, values, strict=True)))
                           for values in itertools.product(*(v for _, v in self.grid)))]
 
@@ -211,6 +212,12 @@ SWEEPS = {s.name: s for s in (
 )}
 
 
+#: Points of a sweep that the book runs further than the sweep's seeds, as conditions of their
+#: own: the field-pose discovery whose kernel is the 2D world's scaled to the field (the ledger's
+#: "Discovery in field position and heading"), chosen before any of its seeds ran.
+POINT_SEEDS = {"3d-discovery-pose+discovery.h=0.5": 30}
+
+
 def sweep_of(name: str) -> str | None:
     """The name of the book's sweep that point ``name`` belongs to, if any."""
     for sweep in SWEEPS.values():
@@ -222,6 +229,12 @@ def sweep_of(name: str) -> str | None:
 
 
 def in_sweep(derived: Experiment) -> Experiment:
-    """A point of a book's sweep declares the sweep's seeds; another, its base's."""
+    """The seeds a derived experiment declares.
+
+    A point of a book's sweep, the sweep's (:data:`POINT_SEEDS`' where it names the point);
+    another, its base's.
+    """
     sweep = sweep_of(derived.name)
-    return dataclasses.replace(derived, seeds=SWEEPS[sweep].seeds) if sweep else derived
+    if not sweep:
+        return derived
+    return dataclasses.replace(derived, seeds=POINT_SEEDS.get(derived.name, SWEEPS[sweep].seeds))

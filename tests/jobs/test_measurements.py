@@ -112,7 +112,8 @@ def test_front_motion_sets_the_tuck():
 
 def test_every_measurement_is_registered_with_a_plain_config():
     found = registry.measurements()
-    assert list(found) == list(MEASUREMENTS) and all(n.startswith("field3d-") for n in found)
+    assert list(found) == [*MEASUREMENTS, "field3d-videos"]
+    assert all(n.startswith("field3d-") for n in found)
     for name, m in found.items():
         assert registry.get(name) is m and m.seeds == m.task.units > 0
         assert json.loads(json.dumps(m.config()))["task_type"] == type(m.task).__name__

@@ -62,12 +62,17 @@ def test_the_books_sweeps_have_the_thesis_values_at_their_centre():
         base = get(sweep.base)
         if sweep.base.startswith("2d-"):   # centred on the thesis's values: the base itself
             assert base in points
-        assert all(p.seeds == sweep.seeds for p in points if p is not base)
+        assert all(p.seeds == sweeps.POINT_SEEDS.get(p.name, sweep.seeds)
+                   for p in points if p is not base)
         assert all(sweeps.sweep_of(p.name) == sweep.name for p in points if p is not base)
     assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2") is None
     assert [p.name for p in sweeps.SWEEPS["3d-discovery-pose:h"].points(get)] == [
         "3d-discovery-pose+discovery.h=0.25", "3d-discovery-pose+discovery.h=0.5",
         "3d-discovery-pose+discovery.h=1.0"]
+    # The chosen point runs as a condition of its own, whichever way it is named.
+    chosen = "3d-discovery-pose+discovery.h=0.5"
+    assert [p.seeds for p in sweeps.SWEEPS["3d-discovery-pose:h"].points(get)] == [10, 30, 10]
+    assert get(chosen).seeds == 30 and get("3d-discovery-pose+discovery.h=0.25").seeds == 10
 
 
 def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
