@@ -392,7 +392,7 @@ class Videos:
                 speed, distance = 1, self.distance / 2.5
             speed = speed or playback_speed(end - start, self.max_seconds)
             frames = self.frames(model, samples, start, end, speed, distance or self.distance,
-                                 f"{item.title}, run {run + 1}")
+                                 f"{item.title}, run {run}")
             video = encode_mp4(frames, self.fps, self.crf)
             arrays[f"{film.name}_mp4"] = np.frombuffer(video, dtype=np.uint8)
             arrays[f"{film.name}_poster"] = frames[0]

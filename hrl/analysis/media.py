@@ -1,0 +1,61 @@
+"""The humanoid's videos in the book: a cached video's files beside the pages, and its HTML.
+
+The videos are cached in ``field3d-videos``' seed files (the MP4's bytes and a poster frame). A
+chapter writes each into the book's static folder, which the build copies next to the pages,
+and shows a ``<video>`` element that plays offline in every browser.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+from pathlib import Path
+
+import numpy as np
+
+from hrl.engine import store
+
+#: Where the chapters write the videos (the book's static folder; ignored by git).
+FOLDER = Path(__file__).resolve().parents[2] / "book" / "_static" / "videos"
+#: The videos' address from a built page (pages are in ``book/``, static files in ``_static/``).
+ADDRESS = "../_static/videos"
+
+
+def png(image: np.ndarray) -> bytes:
+    """PNG bytes of an RGB image (height, width, 3) uint8."""
+    from PIL import Image
+
+    out = io.BytesIO()
+    Image.fromarray(np.asarray(image, np.uint8)).save(out, format="PNG", optimize=True)
+    return out.getvalue()
+
+
+def video_files(arrays: dict[str, np.ndarray], video: str, folder: Path = FOLDER
+                ) -> tuple[Path, Path]:
+    """Writes video ``video``'s MP4 and poster from a seed's ``arrays`` into ``folder``.
+
+    Written atomically, and only where the bytes differ, so a rebuild leaves them untouched.
+    """
+    if f"{video}_mp4" not in arrays:
+        known = sorted(k[:-4] for k in arrays if k.endswith("_mp4"))
+        raise ValueError(f"no video {video!r} in these arrays; they hold {known}")
+    paths = folder / f"{video}.mp4", folder / f"{video}.png"
+    for path, content in zip(paths, (arrays[f"{video}_mp4"].tobytes(),
+                                     png(arrays[f"{video}_poster"])), strict=True):
+        if not path.exists() or path.read_bytes() != content:
+            store.atomic_write(path, lambda tmp, c=content: Path(tmp).write_bytes(c))
+    return paths
+
+
+def video_html(video: str, width: int, height: int, label: str, address: str = ADDRESS) -> str:
+    """A ``<video>`` element for video ``video``'s files, with its poster and controls.
+
+    ``label`` is its accessible name. It loads only its first bytes until played
+    (``preload="metadata"``), is muted (it has no sound) and fits its column.
+    """
+    name = html.escape(video, quote=True)
+    return (f'<video class="hrl-video" controls muted playsinline preload="metadata" '
+            f'width="{width}" height="{height}" poster="{address}/{name}.png" '
+            f'aria-label="{html.escape(label, quote=True)}">'
+            f'<source src="{address}/{name}.mp4" type="video/mp4">'
+            f'<a href="{address}/{name}.mp4">{html.escape(label)} (MP4)</a></video>')
