@@ -313,3 +313,58 @@ def test_math_is_served_from_the_build():
     for src in scripts:
         assert "://" not in src, f"MathJax from outside the build: {src}"
         assert (HTML / "book" / src.split("?")[0]).resolve().is_file(), src
+
+
+# Runs in a page: for every video, whether its poster loads, and how far it gets once played.
+_PLAY = """
+async () => {
+  const videos = Array.from(document.querySelectorAll("article video"));
+  const results = [];
+  for (const video of videos) {
+    const poster = await new Promise((done) => {
+      if (!video.poster) { done(0); return; }
+      const img = new Image();
+      img.onload = () => done(img.naturalWidth);
+      img.onerror = () => done(0);
+      img.src = video.poster;
+    });
+    video.muted = true;
+    video.preload = "auto";
+    let played = null;
+    try { await video.play(); played = "playing"; } catch (e) { played = String(e); }
+    await new Promise((done) => {
+      const check = () => video.readyState >= 4 || video.error ? done() : setTimeout(check, 100);
+      check(); setTimeout(done, 20000);
+    });
+    await new Promise((done) => setTimeout(done, 500));
+    results.push({src: video.currentSrc, poster, played, readyState: video.readyState,
+                  error: video.error ? video.error.code : null, time: video.currentTime,
+                  width: video.videoWidth, shown: Math.round(video.getBoundingClientRect().width),
+                  container: video.parentElement.clientWidth});
+    video.pause();
+  }
+  return results;
+}
+"""
+# The pages with the humanoid's videos, and how many each shows.
+VIDEO_PAGES = {"book/ch2_rl.html": 3, "book/ch3_options.html": 1}
+
+
+@pytest.mark.parametrize("page", sorted(VIDEO_PAGES))
+def test_videos_load_play_and_have_a_poster(page, base_url, browser):
+    """Every video of the page plays offline in Chromium: poster shown, enough data, moving."""
+    context = browser.new_context(viewport=VIEWPORT)
+    tab = context.new_page()
+    try:
+        tab.goto(base_url + page, wait_until="load", timeout=60_000)
+        videos = tab.evaluate(_PLAY)
+    finally:
+        context.close()
+    assert len(videos) == VIDEO_PAGES[page], videos
+    for v in videos:
+        assert v["src"].startswith(base_url) and v["src"].endswith(".mp4"), v
+        assert v["poster"] > 0, f"the poster does not load: {v}"
+        assert v["error"] is None and v["played"] == "playing", v
+        assert v["readyState"] == 4, f"not enough data to play through (readyState): {v}"
+        assert v["time"] > 0 and v["width"] > 0, f"does not play: {v}"
+        assert v["shown"] <= v["container"], f"wider than its column: {v}"

@@ -483,18 +483,13 @@ def field_cost_values(runs: dict) -> pd.DataFrame:
 
 
 def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """The humanoid experiments' cost for reading: one row per measure, one column per learner.
-
-    (Learners as columns keep the table within the book's column: the measures' names wrap,
-    the numbers are short.)
-    """
-    rows = [
-        ("Experiments", [whole(v) for v in values.n]),
-        ("Simulated hours", [whole(v) for v in values.sim_hours]),
-        ("Computing hours", [sig(v) for v in values.wall_hours]),
-        ("Simulated per computing hour", [whole(v) for v in values.ratio]),
-        ("Falls per 100 options", [sig(v) for v in values.falls_per_100]),
-        ("Falls needing an assisted stand-up (%)", [sig(v) for v in values.assisted_share]),
-    ]
-    return pd.DataFrame([[name, *cells] for name, cells in rows],
-                        columns=["Measure", *[labels[k] for k in values.index]])
+    """The humanoid experiments' cost for reading: one row per learner, one column per measure."""
+    return pd.DataFrame({
+        "Learner": [labels[k] for k in values.index],
+        "Experiments": [whole(v) for v in values.n],
+        "Simulated hours": [whole(v) for v in values.sim_hours],
+        "Computing hours": [sig(v) for v in values.wall_hours],
+        "Simulated per computing hour": [whole(v) for v in values.ratio],
+        "Falls per 100 options": [sig(v) for v in values.falls_per_100],
+        "Falls needing an assisted stand-up": [f"{sig(v)}%" for v in values.assisted_share],
+    })

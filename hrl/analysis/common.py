@@ -41,8 +41,9 @@ LABELS = {
     "3d-flat": "Flat (3D)",
     "3d-option-uninit": "Uninitialised to-door option (3D)",
     "3d-discovery-filter": "Discovery, filter (3D)",
-    "3d-discovery-pose": "Discovery, filter, concepts in field pose (3D)",
+    "3d-discovery-pose": "Discovery in field pose (3D)",
     "field3d-gait-cycle": "One gait cycle's joint angles",
+    "field3d-videos": "Videos of the humanoid",
     "field3d-calibration-sagittal": "Calibration, stage 1 (forward and backward)",
     "field3d-calibration-lateral": "Calibration, stage 2 (sideways)",
     "field3d-calibration-combined": "Calibration, stage 3 (four gaits)",
@@ -305,21 +306,44 @@ def time_saved(per_flat: pd.DataFrame, per_other: pd.DataFrame) -> dict:
 
 
 def field_welch_tests(per: dict, tests) -> pd.DataFrame:
-    """Welch's tests on cumulative simulated time (and on decisions) after all runs.
+    """The 3D learners compared on cumulative simulated time after all runs, seed for seed.
 
-    ``tests``: (a, b, alternative for μ_a against μ_b, the thesis's statement) tuples.
+    ``per``: key → :func:`cumulative` of a 3D experiment (indexed by seed); ``tests``: (a, b,
+    alternative for μ_a against μ_b, the thesis's statement) tuples. Each pair is compared on
+    the experiments both have (experiment k of every condition starts its runs where the
+    others' do, so pairing them is valid): ``n`` of them, the difference ``hours`` = a − b with
+    Welch's 95% interval ``hours_lo``/``hours_hi``, Welch's ``p_time`` (the alternative given)
+    and ``p_decisions``, and the paired t-test's two-sided ``p_paired`` with its interval
+    ``paired_lo``/``paired_hi``.
     """
-    return _welch_tests(per, tests, "sim_seconds").rename(columns={"p_value": "p_time"})
+    rows = []
+    for a, b, alternative, thesis in tests:
+        seeds = stats.common_seeds(per[a].sim_seconds, per[b].sim_seconds)
+        x, y = per[a].loc[seeds], per[b].loc[seeds]
+        interval = stats.welch_interval(x.sim_seconds / 3600.0, y.sim_seconds / 3600.0)
+        pair = stats.paired(x.sim_seconds / 3600.0, y.sim_seconds / 3600.0)
+        rows.append({"a": a, "b": b, "alternative": alternative, "n": len(seeds),
+                     "hours": interval.diff, "hours_lo": interval.low,
+                     "hours_hi": interval.high,
+                     "p_time": stats.welch(x.sim_seconds, y.sim_seconds, alternative),
+                     "p_decisions": stats.welch(x.decisions, y.decisions, alternative),
+                     "p_paired": pair.p, "paired_lo": pair.low, "paired_hi": pair.high,
+                     "thesis": thesis})
+    return pd.DataFrame(rows)
 
 
 def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """The 3D tests for reading: H₁, our p-values in time and in decisions, the thesis's word."""
+    """The 3D tests for reading: H₁, the experiments compared, the difference and the p-values."""
     return pd.DataFrame({
         "H₁ (H₀: equal means)": [f"μ({labels[a]}) {SIDES[alt]} μ({labels[b]})"
                                  for a, b, alt in zip(tests.a, tests.b, tests.alternative,
                                                       strict=True)],
-        "p, cumulative time (ours)": [p_value(p) for p in tests.p_time],
-        "p, decisions (ours)": [p_value(p) for p in tests.p_decisions],
+        "Experiments": [whole(n) for n in tests.n],
+        "Difference (h), 95%": [f"{sig(d)} ({sig(lo)} to {sig(hi)})" for d, lo, hi in
+                                zip(tests.hours, tests.hours_lo, tests.hours_hi, strict=True)],
+        "p, Welch": [p_value(p) for p in tests.p_time],
+        "p, paired": [p_value(p) for p in tests.p_paired],
+        "p, decisions": [p_value(p) for p in tests.p_decisions],
         "Thesis": list(tests.thesis),
     })
 

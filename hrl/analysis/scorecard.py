@@ -243,20 +243,21 @@ def _door_used(source: Source):
             "it was offered, so most of the left room is crossed by moves")
 
 
+#: Discovery in field position and heading with the 2D world's kernel scaled to the field.
+POSE_3D = "3d-discovery-pose+discovery.h=0.5"
+
+
 def _headings(source: Source):
     from hrl.analysis import ch4
-    flat, pose = source.runs("3d-flat"), source.runs("3d-discovery-pose")
-    same = common.identical_experiments(flat, pose)
-    both = len(set(flat.seed) & set(pose.seed))
     found = source.subgoals("3d-discovery-filter")
     spread = ch4.headings_spread(found) if len(found) else float("nan")
-    made = len(source.subgoals("3d-discovery-pose"))
-    pose = (f"made no sub-goal and is the flat learner run for run in {same} of the {both} "
-            "experiments both have" if made == 0 else
-            f"made {made} sub-goals; chapter 4 compares it with the others")
-    return (f"the sub-goals' headings spread {whole(spread)}° (circular standard deviation); "
-            f"the condition that would test the cause (sub-goals in field position and "
-            f"heading) {pose}")
+    pose = source.subgoals(POSE_3D)
+    same, both = identical_condition(source=source)
+    return (f"the 4D state's sub-goals' headings spread {whole(spread)}° (circular standard "
+            f"deviation); with concepts in field position and heading and the kernel scaled "
+            f"from the 2D world ({len(pose)} sub-goals) the next claim tests the thesis's "
+            f"remedy; with Table 2.2's kernel that condition made none and is the flat "
+            f"learner run for run in {same} of the {both} experiments both have")
 
 
 def _step_length(source: Source) -> pd.Series:
@@ -421,6 +422,11 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("3d-headings", "§4.5", "The humanoid's sub-goals fix headings far from the robot's, "
           "which is why they do not help", "an explanation; not tested", "none", "fig-4-9",
           "4", compute=_headings),
+    _two("3d-pose", "§4.5, ch. 6", "Sub-goals in field position and heading would help the "
+         "humanoid (the thesis's proposed remedy)", "a proposal; not run", "3d-flat", POSE_3D,
+         +1, "tab-4-d", "4", stat=CUM_HOURS, unit="simulated hours",
+         why=_TIME_WHY + "; the kernel is the 2D world's scaled to the field (h = 0.5 m), "
+         "fixed before any of its experiments ran"),
     # chapter 5
     Claim("all-learn", "ch. 5", "Every learner cuts its time to the goal significantly within "
           "100 runs", "Figs. 2.3–4.8; no test", "all", "tab-2-e", "2", direction=-1,

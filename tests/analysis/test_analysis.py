@@ -409,16 +409,29 @@ def test_time_saved_against_scipy():
     assert (saved["hours_lo"], saved["hours_hi"]) == pytest.approx((ci.low, ci.high))
 
 
-def test_field_welch_tests_against_scipy():
+def test_field_welch_tests_compare_the_common_seeds_against_scipy():
     rng = np.random.default_rng(1)
     a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)
     per = {"flat": common.cumulative(_field_runs(a, spread=1)),
            "opt": common.cumulative(_field_runs(b, spread=2))}
     t = common.field_welch_tests(per, [("flat", "opt", "greater", "about 3 h faster")])
-    expected = sps.ttest_ind(a, b, equal_var=False, alternative="greater").pvalue
-    assert t.p_time[0] == pytest.approx(expected)
+    on = a[:10]  # seeds 0-9: the ones both have
+    assert t.n[0] == 10
+    assert t.p_time[0] == pytest.approx(
+        sps.ttest_ind(on, b, equal_var=False, alternative="greater").pvalue)
+    ci = sps.ttest_ind(on, b, equal_var=False).confidence_interval(0.95)
+    assert (t.hours[0], t.hours_lo[0], t.hours_hi[0]) == pytest.approx(
+        (on.mean() - b.mean(), ci.low, ci.high))
+    paired = sps.ttest_rel(on, b)
+    assert t.p_paired[0] == pytest.approx(paired.pvalue)
+    assert (t.paired_lo[0], t.paired_hi[0]) == pytest.approx(
+        tuple(paired.confidence_interval(0.95)))
+    decisions = [10 + s for s in range(10)], [10 + 2 * s for s in range(10)]
+    assert t.p_decisions[0] == pytest.approx(sps.ttest_ind(
+        *(np.array(d) * 2 for d in decisions), equal_var=False, alternative="greater").pvalue)
     table = common.field_welch_table(t, {"flat": "Flat", "opt": "To-door"})
-    assert table.iloc[0, 0] == "μ(Flat) > μ(To-door)" and table.iloc[0, 3] == "about 3 h faster"
+    assert table.iloc[0, 0] == "μ(Flat) > μ(To-door)" and table.iloc[0, 1] == "10"
+    assert table.iloc[0, -1] == "about 3 h faster"
 
 
 def test_real_time_factor_and_heading_spread():
@@ -515,6 +528,8 @@ def test_field_cost_values_by_hand():
                       "assisted_standups": [0, 1, 0]})
     v = ch2.field_cost_values({"flat": r}).loc["flat"]
     assert v.tolist() == pytest.approx([2, 2.0, 4 / 3600, 1800.0, 8.0, 25.0])
+    table = ch2.field_cost_table(ch2.field_cost_values({"flat": r}), {"flat": "Flat"})
+    assert table.iloc[0].tolist() == ["Flat", "2", "2", "1.11·10⁻³", "1800", "8.00", "25.0%"]
 
 
 def test_humanoid_note_says_when_results_are_preliminary():
@@ -522,3 +537,42 @@ def test_humanoid_note_says_when_results_are_preliminary():
         "Experiments behind these results: Flat 12, To-door 10."
     note = common.humanoid_note({"Flat": 12, "To-door": 4}, 10)
     assert note.startswith("Preliminary") and "To-door 4" in note and "at least 10" in note
+
+
+def _pose_runs(hours_by_seed, calls=0):
+    rows = [{"seed": s, "run": r, "steps": int(h * 100), "seconds": 1.0, "decisions": 10,
+             "sim_seconds": h * 1800.0, "falls": 0, "option_calls": calls, "option_steps": 0}
+            for s, h in enumerate(hours_by_seed) for r in range(2)]
+    return pd.DataFrame(rows)
+
+
+def test_pose_sweep_compares_each_width_with_flat_on_the_same_experiments():
+    rng = np.random.default_rng(3)
+    flat_hours = rng.normal(20, 4, 12)
+    narrow = flat_hours[:8] - rng.normal(3, 1, 8)          # 8 experiments, faster
+    flat = _pose_runs(flat_hours)
+    subgoals = pd.DataFrame({"seed": [0, 0, 1, 5], "run": [3, 4, 2, 9],
+                             "x": [2.5, 2.6, 4.0, 2.0], "y": [2.5, 2.4, 1.0, 2.5],
+                             "heading_deg": [10.0, -50.0, 170.0, 0.0]})
+    none = subgoals.iloc[:0]
+    values = ch4.pose_sweep({0.5: (_pose_runs(narrow, calls=2), subgoals),
+                             2.5: (flat[flat.seed < 6], none)}, flat, (2.5, 2.5), 1.0)
+    first, wide = values.iloc[0], values.iloc[1]
+    assert list(values.h) == [0.5, 2.5] and (first.n, wide.n) == (8, 6)
+    assert first.subgoals == pytest.approx(4 / 8)
+    assert first.near == pytest.approx(75.0)                  # 3 of 4 within 1 m
+    assert first.facing == pytest.approx(50.0)                # 10° and 0°
+    assert first.calls == pytest.approx(2.0)
+    paired = sps.ttest_rel(narrow, flat_hours[:8])
+    assert first["diff"] == pytest.approx((narrow - flat_hours[:8]).mean())
+    assert (first.low, first.high) == pytest.approx(tuple(paired.confidence_interval(0.95)))
+    assert first.p_paired == pytest.approx(paired.pvalue)
+    assert first.p_welch == pytest.approx(
+        sps.ttest_ind(narrow, flat_hours[:8], equal_var=False).pvalue)
+    assert first.identical == 0
+    # the width that made nothing repeats the flat runs: no test, all identical
+    assert wide["diff"] == 0 and np.isnan(wide.p_paired) and wide.identical == 6
+    assert np.isnan(wide.near)
+    table = ch4.pose_sweep_table(values, 1.0)
+    assert list(table["Within 1 m of the doorway"]) == ["75%", "–"]
+    assert table["Difference (h), 95%"][1] == "0 (identical runs)"
