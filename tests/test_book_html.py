@@ -237,7 +237,14 @@ def test_page(page, base_url, browser):
     tab.on("console", on_console)
     tab.on("pageerror", lambda error: problems.append(f"page error: {error}"))
     tab.on("request", on_request)
-    tab.on("requestfailed", lambda r: problems.append(f"failed request: {r.url} ({r.failure})"))
+    def on_failed(request):
+        # A video with preload="metadata" stops its download once it has what it needs; that
+        # cancelled request is no failure (test_videos_load_play_and_have_a_poster plays them).
+        if request.resource_type == "media" and request.failure == "net::ERR_ABORTED":
+            return
+        problems.append(f"failed request: {request.url} ({request.failure})")
+
+    tab.on("requestfailed", on_failed)
     tab.on("response", on_response)
     try:
         tab.goto(base_url + page, wait_until="load", timeout=60_000)

@@ -486,7 +486,7 @@ def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
     """The humanoid experiments' cost for reading: one row per learner, one column per measure."""
     return pd.DataFrame({
         "Learner": [labels[k] for k in values.index],
-        "Experiments": [whole(v) for v in values.n],
+        "n": [whole(v) for v in values.n],
         "Simulated hours": [whole(v) for v in values.sim_hours],
         "Computing hours": [sig(v) for v in values.wall_hours],
         "Simulated per computing hour": [whole(v) for v in values.ratio],

@@ -131,9 +131,10 @@ def pose_sweep_table(values: pd.DataFrame, radius: float) -> pd.DataFrame:
 
     return pd.DataFrame({
         "Kernel h (m)": [f"{h:g}" for h in values.h],
-        "Experiments": [whole(n) for n in values.n],
+        "n": [whole(n) for n in values.n],
         "Sub-goals per experiment": [sig(v) for v in values.subgoals],
-        f"Within {radius:g} m of the doorway": [maybe(v, lambda x: f"{whole(x)}%") for v in values.near],
+        f"Within {radius:g} m of the doorway": [maybe(v, lambda x: f"{whole(x)}%")
+                                                for v in values.near],
         "Option calls per run": [sig(v) for v in values.calls],
         "Hours (flat on the same)": [f"{sig(a)} ({sig(b)})"
                                      for a, b in zip(values.hours, values.flat_hours,

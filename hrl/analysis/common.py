@@ -338,7 +338,7 @@ def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
         "H₁ (H₀: equal means)": [f"μ({labels[a]}) {SIDES[alt]} μ({labels[b]})"
                                  for a, b, alt in zip(tests.a, tests.b, tests.alternative,
                                                       strict=True)],
-        "Experiments": [whole(n) for n in tests.n],
+        "n": [whole(n) for n in tests.n],
         "Difference (h), 95%": [f"{sig(d)} ({sig(lo)} to {sig(hi)})" for d, lo, hi in
                                 zip(tests.hours, tests.hours_lo, tests.hours_hi, strict=True)],
         "p, Welch": [p_value(p) for p in tests.p_time],

@@ -430,7 +430,7 @@ def test_field_welch_tests_compare_the_common_seeds_against_scipy():
     assert t.p_decisions[0] == pytest.approx(sps.ttest_ind(
         *(np.array(d) * 2 for d in decisions), equal_var=False, alternative="greater").pvalue)
     table = common.field_welch_table(t, {"flat": "Flat", "opt": "To-door"})
-    assert table.iloc[0, 0] == "μ(Flat) > μ(To-door)" and table.iloc[0, 1] == "10"
+    assert table.iloc[0, 0] == "μ(Flat) > μ(To-door)" and table.n[0] == "10"
     assert table.iloc[0, -1] == "about 3 h faster"
 
 
