@@ -18,12 +18,13 @@ def test_video_files_hold_the_cached_bytes_and_are_not_rewritten(tmp_path):
     mp4, poster = media.video_files(arrays(), "run", tmp_path)
     assert mp4.read_bytes() == b"\x00\x00\x00\x18ftypmp42"
     np.testing.assert_array_equal(np.asarray(Image.open(poster)), arrays()["run_poster"])
-    stamp = mp4.stat().st_mtime_ns, poster.stat().st_mtime_ns
+    stamp = mp4.stat().st_ino, poster.stat().st_ino  # a rewrite renames a new file in
     media.video_files(arrays(), "run", tmp_path)
-    assert (mp4.stat().st_mtime_ns, poster.stat().st_mtime_ns) == stamp
+    assert (mp4.stat().st_ino, poster.stat().st_ino) == stamp
     changed = dict(arrays(), run_mp4=np.frombuffer(b"other", np.uint8))
     media.video_files(changed, "run", tmp_path)
     assert mp4.read_bytes() == b"other" and not list(tmp_path.glob("*.tmp"))
+    assert mp4.stat().st_ino != stamp[0] and poster.stat().st_ino == stamp[1]
 
 
 def test_an_unknown_video_is_named_with_the_known_ones(tmp_path):

@@ -169,3 +169,19 @@ def test_the_cached_videos_show_the_cached_runs():
         assert len(video) == row.bytes and _decoded_frames(video) == row.frames
         assert arrays[f"{row.video}_poster"].shape == (360, 640, 3)
     assert list(rows.query("video == 'flat-standup'").speed) == [1]
+
+
+def test_runs_and_films_outside_what_is_allowed_are_named():
+    assert film.run_index(-1, 100) == 99 and film.run_index(0, 100) == 0
+    with pytest.raises(ValueError, match=r"run must be in -100\.\.99 \(of 100 runs\), got 100"):
+        film.run_index(100, 100)
+    videos = registry.get("field3d-videos").task
+    first = videos.replays[0]
+    with pytest.raises(ValueError, match="run must be in -100..99"):
+        dataclasses.replace(first, films=(film.Film("late", 100),))
+    with pytest.raises(ValueError, match=r"Videos.size must be even .* got \(361, 640\)"):
+        dataclasses.replace(videos, size=(361, 640))
+    with pytest.raises(ValueError, match=r"'flat-standup'\] repeat"):
+        dataclasses.replace(videos, replays=(first, first))
+    with pytest.raises(ValueError, match="Film.name must be a file name"):
+        film.Film("a/b", 0)

@@ -77,6 +77,16 @@ def held(sample_times: np.ndarray, times: np.ndarray) -> np.ndarray:
     return index
 
 
+def run_index(run: int, runs: int) -> int:
+    """Run ``run`` of ``runs`` counted from 0, or from the end where negative (-1: the last).
+
+    A ValueError names a run outside -runs..runs-1.
+    """
+    if not -runs <= run < runs:
+        raise ValueError(f"run must be in {-runs}..{runs - 1} (of {runs} runs), got {run}")
+    return run % runs
+
+
 def follow(xy: np.ndarray, heading: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:
     """A following camera's look-at points and headings: exponentially smoothed, per frame.
 
@@ -179,7 +189,7 @@ def replay(experiment: Experiment, seed: int, runs: tuple[int, ...]
         raise ValueError(f"{experiment.name}: only an experiment without discovery is filmed")
     if not isinstance(experiment.env, HumanoidFieldConfig):
         raise ValueError(f"{experiment.name}: only the humanoid field is filmed")
-    wanted = {r % experiment.runs for r in runs}
+    wanted = {run_index(r, experiment.runs) for r in runs}
     warm_up()
     env, agent, _ = build(experiment, seed)
     filmed = FilmedField(env, wanted)
@@ -313,6 +323,12 @@ class Film:
     standup: bool = False
     """Show the run's first fall and stand-up up close at real speed instead of the run."""
 
+    def __post_init__(self):
+        checks.number(f"Film({self.name!r})", "run", self.run, integer=True)
+        if not self.name or any(c in self.name for c in "/\\ "):
+            raise ValueError(f"Film.name must be a file name without spaces or slashes, got "
+                             f"{self.name!r}")
+
 
 @dataclasses.dataclass(frozen=True)
 class Replay:
@@ -331,6 +347,8 @@ class Replay:
         checks.number("Replay", "seed", self.seed, low=0, integer=True)
         if not self.films:
             raise ValueError("Replay: films must name at least one video")
+        for film in self.films:
+            run_index(film.run, self.experiment.runs)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -355,7 +373,8 @@ class Videos:
     elevation: float = -38.0
     """Its elevation (deg, negative: looking down)."""
     smoothing: float = 1.5
-    """Time constant of its following (simulated seconds at real speed)."""
+    """Time constant of its following, in simulated seconds at real speed; at speed v it is
+    ``smoothing`` × √v, so that a fast video's camera swings no more often per second shown."""
     standup_margin: float = 1.5
     """Seconds shown before the fall and after the stand-up in a stand-up video."""
     crf: int = 30
@@ -364,6 +383,9 @@ class Videos:
     def __post_init__(self):
         own = "Videos"
         checks.sequence(own, "size", self.size, length=2, low=2, integer=True)
+        if any(n % 2 for n in self.size):
+            raise ValueError(f"Videos.size must be even in height and width (H.264 in yuv420p), "
+                             f"got {tuple(self.size)}")
         checks.number(own, "fps", self.fps, low=1, integer=True)
         for field in ("max_seconds", "distance", "smoothing", "standup_margin"):
             checks.number(own, field, getattr(self, field), low=0, low_open=True)
@@ -371,6 +393,10 @@ class Videos:
         checks.number(own, "crf", self.crf, low=0, high=51, integer=True)
         if not self.replays:
             raise ValueError("Videos: replays must name at least one seed")
+        names = [f.name for r in self.replays for f in r.films]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ValueError(f"Videos: every film needs a name of its own; {repeated} repeat")
 
     @property
     def units(self) -> int:
@@ -384,13 +410,17 @@ class Videos:
         model = env.physics.model.ptr
         out, arrays = [], {}
         for film in item.films:
-            run = film.run % item.experiment.runs
-            samples = walk_again(model, env, env.films[run])
-            start, end, speed, distance = samples.times[0], samples.times[-1], None, None
-            if film.standup:
-                start, end = _first_standup(samples, self.standup_margin)
-                speed, distance = 1, self.distance / 2.5
-            speed = speed or playback_speed(end - start, self.max_seconds)
+            run = run_index(film.run, item.experiment.runs)
+            try:
+                samples = walk_again(model, env, env.films[run])
+                start, end, speed, distance = samples.times[0], samples.times[-1], None, None
+                if film.standup:
+                    start, end = _first_standup(samples, self.standup_margin)
+                    speed, distance = 1, self.distance / 2.5
+                speed = speed or playback_speed(end - start, self.max_seconds)
+            except ValueError as err:
+                raise ValueError(f"video {film.name!r} (run {run} of {item.experiment.name}, "
+                                 f"seed {item.seed}): {err}") from None
             frames = self.frames(model, samples, start, end, speed, distance or self.distance,
                                  f"{item.title}, run {run}")
             video = encode_mp4(frames, self.fps, self.crf)
