@@ -87,7 +87,7 @@ def pose_sweep(points: dict, flat: pd.DataFrame, door, radius: float) -> pd.Data
     ``points``: kernel h (m) → (runs, sub-goals) of that condition; ``flat``: the flat learner's
     runs. One row per h, compared with the flat learner on the experiments both have (the
     same starts, so paired): ``n``, ``subgoals`` per experiment, ``near`` (% of them within
-    ``radius`` of ``door``), ``facing`` (% facing within 45° of the start's heading), ``calls``
+    ``radius`` of ``door``), ``calls``
     (option calls per run), ``hours`` and ``flat_hours`` (mean cumulative simulated hours after
     all runs), the paired difference ``diff`` = hours − flat_hours with its 95% interval
     ``low``/``high`` and two-sided ``p_paired``, Welch's two-sided ``p_welch`` on the same
@@ -104,30 +104,33 @@ def pose_sweep(points: dict, flat: pd.DataFrame, door, radius: float) -> pd.Data
         subgoals = subgoals[subgoals.seed.isin(seeds)]
         made = len(subgoals) > 0
         on = runs[runs.seed.isin(seeds)]
-        try:
+        if len(seeds) < 2:
+            raise ValueError(f"the kernel h = {h:g} m has {len(seeds)} experiment(s) in common "
+                             "with the flat learner; a comparison needs at least 2")
+        identical = common.identical_experiments(on, flat[flat.seed.isin(seeds)])
+        if identical == len(seeds):  # the flat learner's runs: a difference of 0, no test
+            diff, low, high, p_paired = 0.0, np.nan, np.nan, np.nan
+        else:
             pair = stats.paired(a, b)
             diff, low, high, p_paired = pair.diff, pair.low, pair.high, pair.p
-        except ValueError:  # the same runs in every experiment: a difference of 0, no test
-            diff, low, high, p_paired = float(a.mean() - b.mean()), np.nan, np.nan, np.nan
         rows.append({
             "h": h, "n": len(seeds),
             "subgoals": float(subgoal_counts(subgoals, seeds).mean()),
             "near": 100 * near_share(subgoals, door, radius) if made else np.nan,
-            "facing": 100 * float((subgoals.heading_deg.abs() <= 45).mean()) if made else np.nan,
             "calls": float(on.option_calls.sum() / len(on)),
             "hours": float(a.mean()), "flat_hours": float(b.mean()), "diff": diff, "low": low,
             "high": high, "p_paired": p_paired,
             "p_welch": stats.welch(a, b) if p_paired == p_paired else np.nan,
-            "identical": common.identical_experiments(on, flat[flat.seed.isin(seeds)])})
+            "identical": identical})
     return pd.DataFrame(rows)
 
 
 def pose_sweep_table(values: pd.DataFrame, radius: float) -> pd.DataFrame:
     """:func:`pose_sweep` for reading (``radius``: its ``near``'s, in m)."""
-    from hrl.analysis.tables import p_value, sig, whole
+    from hrl.analysis.tables import MISSING, p_value, sig, whole
 
     def maybe(v, show):
-        return "–" if v != v else show(v)
+        return MISSING if v != v else show(v)
 
     return pd.DataFrame({
         "Kernel h (m)": [f"{h:g}" for h in values.h],
@@ -139,7 +142,7 @@ def pose_sweep_table(values: pd.DataFrame, radius: float) -> pd.DataFrame:
         "Hours (flat on the same)": [f"{sig(a)} ({sig(b)})"
                                      for a, b in zip(values.hours, values.flat_hours,
                                                      strict=True)],
-        "Difference (h), 95%": [
+        "Difference from flat (h), 95%": [
             f"{sig(d)} ({sig(lo)} to {sig(hi)})" if lo == lo else f"{sig(d)} (identical runs)"
             for d, lo, hi in zip(values["diff"], values.low, values.high, strict=True)],
         "p, paired (Welch)": [maybe(p, lambda x, w=w: f"{p_value(x)} ({p_value(w)})")

@@ -339,7 +339,7 @@ def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
                                  for a, b, alt in zip(tests.a, tests.b, tests.alternative,
                                                       strict=True)],
         "n": [whole(n) for n in tests.n],
-        "Difference (h), 95%": [f"{sig(d)} ({sig(lo)} to {sig(hi)})" for d, lo, hi in
+        "First − second (h), 95%": [f"{sig(d)} ({sig(lo)} to {sig(hi)})" for d, lo, hi in
                                 zip(tests.hours, tests.hours_lo, tests.hours_hi, strict=True)],
         "p, Welch": [p_value(p) for p in tests.p_time],
         "p, paired": [p_value(p) for p in tests.p_paired],

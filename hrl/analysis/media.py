@@ -59,3 +59,24 @@ def video_html(video: str, width: int, height: int, label: str, address: str = A
             f'aria-label="{html.escape(label, quote=True)}">'
             f'<source src="{address}/{name}.mp4" type="video/mp4">'
             f'<a href="{address}/{name}.mp4">{html.escape(label)} (MP4)</a></video>')
+
+
+def representative_seed(runs, made_on: dict[int, str], cpu: str) -> int:
+    """The seed a video replays: the most typical of those made on processor ``cpu``.
+
+    Of those seeds, the one whose last run took nearest the median last run of all of
+    ``runs``' experiments (the lowest on a tie). ``runs``: a humanoid experiment's runs;
+    ``made_on``: each seed's processor.
+    """
+    last = runs[runs.run == runs.run.max()].set_index("seed").sim_seconds
+    here = sorted(s for s in last.index if made_on.get(int(s)) == cpu)
+    if not here:
+        raise ValueError(f"no seed of these runs was made on {cpu!r}")
+    median = float(last.median())
+    return int(min(here, key=lambda s: (abs(float(last.loc[s]) - median), s)))
+
+
+def made_on(manifest: dict) -> dict[int, str]:
+    """Each cached seed's processor, from its record (older records: the manifest's machine)."""
+    return {int(s): record.get("cpu") or manifest["machine"]["cpu"]
+            for s, record in manifest["seeds"].items()}

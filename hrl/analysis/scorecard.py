@@ -253,10 +253,11 @@ def _headings(source: Source):
     spread = ch4.headings_spread(found) if len(found) else float("nan")
     pose = source.subgoals(POSE_3D)
     same, both = identical_condition(source=source)
+    wide = len(source.subgoals("3d-discovery-pose"))
     return (f"the 4D state's sub-goals' headings spread {whole(spread)}° (circular standard "
             f"deviation); with concepts in field position and heading and the kernel scaled "
-            f"from the 2D world ({len(pose)} sub-goals) the next claim tests the thesis's "
-            f"remedy; with Table 2.2's kernel that condition made none and is the flat "
+            f"from the 2D world ({len(pose)} sub-goals) the claim on the thesis's remedy tests "
+            f"it; with Table 2.2's kernel that condition made {wide} sub-goals and is the flat "
             f"learner run for run in {same} of the {both} experiments both have")
 
 

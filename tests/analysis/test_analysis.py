@@ -561,7 +561,6 @@ def test_pose_sweep_compares_each_width_with_flat_on_the_same_experiments():
     assert list(values.h) == [0.5, 2.5] and (first.n, wide.n) == (8, 6)
     assert first.subgoals == pytest.approx(4 / 8)
     assert first.near == pytest.approx(75.0)                  # 3 of 4 within 1 m
-    assert first.facing == pytest.approx(50.0)                # 10° and 0°
     assert first.calls == pytest.approx(2.0)
     paired = sps.ttest_rel(narrow, flat_hours[:8])
     assert first["diff"] == pytest.approx((narrow - flat_hours[:8]).mean())
@@ -575,4 +574,6 @@ def test_pose_sweep_compares_each_width_with_flat_on_the_same_experiments():
     assert np.isnan(wide.near)
     table = ch4.pose_sweep_table(values, 1.0)
     assert list(table["Within 1 m of the doorway"]) == ["75%", "–"]
-    assert table["Difference (h), 95%"][1] == "0 (identical runs)"
+    assert table["Difference from flat (h), 95%"][1] == "0 (identical runs)"
+    with pytest.raises(ValueError, match="h = 1 m has 1 experiment.s. in common"):
+        ch4.pose_sweep({1.0: (flat[flat.seed == 0], none)}, flat, (2.5, 2.5), 1.0)

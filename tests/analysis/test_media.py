@@ -38,3 +38,19 @@ def test_video_html_has_its_poster_source_and_a_fallback_link():
     assert 'poster="../_static/videos/flat-first.png"' in html
     assert '<source src="../_static/videos/flat-first.mp4" type="video/mp4">' in html
     assert 'aria-label="run 1 of &quot;24&quot;"' in html and html.endswith("</video>")
+
+
+def test_the_representative_seed_is_the_nearest_to_the_median_made_here():
+    import pandas as pd
+    last = {0: 10.0, 1: 50.0, 2: 31.0, 3: 29.0, 4: 90.0}            # median 31
+    runs = pd.DataFrame([{"seed": s, "run": r, "sim_seconds": t if r == 1 else 999.0}
+                         for s, t in last.items() for r in (0, 1)])
+    made = {0: "A", 1: "B", 2: "A", 3: "B", 4: "B"}
+    assert media.representative_seed(runs, made, "A") == 2             # 31 itself
+    assert media.representative_seed(runs, made, "B") == 3             # 29: 2 from 31
+    made[3] = "A"
+    assert media.representative_seed(runs, made, "B") == 1             # 50 is nearer than 90
+    with pytest.raises(ValueError, match="no seed of these runs was made on 'C'"):
+        media.representative_seed(runs, made, "C")
+    manifest = {"machine": {"cpu": "old"}, "seeds": {"0": {"cpu": "A"}, "1": {}}}
+    assert media.made_on(manifest) == {0: "A", 1: "old"}

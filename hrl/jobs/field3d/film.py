@@ -7,7 +7,8 @@ again from that state on a second copy of the physics, keeping every physics ste
 replay must end in exactly the state the run reached (else the video is refused: it would not be
 of the run the tables count). Frames are then drawn offscreen from those states by a camera that
 follows the torso from above and behind, with the simulated time and the option being walked in
-the top-left corner, and encoded as H.264 MP4, which Chromium, Firefox and Safari all play.
+the top-left corner, and encoded as H.264 MP4 (which the book's browser test plays in Debian's
+Chromium, and which Firefox and Safari support too).
 
 The maths is in small pure functions: :func:`playback_speed`, :func:`frame_times`,
 :func:`held`, :func:`follow`.
