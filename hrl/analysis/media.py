@@ -76,6 +76,40 @@ def representative_seed(runs, made_on: dict[int, str], cpu: str) -> int:
     return int(min(here, key=lambda s: (abs(float(last.loc[s]) - median), s)))
 
 
+def check_videos(videos, cpu: str, load_runs=store.load_runs, load_manifest=store.load_manifest
+                 ) -> None:
+    """Raises ValueError, naming each fault, unless the cached videos still show the cached runs.
+
+    ``videos``: ``field3d-videos``' rows, made on processor ``cpu``. Each replayed run must have
+    its cached run's options, falls and decisions and, to 1e-6 s, its simulated seconds; and each
+    experiment's videos must replay the seed :func:`representative_seed` picks now.
+    """
+    faults = []
+    for experiment, rows in videos.groupby("experiment", sort=False):
+        runs = load_runs(experiment)
+        cached = runs.set_index(["seed", "run"])
+        for r in rows.itertuples():
+            if (r.replay_seed, r.replay_run) not in cached.index:
+                faults.append(f"video {r.video!r} replays run {r.replay_run} of {experiment} "
+                              f"seed {r.replay_seed}, which is not cached")
+                continue
+            c = cached.loc[(r.replay_seed, r.replay_run)]
+            if ((r.steps, r.falls, r.decisions) != (c.steps, c.falls, c.decisions)
+                    or abs(r.sim_seconds - c.sim_seconds) > 1e-6):
+                faults.append(f"video {r.video!r} replays run {r.replay_run} of {experiment} "
+                              f"seed {r.replay_seed} as {r.steps} options, {r.falls} falls, "
+                              f"{r.decisions} decisions and {r.sim_seconds:.6f} s, but the "
+                              f"cached run has {int(c.steps)}, {int(c.falls)}, "
+                              f"{int(c.decisions)} and {c.sim_seconds:.6f} s")
+        chosen = representative_seed(runs, made_on(load_manifest(experiment)), cpu)
+        filmed = sorted({int(s) for s in rows.replay_seed})
+        if filmed != [chosen]:
+            faults.append(f"the videos replay {experiment} seed(s) {filmed}, but the seed the "
+                          f"rule picks is now {chosen}: set it in hrl/registry/field3d.py")
+    if faults:
+        raise ValueError("; ".join(faults) + "; then rerun `hrl run field3d-videos --fresh`")
+
+
 def made_on(manifest: dict) -> dict[int, str]:
     """Each cached seed's processor, from its record (older records: the manifest's machine)."""
     return {int(s): record.get("cpu") or manifest["machine"]["cpu"]

@@ -54,3 +54,32 @@ def test_the_representative_seed_is_the_nearest_to_the_median_made_here():
         media.representative_seed(runs, made, "C")
     manifest = {"machine": {"cpu": "old"}, "seeds": {"0": {"cpu": "A"}, "1": {}}}
     assert media.made_on(manifest) == {0: "A", 1: "old"}
+
+
+def test_check_videos_names_a_replay_that_differs_and_a_seed_the_rule_no_longer_picks():
+    import pandas as pd
+    last = {0: 10.0, 1: 30.0, 2: 80.0}                                 # median 30: seed 1
+    runs = pd.DataFrame([{"seed": s, "run": r, "steps": 5 + r, "falls": r, "decisions": 7,
+                          "sim_seconds": t if r == 1 else 500.0}
+                         for s, t in last.items() for r in (0, 1)])
+    manifest = {"machine": {"cpu": "A"}, "seeds": {str(s): {} for s in last}}
+    video = {"video": "walk", "experiment": "3d-flat", "replay_seed": 1, "replay_run": 1,
+             "steps": 6, "falls": 1, "decisions": 7, "sim_seconds": 30.0 + 1e-7}
+
+    def check(rows):
+        media.check_videos(pd.DataFrame(rows), "A", lambda name: runs, lambda name: manifest)
+
+    check([video, dict(video, video="stand", replay_run=0, steps=5, falls=0,
+                       sim_seconds=500.0)])
+    with pytest.raises(ValueError, match=r"video 'walk' replays run 1 of 3d-flat seed 1 as 6 "
+                                         r"options, 2 falls, 7 decisions and 30\.000000 s, but "
+                                         r"the cached run has 6, 1, 7 and 30\.000000 s"):
+        check([dict(video, falls=2)])
+    with pytest.raises(ValueError, match=r"and 30\.000010 s, but"):
+        check([dict(video, sim_seconds=30.00001)])
+    with pytest.raises(ValueError, match=r"replay 3d-flat seed\(s\) \[0\], but the seed the "
+                                         r"rule picks is now 1.*hrl run field3d-videos --fresh"):
+        check([dict(video, replay_seed=0, sim_seconds=500.0, replay_run=0, steps=5, falls=0)])
+    with pytest.raises(ValueError, match=r"video 'walk' replays run 1 of 3d-flat seed 7, which "
+                                         r"is not cached"):
+        check([dict(video, replay_seed=7)])

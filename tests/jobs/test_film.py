@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from hrl import registry  # noqa: E402
+from hrl.analysis import media  # noqa: E402
 from hrl.engine import store  # noqa: E402
 from hrl.jobs.field3d import film  # noqa: E402
 from hrl.jobs.learning import run_seed  # noqa: E402
@@ -157,12 +158,8 @@ def test_the_cached_videos_show_the_cached_runs():
         pytest.skip("field3d-videos is not cached: hrl run field3d-videos")
     rows = store.load_runs("field3d-videos")
     assert list(rows.video) == ["flat-first", "flat-learned", "flat-standup", "option-learned"]
+    media.check_videos(rows, store.load_manifest("field3d-videos")["machine"]["cpu"])
     for row in rows.itertuples():
-        cached = store.load_runs(row.experiment).set_index(["seed", "run"]).loc[
-            (row.replay_seed, row.replay_run)]
-        assert (row.steps, row.falls, row.decisions) == (
-            cached.steps, cached.falls, cached.decisions)
-        assert row.sim_seconds == pytest.approx(cached.sim_seconds, abs=1e-6)
         assert row.video_seconds <= 31 and row.bytes < 4e6
         arrays = store.load_seed("field3d-videos", row.seed)
         video = arrays[f"{row.video}_mp4"].tobytes()
