@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy import stats as scipy_stats
 
 from hrl.analysis import stats
 from hrl.analysis.tables import p_value, sig, whole
@@ -287,22 +286,6 @@ def field_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
         "s² decisions": [sig(v) for v in values.decisions_var],
         "Falls": [sig(v) for v in values.falls_mean],
     })
-
-
-def time_saved(per_flat: pd.DataFrame, per_other: pd.DataFrame) -> dict:
-    """What a learner saves over the flat one in cumulative simulated time after all runs.
-
-    ``hours`` (the difference of the means, positive when the other is faster), ``share`` (of
-    the flat learner's mean), and ``hours_lo``/``hours_hi``, a 95% interval of the difference
-    by Welch's approximation.
-    """
-    a, b = per_flat.sim_seconds / 3600.0, per_other.sim_seconds / 3600.0
-    diff = float(a.mean() - b.mean())
-    _, r = stats.welch_statistic(a, b)
-    se = float(np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b)))
-    half = float(scipy_stats.t.ppf(0.975, r)) * se
-    return {"hours": diff, "share": diff / float(a.mean()), "hours_lo": diff - half,
-            "hours_hi": diff + half}
 
 
 def field_welch_tests(per: dict, tests) -> pd.DataFrame:

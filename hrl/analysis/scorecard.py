@@ -31,6 +31,7 @@ How a verdict follows from the statistics (the page states the same rule):
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -42,6 +43,7 @@ from scipy import stats as sps
 from hrl.analysis import ch4, common, stats, thesis
 from hrl.analysis.tables import p_value, sig, whole
 from hrl.envs.two_room import TwoRoomConfig
+from hrl.registry.sweeps import FIELD_POSE
 
 #: The equivalence margin: a difference smaller than this share of the reference's mean
 #: counts as none. The thesis calls its own 4% difference in steps (4160 against 4340)
@@ -244,7 +246,7 @@ def _door_used(source: Source):
 
 
 #: Discovery in field position and heading with the 2D world's kernel scaled to the field.
-POSE_3D = "3d-discovery-pose+discovery.h=0.5"
+POSE_3D = FIELD_POSE
 
 
 def _headings(source: Source):
@@ -634,10 +636,22 @@ def _two_result(claim: Claim, a: pd.Series, b: pd.Series, source: Source | None)
                   margin)
 
 
+def _yes_or_no(stat: Stat) -> bool:
+    """Whether ``stat`` is one yes-or-no outcome per experiment (one run, cut or not)."""
+    return stat.kind == "cut" and stat.stop is not None and stat.stop - stat.start == 1
+
+
 def _within(claim: Claim, source: Source) -> Result:
     a, b = per_seed(claim.stat, claim.a, source), per_seed(claim.stat_b, claim.a, source)
-    pair = stats.paired(a, b)
     u = claim.unit
+    if _yes_or_no(claim.stat) and _yes_or_no(claim.stat_b):   # the exact test for pairs of yes/no
+        m = stats.mcnemar(a > 0, b > 0)
+        first, second = (f"run {s.start}" for s in (claim.stat, claim.stat_b))
+        ours = (f"{_num(100 * m.diff, u)} ({m.a_only} experiments with {first} cut and "
+                f"{second} not, {m.b_only} the other way); exact McNemar p = {p_value(m.p)}")
+        return Result(claim, stats.verdict(claim.direction, m.p, m.diff, None, ALPHA), ours,
+                      m.p, 100 * m.diff, seeds=f"{m.n}")
+    pair = stats.paired(a, b)
     ours = (f"{_num(pair.diff, u)} (95%: {_interval(pair.low, pair.high, u)}); paired "
             f"p = {p_value(pair.p)}")
     return Result(claim, stats.verdict(claim.direction, pair.p, pair.diff, None, ALPHA), ours,
@@ -707,6 +721,33 @@ def scorecard(source: Source | None = None, claims=CLAIMS) -> list[Result]:
     """Every claim's row, computed from the cached results."""
     source = Source() if source is None else source
     return [evaluate(c, source) for c in claims]
+
+
+@functools.cache
+def result(key: str) -> Result:
+    """Claim ``key``'s row from the cached results: what a chapter says of the claim's test.
+
+    Computed once per process, so a chapter and the scorecard page give the same verdict.
+    """
+    claims = {c.key: c for c in CLAIMS}
+    if key not in claims:
+        raise ValueError(f"no claim {key!r} on the scorecard; its claims are {sorted(claims)}")
+    return evaluate(claims[key])
+
+
+def said(r: Result) -> str:
+    """A claim's verdict as what the claim does, with its two-sided p where it has one.
+
+    For example "is reproduced (two-sided p = 0.012)".
+    """
+    words = _phrase(r.verdict, 1)
+    tests = ([] if r.p is None else [f"two-sided p = {p_value(r.p)}"]) + (
+        [] if r.tost_p is None else [f"equivalence p = {p_value(r.tost_p)}"])
+    if not tests:
+        return words
+    if words.endswith(")"):
+        return f"{words[:-1]}; {'; '.join(tests)})"
+    return f"{words} ({'; '.join(tests)})"
 
 
 def _flat(results):
@@ -812,15 +853,19 @@ _SAID = {stats.REPRODUCED: "reproduced",
          stats.NOT_TESTABLE: "not testable here"}
 
 
+def _phrase(verdict: str, n: int) -> str:
+    """What ``n`` claims of ``verdict`` do: "is reproduced", "go the thesis's way …"."""
+    verb = "" if verdict == stats.SAME_DIRECTION else ("is " if n == 1 else "are ")
+    return verb + (_SAID[verdict].replace("go ", "goes ") if n == 1 else _SAID[verdict])
+
+
 def summary(tally: dict[str, int]) -> str:
     """The verdicts' counts in a sentence: "Of the 36 claims, 3 are reproduced, …"."""
     total = sum(tally.values())
     parts = []
     for word, n in tally.items():
         if n:
-            verb = "" if word == stats.SAME_DIRECTION else ("is " if n == 1 else "are ")
-            said = _SAID[word].replace("go ", "goes ") if n == 1 else _SAID[word]
-            parts.append(f"{n} {verb}{said}")
+            parts.append(f"{n} {_phrase(word, n)}")
     if not parts:
         return "There are no claims."
     listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]

@@ -382,6 +382,40 @@ def paired(a_by_seed, b_by_seed, confidence: float = 0.95) -> Paired:
                   seeds=tuple(_plain(seed) for seed in seeds))
 
 
+@dataclass(frozen=True)
+class McNemar:
+    """Two yes-or-no outcomes compared seed by seed on the ``n`` seeds both have.
+
+    ``a_only`` seeds have a but not b, ``b_only`` b but not a; ``diff`` is the difference of
+    the shares of yes (a − b, between −1 and 1) and ``p`` the exact two-sided McNemar p-value:
+    the binomial test of ``a_only`` in ``a_only + b_only`` discordant seeds against 1/2 (1 when
+    none are discordant).
+    """
+
+    diff: float
+    p: float
+    a_only: int
+    b_only: int
+    n: int
+
+
+def mcnemar(a_by_seed, b_by_seed) -> McNemar:
+    """The exact McNemar test of two yes-or-no outcomes on the seeds both have.
+
+    ``a_by_seed``/``b_by_seed``: mappings or pandas Series from seed to True/False (or 1/0).
+    """
+    x, y, seeds, _, _ = _on_common(a_by_seed, b_by_seed)
+    for name, v in (("a_by_seed", x), ("b_by_seed", y)):
+        if not np.isin(v, (0, 1)).all():
+            raise ValueError(f"{name} must hold only True/False (or 1/0), got "
+                             f"{[_plain(u) for u in np.unique(v) if u not in (0, 1)][:5]}")
+    a_only, b_only = int(np.sum((x == 1) & (y == 0))), int(np.sum((x == 0) & (y == 1)))
+    discordant = a_only + b_only
+    p = 1.0 if discordant == 0 else float(stats.binomtest(a_only, discordant, 0.5).pvalue)
+    return McNemar(diff=(a_only - b_only) / len(seeds), p=p, a_only=a_only, b_only=b_only,
+                   n=len(seeds))
+
+
 def unpaired_on_common(a_by_seed, b_by_seed, confidence: float = 0.95) -> WelchInterval:
     """:func:`welch_interval` of a against b restricted to the seeds both have.
 

@@ -212,10 +212,13 @@ SWEEPS = {s.name: s for s in (
 )}
 
 
-#: Points of a sweep that the book runs further than the sweep's seeds, as conditions of their
-#: own: the field-pose discovery whose kernel is the 2D world's scaled to the field (the ledger's
+#: The field-pose discovery whose kernel is the 2D world's scaled to the field (the ledger's
 #: "Discovery in field position and heading"), chosen before any of its seeds ran.
-POINT_SEEDS = {"3d-discovery-pose+discovery.h=0.5": 30}
+FIELD_POSE = "3d-discovery-pose+discovery.h=0.5"
+
+#: Points of a sweep that the book runs further than the sweep's seeds, as conditions of their
+#: own.
+POINT_SEEDS = {FIELD_POSE: 30}
 
 
 def sweep_of(name: str) -> str | None:

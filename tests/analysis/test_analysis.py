@@ -398,17 +398,6 @@ def test_field_table_values_by_hand():
     assert table["X̄ (h)"].tolist() == ["2.00", "1.00"]
 
 
-def test_time_saved_against_scipy():
-    rng = np.random.default_rng(0)
-    a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)
-    saved = common.time_saved(common.cumulative(_field_runs(a)),
-                                common.cumulative(_field_runs(b)))
-    assert saved["hours"] == pytest.approx(a.mean() - b.mean())
-    assert saved["share"] == pytest.approx((a.mean() - b.mean()) / a.mean())
-    ci = sps.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
-    assert (saved["hours_lo"], saved["hours_hi"]) == pytest.approx((ci.low, ci.high))
-
-
 def test_field_welch_tests_compare_the_common_seeds_against_scipy():
     rng = np.random.default_rng(1)
     a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)

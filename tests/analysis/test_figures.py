@@ -143,7 +143,8 @@ def test_zeta_history_labels_the_first_sub_goals_with_their_coordinates():
 def test_first_usable_experiment():
     goals = _subgoals([(0, 3, 20, 40), (0, 9, 50, 25), (1, 2, 80, 10), (2, 4, 52, 27),
                        (3, 1, 49, 24)])
-    # seed 0's first is far from the doorway; seed 2's first is near it; seed 3 is excluded
-    assert ch4.first_usable_experiment(goals, (50, 25), 10, exclude=(3,)) == 2
+    # seed 0's first is far from the doorway; seeds 2's and 3's first are near it
     assert ch4.first_usable_experiment(goals, (50, 25), 10) == 2
+    assert ch4.first_usable_experiment(goals, (50, 25), 10, exclude=(2,)) == 3
+    assert ch4.first_usable_experiment(goals, (50, 25), 10, exclude=(2, 3)) is None
     assert ch4.first_usable_experiment(goals, (0, 0), 1) is None

@@ -165,3 +165,31 @@ def test_the_claims_cover_the_thesis_s_conclusions():
 def test_the_pose_condition_repeats_the_flat_learner():
     same, both = sc.identical_condition()
     assert both >= 2 and same == both
+
+
+def test_a_claims_verdict_in_words_and_an_unknown_claim_named():
+    claim = two(+1)
+    assert sc.said(sc.Result(claim, stats.SAME_DIRECTION, "", p=0.0712)) == (
+        "goes the thesis's way without being significant (two-sided p = 0.071)")
+    assert sc.said(sc.Result(claim, stats.REPRODUCED, "")) == "is reproduced"
+    assert sc.said(sc.Result(two(0), stats.NOT_REPRODUCED, "", p=0.97, tost_p=0.33)) == (
+        "is not reproduced (neither shown nor refuted; two-sided p = 0.97; equivalence "
+        "p = 0.33)")
+    with pytest.raises(ValueError, match=r"no claim 'wa-lwr' on the scorecard; its claims are "
+                                         r"\[.*'wa-lwr-steps'"):
+        sc.result("wa-lwr")
+
+
+def test_a_yes_or_no_outcome_within_a_condition_is_judged_by_mcnemar():
+    # 12 experiments: run 1 cut and run 0 not in 10, the other way in 1, both reached in 1
+    reached = [(True, False)] * 10 + [(False, True)] + [(True, True)]
+    source = Fake({})
+    source._runs["a"] = pd.DataFrame(
+        [{"seed": s, "run": r, "steps": 5, "reached_goal": pair[r]}
+         for s, pair in enumerate(reached) for r in (0, 1)])
+    claim = sc.Claim("w", "§0", "run 1 fails more", "", "within", "x", "2", a="a",
+                     stat=sc.cut(1, 2), stat_b=sc.cut(0, 1), direction=+1, unit="% of runs cut")
+    r = sc.evaluate(claim, source)
+    assert r.p == pytest.approx(2 * (1 + 11) / 2**11)             # P(≤ 1 of 11 at ½), both tails
+    assert r.diff == pytest.approx(100 * 9 / 12) and r.verdict == stats.REPRODUCED
+    assert "10 experiments with run 1 cut and run 0 not, 1 the other way" in r.ours

@@ -16,6 +16,7 @@ from hrl.analysis.stats import (
     common_seeds,
     compare_runs,
     curve,
+    mcnemar,
     mean_variance,
     paired,
     per_experiment,
@@ -418,3 +419,16 @@ def test_results_are_frozen():
     got = welch_interval([1.0, 2.0, 3.0], [2.0, 4.0, 6.0, 8.0])
     with pytest.raises(AttributeError):
         got.diff = 0.0
+
+
+def test_mcnemar_by_hand_on_the_discordant_seeds_only():
+    # seeds 0-7: a yes, b no; seed 8: b yes, a no; seeds 9-10 agree; seed 11 only in a
+    a = pd.Series([1] * 8 + [0, 1, 0, 1], index=range(12)).astype(bool)
+    b = pd.Series([0] * 8 + [1, 1, 0], index=range(11)).astype(bool)
+    m = mcnemar(a, b)
+    assert (m.a_only, m.b_only, m.n) == (8, 1, 11)
+    assert m.p == pytest.approx(2 * (1 + 9) / 2**9)        # P(≤ 1 of 9 at ½), both tails
+    assert m.diff == pytest.approx(7 / 11)
+    assert mcnemar(b[:10], b[:10]).p == 1.0                # none discordant
+    with pytest.raises(ValueError, match=r"a_by_seed must hold only True/False .*got \[100"):
+        mcnemar(pd.Series([0, 100]), pd.Series([0, 1]))

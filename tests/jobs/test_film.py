@@ -100,8 +100,9 @@ def test_walked_again_a_film_ends_where_the_run_did_and_a_tampered_one_is_refuse
     assert np.all(np.diff(samples.times) >= 0)
     assert samples.times[0] == 0.0 and samples.times[-1] == pytest.approx(steps[-1].end_time)
     assert "standing up" in samples.labels
-    # 2 s options of 5 ms steps: 400 states each, a fall's option fewer, plus each start.
-    assert len(samples.times) > 400 * (len(steps) - 1)
+    # every physics step of every 2 s option is a state, a fall's option fewer, plus each start
+    per_option = round(2.0 / env.physics.model.opt.timestep)
+    assert per_option >= 200 and len(samples.times) > per_option * (len(steps) - 1)
     tampered = list(steps)
     k = next(i for i, s in enumerate(steps) if s.fell)
     state = steps[k].state.copy()
