@@ -243,6 +243,18 @@ WELCH_MEASURES = {
 HYPOTHESES = {"two-sided": "μ_WA ≠ μ_LWR", "less": "μ_WA < μ_LWR", "greater": "μ_WA > μ_LWR"}
 
 
+def printed_welch(key: str, variance_scale: float = 1.0) -> tuple[float, float, float]:
+    """§2.5's Welch test of measure ``key`` recomputed from Table 2.3's printed numbers.
+
+    Welch's t, its degrees of freedom r and the p-value of the thesis's alternative, from the
+    table's means and variances (times ``variance_scale``, to try a reading of a misprint) for
+    its 30 experiments a method.
+    """
+    (mw, vw), (ml, vl) = thesis.TABLE_2_3[key]["wa"], thesis.TABLE_2_3[key]["lwr"]
+    t, r = stats.welch_from_summary(mw, vw * variance_scale, 30, ml, vl * variance_scale, 30)
+    return t, r, stats.p_from_t(t, r, thesis.WELCH_2_5[key][0])
+
+
 def welch_tests(wa: pd.DataFrame, lwr: pd.DataFrame) -> pd.DataFrame:
     """§2.5's Welch tests of WA against LWR on Table 2.3's per-experiment measures.
 

@@ -9,6 +9,9 @@ import pandas as pd
 LEARNERS_4 = {"flat": "2d-flat-wa", "filter": "2d-discovery-filter",
               "nofilter": "2d-discovery-nofilter", "mcgovern": "2d-discovery-mcgovern"}
 
+#: How near the doorway's centre a 2D sub-goal counts as at the doorway (m).
+NEAR_DOORWAY = 10.0
+
 
 def near_share(subgoals: pd.DataFrame, centre, radius: float) -> float:
     """The share of sub-goals within ``radius`` of ``centre`` (NaN if there are none)."""

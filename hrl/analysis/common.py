@@ -331,6 +331,14 @@ def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
     })
 
 
+def split_cached(experiments) -> tuple[list, list]:
+    """``experiments`` split into those with a cache (a manifest under ``data/``) and the rest."""
+    from hrl.engine import store
+
+    have = [e for e in experiments if (store.experiment_dir(e.name) / "manifest.json").exists()]
+    return have, [e for e in experiments if e not in have]
+
+
 def load_humanoid(name: str, minimum: int = 2) -> pd.DataFrame:
     """The checked runs of a humanoid experiment, however many of its seeds are finished.
 

@@ -40,9 +40,10 @@ import pandas as pd
 from scipy import optimize
 from scipy import stats as sps
 
-from hrl.analysis import ch4, common, stats, thesis
+from hrl.analysis import ch2, ch4, common, stats, thesis
 from hrl.analysis.tables import p_value, sig, whole
 from hrl.envs.two_room import TwoRoomConfig
+from hrl.registry import get
 from hrl.registry.sweeps import FIELD_POSE
 
 #: The equivalence margin: a difference smaller than this share of the reference's mean
@@ -57,8 +58,7 @@ ALPHA = 0.05
 #: Runs whose mean steps at most this count as learned (the book's Table 2.E, "learned after").
 LEARNED_STEPS = 100.0
 
-#: How near the doorway's centre a 2D sub-goal counts as at the doorway (m, chapter 4's 10 m).
-NEAR_DOORWAY = 10.0
+NEAR_DOORWAY = ch4.NEAR_DOORWAY
 #: The share of the 2D world's free field within that distance of the doorway's centre: what a
 #: uniform spread of sub-goals would put there.
 _WORLD = TwoRoomConfig()
@@ -136,7 +136,6 @@ class Stat:
 def per_seed(stat: Stat, name: str, source: Source) -> pd.Series:
     """``stat`` for each experiment of condition ``name``, indexed by seed."""
     if stat.kind == "near_doorway":
-        from hrl.registry import get
         found = source.subgoals(name)
         door = get(name).env.doorway
         near = np.hypot(found.x - door[0], found.y - door[1]) <= NEAR_DOORWAY
@@ -428,8 +427,8 @@ CLAIMS: tuple[Claim, ...] = (
     _two("3d-pose", "§4.5, ch. 6", "Sub-goals in field position and heading would help the "
          "humanoid (the thesis's proposed remedy)", "a proposal; not run", "3d-flat", POSE_3D,
          +1, "tab-4-d", "4", stat=CUM_HOURS, unit="simulated hours",
-         why=_TIME_WHY + "; the kernel is the 2D world's scaled to the field (h = 0.5 m), "
-         "fixed before any of its experiments ran"),
+         why=_TIME_WHY + "; the kernel is the 2D world's scaled to the field (h = "
+         f"{get(FIELD_POSE).discovery.h:g} m), fixed before any of its experiments ran"),
     # chapter 5
     Claim("all-learn", "ch. 5", "Every learner cuts its time to the goal significantly within "
           "100 runs", "Figs. 2.3–4.8; no test", "all", "tab-2-e", "2", direction=-1,
@@ -671,8 +670,7 @@ def _spread(claim: Claim, source: Source) -> Result:
                  float(sps.chi2.cdf(chi(cv0 * (1 + MARGIN)), n - 1)))
     lo = cv * np.sqrt((n - 1) / sps.chi2.ppf(0.975, n - 1))
     hi = cv * np.sqrt((n - 1) / sps.chi2.ppf(0.025, n - 1))
-    (mw, vw), (ml, vl) = (thesis.TABLE_2_3["seconds_per_step"][m] for m in ("wa", "lwr"))
-    printed_p = stats.p_from_t(*stats.welch_from_summary(mw, vw, 30, ml, vl, 30), "less")
+    printed_p = ch2.printed_welch("seconds_per_step")[2]
     ours = (f"{sig(cv, 2)} (95%: {sig(lo, 2)} to {sig(hi, 2)}) against {sig(cv0, 2)}; "
             f"χ² test p = {p_value(p)}. The printed variances give §2.5's test p = "
             f"{p_value(printed_p)}")
@@ -690,8 +688,20 @@ def _exact(claim: Claim, source: Source) -> Result:
 
 
 def evaluate(claim: Claim, source: Source | None = None) -> Result:
-    """``claim``'s row computed from the cached results in ``source`` (the checked caches)."""
+    """``claim``'s row computed from the cached results in ``source`` (the checked caches).
+
+    A claim that cannot be computed raises a ValueError that names it.
+    """
     source = Source() if source is None else source
+    try:
+        return _evaluate(claim, source)
+    except (ValueError, ZeroDivisionError, KeyError) as e:
+        if str(e).startswith("claim "):
+            raise
+        raise ValueError(f"claim {claim.key!r} ({claim.where}) cannot be computed: {e}") from e
+
+
+def _evaluate(claim: Claim, source: Source) -> Result:
     if claim.test == "none":
         return Result(claim, stats.NOT_TESTABLE, claim.compute(source))
     if claim.test == "exact":

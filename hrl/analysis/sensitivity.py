@@ -18,8 +18,6 @@ from hrl.registry import get, sweeps
 
 #: The flat learner every point is compared with, on the seeds both have.
 FLAT = "2d-flat-wa"
-#: Within this many metres of the doorway's centre a sub-goal is "near the doorway" (chapter 4).
-NEAR = 10.0
 #: The significance level of the verdicts.
 ALPHA = 0.05
 #: What the swept parameters are called on the page (by dotted name).
@@ -42,8 +40,9 @@ def per_point(sweep: sweeps.Sweep) -> pd.DataFrame:
     (mean cumulative steps after all runs and its standard error); against the flat learner on
     the common seeds, ``diff``, ``low``, ``high``, ``p`` (Welch's) and ``p_paired``, and
     ``identical`` (every experiment the flat learner's own, run for run); for
-    discovery ``subgoals`` (per experiment) and ``near`` (their share within :data:`NEAR` m of
-    the doorway); ``core_seconds`` (the experiments' summed wall time, as the manifest records).
+    discovery ``subgoals`` (per experiment) and ``near`` (their share within
+    :data:`hrl.analysis.ch4.NEAR_DOORWAY` m of the doorway); ``core_seconds`` (the
+    experiments' summed wall time, as the manifest records).
     """
     flat_runs = _first(store.load_runs(FLAT), sweep.seeds)
     flat = common.cumulative(flat_runs).steps
@@ -66,7 +65,7 @@ def per_point(sweep: sweeps.Sweep) -> pd.DataFrame:
             found = common.load_subgoals(point)
             found = _first(found, sweep.seeds)
             row["subgoals"] = float(ch4.subgoal_counts(found, steps.index).mean())
-            row["near"] = ch4.near_share(found, point.env.doorway, NEAR)
+            row["near"] = ch4.near_share(found, point.env.doorway, ch4.NEAR_DOORWAY)
         manifest = store.load_manifest(point.name)
         row["core_seconds"] = sum(r["wall_seconds"] for s, r in manifest["seeds"].items()
                                   if int(s) < sweep.seeds)
@@ -119,7 +118,8 @@ def conclusions(table: pd.DataFrame, uniform: float) -> pd.DataFrame:
 
     return pd.DataFrame([
         {"conclusion": "makes sub-goals", "holds at": int(made.sum()), "fails at": where(~made)},
-        {"conclusion": f"more sub-goals near the doorway than a uniform spread ({uniform:.1%})",
+        {"conclusion": f"a larger share of sub-goals near the doorway than a uniform spread "
+                       f"({uniform:.1%}; the mean share, untested)",
          "holds at": int(gathered.sum()), "fails at": where(~gathered)},
         {"conclusion": "not significantly slower than flat", "holds at": int((~slower).sum()),
          "fails at": where(slower)},

@@ -187,8 +187,7 @@ class Sweep:
         """Every point of the sweep, in the grid's order (the base, where it is one)."""
         base = get(self.base)
         keys = [k for k, _ in self.grid]
-        return [dataclasses.replace(p, seeds=POINT_SEEDS.get(p.name, self.seeds))
-                if p is not base else base
+        return [in_sweep(p) if p is not base else base
                 for p in (derive(base, dict(zip(keys, values, strict=True)))
                           for values in itertools.product(*(v for _, v in self.grid)))]
 

@@ -566,3 +566,15 @@ def test_pose_sweep_compares_each_width_with_flat_on_the_same_experiments():
     assert table["Difference from flat (h), 95%"][1] == "0 (identical runs)"
     with pytest.raises(ValueError, match="h = 1 m has 1 experiment.s. in common"):
         ch4.pose_sweep({1.0: (flat[flat.seed == 0], none)}, flat, (2.5, 2.5), 1.0)
+
+
+def test_split_cached_keeps_the_order_and_finds_a_manifest(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from hrl.engine import store
+    monkeypatch.setattr(store, "DATA_DIR", tmp_path)
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "manifest.json").write_text("{}")
+    (tmp_path / "c").mkdir()                                     # a folder without a manifest
+    a, b, c = (SimpleNamespace(name=n) for n in "abc")
+    assert common.split_cached([c, b, a]) == ([b], [c, a])

@@ -193,3 +193,13 @@ def test_a_yes_or_no_outcome_within_a_condition_is_judged_by_mcnemar():
     assert r.p == pytest.approx(2 * (1 + 11) / 2**11)             # P(≤ 1 of 11 at ½), both tails
     assert r.diff == pytest.approx(100 * 9 / 12) and r.verdict == stats.REPRODUCED
     assert "10 experiments with run 1 cut and run 0 not, 1 the other way" in r.ours
+
+
+def test_a_claim_that_cannot_be_computed_is_named():
+    same = sc.Claim("same", "§9", "a against itself", "", "within", "x", "2", a="a",
+                    stat=sc.CUM_STEPS, stat_b=sc.CUM_STEPS, direction=+1)
+    with pytest.raises(ValueError, match=r"claim 'same' \(§9\) cannot be computed: .*constant"):
+        sc.evaluate(same, fake(0.0, 0.0))
+    both = sc.Claim("both", "§9", "all", "", "all", "x", "2", parts=(same,))
+    with pytest.raises(ValueError, match=r"^claim 'same' \(§9\)"):
+        sc.evaluate(both, fake(0.0, 0.0))

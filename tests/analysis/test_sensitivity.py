@@ -24,7 +24,8 @@ def test_conclusions_count_the_points_where_each_holds_and_name_the_others():
     found = sensitivity.conclusions(t, uniform=0.1).set_index("conclusion")
     assert found.loc["makes sub-goals", "holds at"] == 2
     assert found.loc["makes sub-goals", "fails at"] == "λ = 0.5"
-    near = "more sub-goals near the doorway than a uniform spread (10.0%)"
+    near = ("a larger share of sub-goals near the doorway than a uniform spread (10.0%; the "
+            "mean share, untested)")
     assert found.loc[near, "holds at"] == 1
     assert found.loc[near, "fails at"] == "λ = 0.5; λ = 0.7"
     assert found.loc["not significantly slower than flat", "holds at"] == 2

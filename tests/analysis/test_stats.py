@@ -432,3 +432,14 @@ def test_mcnemar_by_hand_on_the_discordant_seeds_only():
     assert mcnemar(b[:10], b[:10]).p == 1.0                # none discordant
     with pytest.raises(ValueError, match=r"a_by_seed must hold only True/False .*got \[100"):
         mcnemar(pd.Series([0, 100]), pd.Series([0, 1]))
+
+
+def test_section_2_5_recomputed_from_table_2_3_as_printed():
+    from hrl.analysis import ch2
+    assert round(ch2.printed_welch("steps")[2], 2) == 0.82                 # §2.5 prints 0.82
+    assert round(ch2.printed_welch("seconds")[2], 2) == 0.18               # and 0.18
+    t, r, p = ch2.printed_welch("seconds_per_step")
+    assert t < 0 and p > 1e-3                                              # far from 2.2·10⁻¹¹
+    t100, r100, p100 = ch2.printed_welch("seconds_per_step", 1e-2)
+    assert t100 == pytest.approx(10 * t) and r100 == pytest.approx(r)     # se shrinks tenfold
+    assert 1e-12 < p100 < 1e-10                                            # §2.5's 2.2·10⁻¹¹
