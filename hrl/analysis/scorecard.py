@@ -58,11 +58,10 @@ ALPHA = 0.05
 #: Runs whose mean steps at most this count as learned (the book's Table 2.E, "learned after").
 LEARNED_STEPS = 100.0
 
-NEAR_DOORWAY = ch4.NEAR_DOORWAY
-#: The share of the 2D world's free field within that distance of the doorway's centre: what a
-#: uniform spread of sub-goals would put there.
+#: The share of the 2D world's free field near the doorway (within chapter 4's
+#: :data:`hrl.analysis.ch4.NEAR_DOORWAY`): what a uniform spread of sub-goals would put there.
 _WORLD = TwoRoomConfig()
-UNIFORM_NEAR = ch4.uniform_share(_WORLD, _WORLD.doorway, NEAR_DOORWAY)
+UNIFORM_NEAR = ch4.uniform_share(_WORLD, _WORLD.doorway, ch4.NEAR_DOORWAY)
 
 #: Of the verdicts, the weakest first: for a claim that must hold in every case.
 _ORDER = (stats.NOT_TESTABLE, stats.CONTRADICTED, stats.NOT_REPRODUCED, stats.SAME_DIRECTION,
@@ -120,8 +119,9 @@ class Stat:
     ``kind``: ``"cumulative"`` (the sum of ``column`` over all runs, times ``scale``),
     ``"ratio"`` (sum of ``column`` over sum of ``over``), ``"window"`` (the mean of ``column``
     over runs ``start <= run < stop``), ``"cut"`` (the % of those runs cut before the goal),
-    ``"near_doorway"`` (the % of the experiment's sub-goals within :data:`NEAR_DOORWAY` of
-    the doorway, experiments without sub-goals left out). ``what`` says it for a reader.
+    ``"near_doorway"`` (the % of the experiment's sub-goals within
+    :data:`hrl.analysis.ch4.NEAR_DOORWAY` of the doorway, experiments without sub-goals left
+    out). ``what`` says it for a reader.
     """
 
     kind: str
@@ -138,7 +138,7 @@ def per_seed(stat: Stat, name: str, source: Source) -> pd.Series:
     if stat.kind == "near_doorway":
         found = source.subgoals(name)
         door = get(name).env.doorway
-        near = np.hypot(found.x - door[0], found.y - door[1]) <= NEAR_DOORWAY
+        near = np.hypot(found.x - door[0], found.y - door[1]) <= ch4.NEAR_DOORWAY
         return 100.0 * near.groupby(found.seed).mean().astype(float)
     runs = source.runs(name)
     if stat.kind == "cumulative":
@@ -383,17 +383,17 @@ CLAIMS: tuple[Claim, ...] = (
           "close to the doorway, the to-door option's goal", "Fig. 4.5; no count", "one",
           "tab-4-a", "4",
           a="2d-discovery-filter", stat=Stat("near_doorway", "% of an experiment's "
-                                             f"sub-goals within {whole(NEAR_DOORWAY)} m of "
+                                             f"sub-goals within {whole(ch4.NEAR_DOORWAY)} m of "
                                              "the doorway"),
           direction=+1, value=100 * UNIFORM_NEAR, unit="% of sub-goals",
-          why_unit=f"'close': within {whole(NEAR_DOORWAY)} m of the doorway's centre, "
+          why_unit=f"'close': within {whole(ch4.NEAR_DOORWAY)} m of the doorway's centre, "
           "chapter 4's radius; held if more of them lie there than a uniform spread over the "
           f"free field would put there ({100 * UNIFORM_NEAR:.1f}%, the disc's share of it)"),
     _two("filter-closer", "§4.5", "With the filter the sub-goals lie closer round the doorway "
          "than without", "Figs. 4.5 and 4.6; no count", "2d-discovery-filter",
          "2d-discovery-nofilter", +1, "tab-4-a", "4",
          stat=Stat("near_doorway", f"% of an experiment's sub-goals within "
-                   f"{whole(NEAR_DOORWAY)} m of the doorway"), unit="% of sub-goals",
+                   f"{whole(ch4.NEAR_DOORWAY)} m of the doorway"), unit="% of sub-goals",
          why="experiments without sub-goals left out"),
     _two("nofilter-flat", "§4.5, ch. 5", "Without the filter discovery learns slower than "
          "the flat learner (premature sub-goals hurt)", "Welch, H₁ μ_flat < μ_nofilter: p = "
