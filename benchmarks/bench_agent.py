@@ -16,15 +16,14 @@ counted.
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import results  # benchmarks/results.py, beside this script
 
 from hrl.core.hedger import warm_up
-from hrl.engine import store
 from hrl.jobs.learning import run_seed
 from hrl.registry import get
 
@@ -114,16 +113,8 @@ def main(argv=None) -> None:
                     for lib in ("against", "this"))
             print(f"{name}: against / this = "
                   f"{a['pooled_us_per_step'] / b['pooled_us_per_step']:.2f}x per step")
-    out = Path(args.out)
-    lines = [",".join(COLUMNS)] + [",".join(f"{r[c]:.4f}" if isinstance(r[c], float)
-                                            else str(r[c]) for c in COLUMNS) for r in rows]
-    store.atomic_write(out, lambda p: p.write_text("\n".join(lines) + "\n"))
-    manifest = dict(script="benchmarks/bench_agent.py",
-                    argv=sys.argv[1:] if argv is None else argv, **store.environment(),
-                    units="CPU microseconds per primitive step, learning included")
-    store.atomic_write(out.with_suffix(".json"),
-                       lambda p: p.write_text(json.dumps(manifest, indent=2) + "\n"))
-    print(f"\nwrote {out} and {out.with_suffix('.json')}")
+    results.write(args.out, rows, COLUMNS, "benchmarks/bench_agent.py", argv,
+                  units="CPU microseconds per primitive step, learning included")
 
 
 if __name__ == "__main__":

@@ -13,14 +13,13 @@ timed. Needs the ``cluster`` extra.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-from hrl.engine import store
+import results  # benchmarks/results.py, beside this script
+
 from hrl.engine.runner import run
 from hrl.registry import get
 
@@ -75,18 +74,10 @@ def main(argv=None) -> None:
     ratio = median["dask"] / median["local"]
     print(f"\nmedian s/seed: local {median['local']:.3f}, dask {median['dask']:.3f}; "
           f"dask / local = {ratio:.3f}; cluster start-up {startup:.1f} s")
-    out = Path(args.out)
-    lines = [",".join(COLUMNS)] + [",".join(f"{x[c]:.4f}" if isinstance(x[c], float)
-                                            else str(x[c]) for c in COLUMNS) for x in rows]
-    store.atomic_write(out, lambda p: p.write_text("\n".join(lines) + "\n"))
-    manifest = dict(script="benchmarks/bench_executor.py",
-                    argv=sys.argv[1:] if argv is None else argv, **store.environment(),
-                    experiment=job.name, workers=args.workers, startup_seconds=round(startup, 2),
-                    median_seconds_per_seed=median, ratio_dask_to_local=round(ratio, 4),
-                    units="wall seconds per seed, whole runs written to a fresh folder")
-    store.atomic_write(out.with_suffix(".json"),
-                       lambda p: p.write_text(json.dumps(manifest, indent=2) + "\n"))
-    print(f"wrote {out} and {out.with_suffix('.json')}")
+    results.write(args.out, rows, COLUMNS, "benchmarks/bench_executor.py", argv,
+                  experiment=job.name, workers=args.workers, startup_seconds=round(startup, 2),
+                  median_seconds_per_seed=median, ratio_dask_to_local=round(ratio, 4),
+                  units="wall seconds per seed, whole runs written to a fresh folder")
 
 
 if __name__ == "__main__":

@@ -34,17 +34,15 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import os
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
+import results  # benchmarks/results.py, beside this script
 
 import hrl.core.hedger as H
 from hrl.core.agent import greedy_action
-from hrl.engine import store
 
 N_ACTIONS = 4
 #: Per state dimension: the box the states are drawn from, the length of a move, and HEDGER's
@@ -239,25 +237,15 @@ def main(argv=None) -> None:
     print_table(rows)
     print_checks(rows)
 
-    out = Path(args.out)
-    lines = [",".join(COLUMNS)]
-    for r in rows:
-        lines.append(",".join(f"{r[c]:.3f}" if isinstance(r[c], float) else str(r[c])
-                              for c in COLUMNS))
-    text = "\n".join(lines) + "\n"
-    store.atomic_write(out, lambda p: p.write_text(text))
-    manifest = dict(
-        script="benchmarks/bench_hedger.py", argv=sys.argv[1:] if argv is None else argv,
-        **store.environment(), hedger=H.__file__,
+    results.write(
+        args.out, rows, COLUMNS, "benchmarks/bench_hedger.py", argv, decimals=3,
+        hedger=H.__file__,
         compare=(args.compare and {"label": args.compare_label, "file": args.compare}),
         openblas_coretype=os.environ.get("OPENBLAS_CORETYPE"),
         definitions={"query": "one (state, action) prediction (QFunction.predict, batch of 1)",
                      "step": "predict_all over the 4 actions + greedy_action + one "
                              "QFunction.train (Algorithm 2)"},
         units="microseconds per call; median, 25th/75th percentiles, mean")
-    store.atomic_write(out.with_suffix(".json"),
-                       lambda p: p.write_text(json.dumps(manifest, indent=2) + "\n"))
-    print(f"\nwrote {out} and {out.with_suffix('.json')}")
 
 
 if __name__ == "__main__":
