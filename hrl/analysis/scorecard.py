@@ -13,7 +13,8 @@ How a verdict follows from the statistics (the page states the same rule):
   unpaired_on_common`), the thesis's own test; the paired test on the same seeds is shown
   beside when the two start every run from the same place (:func:`shared_starts`);
 * a claimed change within one learner (run 1 against run 0, late runs against early ones):
-  the paired test over its experiments;
+  the paired test over its experiments, or, where each experiment gives one yes or no (run 1
+  cut or not), the exact McNemar test on the experiments where the two differ;
 * a claim about one learner's level (under 200 steps, within a day): the one-sample t-test
   against the thesis's number;
 * a claim of no difference (direction 0): the Welch interval and the two one-sided tests
