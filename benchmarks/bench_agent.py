@@ -95,7 +95,13 @@ def main(argv=None) -> None:
     if args.seeds < 1:
         ap.error(f"--seeds must be >= 1, got {args.seeds}")
     for name in args.experiments:
-        get(name)  # a clear error for an unknown name, before anything runs
+        try:
+            get(name)  # a clear error for an unknown name, before anything runs
+        except ValueError as err:
+            ap.error(str(err))
+    if args.against is not None and not (Path(args.against) / "hrl" / "__init__.py").is_file():
+        ap.error(f"--against {args.against}: no checkout of this library there (no "
+                 "hrl/__init__.py); give a `git worktree` of the commit to compare with")
     warm_up()
     here = Path(__file__).resolve().parents[1]
     libraries = {"this": None} if args.against is None else {

@@ -40,7 +40,10 @@ def main(argv=None) -> None:
     for what in ("seeds", "workers", "rounds"):
         if getattr(args, what) < 1:
             ap.error(f"--{what} must be >= 1, got {getattr(args, what)}")
-    job = get(args.experiment)
+    try:
+        job = get(args.experiment)
+    except ValueError as err:
+        ap.error(str(err))
     try:
         import distributed
     except ImportError:

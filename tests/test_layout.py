@@ -103,7 +103,7 @@ def test_2d_runs_without_the_3d_extra(tmp_path):
     assert refused.returncode == 2
     assert refused.stderr.strip().splitlines() == [
         "hrl: error: 3d-flat needs the 3d extra (mujoco, dm_control not installed): "
-        "pip install -e '.[3d]'"]
+        "pip install -c constraints.txt -e '.[3d]'"]
     measurement = without_3d("run", "field3d-speed", "--out", str(tmp_path))
     assert measurement.returncode == 2 and len(measurement.stderr.strip().splitlines()) == 1
     assert "3d extra" in measurement.stderr

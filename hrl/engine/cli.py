@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from hrl.engine import identity, recertify, store
 from hrl.engine.runner import (
@@ -80,17 +81,35 @@ def _executor(args):
     return cluster_executor(args.scheduler)
 
 
+def _new_out(out) -> None:
+    """``--out`` to write under: refused if even its parent folder is missing (a typo?)."""
+    if out and str(out).strip() and not Path(out).exists() and not Path(out).parent.is_dir():
+        raise ValueError(f"--out {out}: its parent folder {Path(out).parent} does not exist (a "
+                         "typo?); create it first if it is the folder you mean")
+
+
 def _run(args) -> int:
+    _new_out(args.out)
     experiment = get(args.name)
     if args.set:
-        changes = sweeps.parse_settings(experiment, args.set)
-        derived = sweeps.derive(experiment, changes)
-        if derived is experiment:
+        if not isinstance(experiment, Experiment):
+            raise ValueError(f"{args.name} is a measurement; --set changes a learning "
+                             "experiment's parameters (see `hrl list`)")
+        # a derived NAME's own changes and --set's together, under the one canonical name
+        base_name, *own = args.name.split("+")
+        base = get(base_name)
+        changes = sweeps.parse_settings(base, [*own, *args.set])
+        derived = sweeps.derive(base, changes)
+        if derived is base or derived.name == experiment.name:
             raise ValueError(f"--set {' '.join(args.set)} changes nothing of {args.name}")
         experiment = sweeps.in_sweep(derived)
         print(f"hrl: {experiment.name}: {experiment.description} Cached under that name; "
               f"{args.name}'s own cache is untouched", file=sys.stderr)
     drop = parse_seeds(args.drop_seeds) if args.drop_seeds is not None else []
+    try:
+        had = {int(s) for s in store.load_manifest(experiment.name, args.out)["seeds"]}
+    except (FileNotFoundError, store.CacheError):
+        had = set()
     if args.seeds is not None:
         seeds = parse_seeds(args.seeds)
     else:
@@ -104,14 +123,16 @@ def _run(args) -> int:
     finally:
         if executor is not None:
             executor.client.close()
-    if drop:
-        print(f"{experiment.name}: {store.seeds_named(drop)} set aside from {folder}")
+    if set(drop) & had:
+        print(f"{experiment.name}: {store.seeds_named(sorted(set(drop) & had))} set aside from "
+              f"{folder}")
     if seeds:
         print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}")
     return 0
 
 
 def _sweep(args) -> int:
+    _new_out(args.out)
     base = get(args.name)
     if not isinstance(base, Experiment):
         raise ValueError(f"{args.name} is a measurement; a sweep is over a learning experiment")
@@ -184,6 +205,17 @@ def _recertify(args) -> int:
     return 0
 
 
+def _jobs(text: str) -> int:
+    """``--jobs``: a whole number of processes, at least 1."""
+    try:
+        jobs = int(text)
+    except ValueError:
+        jobs = 0
+    if jobs < 1 or str(jobs) != text.strip():
+        raise argparse.ArgumentTypeError(f"give a whole number of processes >= 1, got {text!r}")
+    return jobs
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``hrl``."""
     p = argparse.ArgumentParser(
@@ -195,7 +227,8 @@ def parser() -> argparse.ArgumentParser:
                     "from them that are cached), its declared seeds and runs, how many of the "
                     "declared seeds are cached, and what it is.")
     ls.add_argument("--out", default=None,
-                    help="parent folder of the results (default: the repository's data/)")
+                    help="parent folder of the results (default: $HRL_DATA_DIR, else the "
+                         "repository's data/)")
     ls.set_defaults(func=_list)
     r = sub.add_parser(
         "run", help="run an experiment's seeds, resuming those already cached",
@@ -207,9 +240,10 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("name", help="experiment or measurement name (see `hrl list`)")
     r.add_argument("--seeds", help="seeds (a measurement's units) to run, e.g. 0-29, 3 or "
                                    "0,2,5-7 (default: all the declared ones)")
-    r.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    r.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
     r.add_argument("--out", default=None,
-                   help="parent folder of the results (default: the repository's data/)")
+                   help="parent folder of the results (default: $HRL_DATA_DIR, else the "
+                        "repository's data/)")
     r.add_argument("--fresh", action="store_true",
                    help="remake the seeds instead of resuming: with --seeds only those (the "
                         "others are kept), without it every seed, whatever code or "
@@ -243,11 +277,12 @@ def parser() -> argparse.ArgumentParser:
                     help="a parameter and its values (repeatable): e.g. lam=0.5,0.7,0.9")
     sw.add_argument("--seeds", help="seeds of every point (default: 0-9, or the sweep's own "
                                     "where the book declares it)")
-    sw.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    sw.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
     sw.add_argument("--scheduler", metavar="ADDRESS", default=None,
                     help="send the seeds to the dask.distributed scheduler at ADDRESS")
     sw.add_argument("--out", default=None,
-                    help="parent folder of the results (default: the repository's data/)")
+                    help="parent folder of the results (default: $HRL_DATA_DIR, else the "
+                         "repository's data/)")
     sw.add_argument("--quiet", action="store_true", help="no progress bars")
     sw.set_defaults(func=_sweep)
     v = sub.add_parser(
@@ -258,7 +293,8 @@ def parser() -> argparse.ArgumentParser:
                     "what is wrong and the command that fixes it. Exit status 1 if any fails.")
     v.add_argument("names", nargs="*", metavar="NAME", help="experiments (default: all)")
     v.add_argument("--out", default=None,
-                   help="parent folder of the results (default: the repository's data/)")
+                   help="parent folder of the results (default: $HRL_DATA_DIR, else the "
+                        "repository's data/)")
     v.set_defaults(func=_verify)
     c = sub.add_parser(
         "recertify", help="show by an exact rerun that cached seeds hold for the current code",
@@ -274,9 +310,10 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--runs", type=int, default=recertify.RUNS,
                    help=f"runs of every seed to rerun (default {recertify.RUNS}: the first "
                         "sub-goal of three in four discovery experiments falls within them)")
-    c.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    c.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
     c.add_argument("--out", default=None,
-                   help="parent folder of the results (default: the repository's data/)")
+                   help="parent folder of the results (default: $HRL_DATA_DIR, else the "
+                        "repository's data/)")
     c.add_argument("--baseline", metavar="COMMIT", default=None,
                    help="compare with the reruns of the code at this git commit (the code that "
                         "made the seeds) on this machine, not with the cache: for a cache made "

@@ -87,7 +87,7 @@ def check_extra(job: Job) -> None:
     missing = [m for m in EXTRAS.get(job.extra, ()) if importlib.util.find_spec(m) is None]
     if missing:
         raise ValueError(f"{job.name} needs the {job.extra} extra ({', '.join(missing)} not "
-                         f"installed): pip install -e '.[{job.extra}]'")
+                         f"installed): pip install -c constraints.txt -e '.[{job.extra}]'")
 
 
 class Unit(NamedTuple):
@@ -178,6 +178,8 @@ def check_out(out, create: bool = True) -> Path | None:
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} is a file, not a folder")
     if not create:
+        if not out.exists():
+            raise ValueError(f"--out {out} does not exist: there are no results to read there")
         return out
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -218,8 +220,10 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     check_extra(experiment)
     beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
     if beyond and not beyond_declared:
-        raise ValueError(f"{store.seeds_named(beyond)} lie beyond {experiment.name}'s "
-                         f"declared 0-{experiment.seeds - 1}; the chapters use only those")
+        verb = "lies" if len(beyond) == 1 else "lie"
+        raise ValueError(f"{store.seeds_named(beyond)} {verb} beyond {experiment.name}'s "
+                         f"declared 0-{experiment.seeds - 1}; the chapters use only those "
+                         "(--beyond-declared runs them all the same)")
     folder = store.experiment_dir(experiment.name, check_out(out))
     if store._archived(folder):
         raise ValueError(f"{folder} is an archive of earlier code's results, read-only to the "
@@ -230,20 +234,22 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
                            executor, labels or {})
 
 
-def kernels_compiled() -> bool:
-    """Whether numba holds this machine's compiled kernels in its cache (the first run compiles).
+def kernels_compiled(modules=None) -> bool:
+    """Whether numba has compiled the library's kernels on this machine before.
 
-    Read from numba's cache index of every compiled function of the library's core.
+    Read from numba's cache index of each compiled function of ``modules`` (the library's core
+    by default): true when any has one. The first run on a machine compiles them together
+    (tens of seconds); a kernel that no run has needed yet (LWR's, in WA runs) compiles in a
+    moment when one does, and does not make every later run say that it compiles.
     """
-    import hrl.core.discovery
-    import hrl.core.kernels  # noqa: F401  (imported to be read)
-    for module in (sys.modules["hrl.core.kernels"], sys.modules["hrl.core.discovery"]):
-        for value in vars(module).values():
-            index = getattr(getattr(getattr(value, "_cache", None), "_cache_file", None),
-                            "_index_path", None)
-            if index and not os.path.exists(index):
-                return False
-    return True
+    if modules is None:
+        import hrl.core.discovery
+        import hrl.core.kernels  # noqa: F401  (imported to be read)
+        modules = (sys.modules["hrl.core.kernels"], sys.modules["hrl.core.discovery"])
+    indexes = [getattr(getattr(getattr(value, "_cache", None), "_cache_file", None),
+                       "_index_path", None)
+               for module in modules for value in vars(module).values()]
+    return any(index and os.path.exists(index) for index in indexes)
 
 
 def _say(text: str) -> None:
@@ -348,7 +354,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
         try:
             if executor is None:  # once here, before the bar; forked workers inherit it
                 if progress and not kernels_compiled():
-                    _say("compiling the numerical kernels for this machine (once, about 30 s)")
+                    _say("compiling the numerical kernels for this machine (the first run "
+                         "only, about 30 s)")
                 experiment.prepare()
             bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
             for unit in results(experiment, [(s, None) for s in todo], jobs, executor):

@@ -184,7 +184,7 @@ def measurements() -> dict[str, Job]:
         if (err.name or "").split(".")[0] not in ("mujoco", "dm_control"):
             raise
         raise ImportError(f"the humanoid's measurements need the 3d extra ({err.name} is not "
-                          "installed): pip install -e '.[3d]'") from None
+                          "installed): pip install -c constraints.txt -e '.[3d]'") from None
     film = videos(EXPERIMENTS)  # it replays seeds of this registry's experiments
     return {**MEASUREMENTS, film.name: film}
 

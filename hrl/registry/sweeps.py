@@ -150,6 +150,9 @@ def parse_settings(base: Experiment, settings: list[str]) -> dict:
         if not sep or not key:
             raise ValueError(f"--set {text!r}: give KEY=VALUE, e.g. k_max=20")
         key = resolve(base, key.strip())
+        if key in changes:
+            raise ValueError(f"--set {key} is given twice (in the name or --set): give each "
+                             "key once")
         changes[key] = parse_value(base, key, value.strip())
     return changes
 

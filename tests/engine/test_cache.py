@@ -241,7 +241,11 @@ def test_bad_input_on_the_command_line(tmp_path, capsys):
     afile.write_text("x")
     assert f"--out {afile} is a file" in fails("run", "2d-flat-wa", "--out", str(afile))
     assert "--out is empty" in fails("run", "2d-flat-wa", "--out", "")
-    assert "cannot be created" in fails("run", "2d-flat-wa", "--out", "/proc/hrl-no/such")
+    assert "cannot be created" in fails("run", "2d-flat-wa", "--out", "/proc/hrl-no")
+    assert "its parent folder /proc/hrl-no does not exist (a typo?)" in fails(
+        "run", "2d-flat-wa", "--out", "/proc/hrl-no/such")
+    assert f"--out {tmp_path / 'none'} does not exist" in fails(
+        "verify", "--out", str(tmp_path / "none"))
     assert "--out is empty" in fails("verify", "--out", "")
     with pytest.raises(ValueError, match="beyond small's declared"):
         run(SMALL, [3], out=tmp_path, progress=False)

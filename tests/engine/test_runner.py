@@ -200,8 +200,13 @@ def test_cli(capsys, tmp_path):
     assert "unknown experiment 'nope'" in capsys.readouterr().err
     assert main(["run", "2d-flat-wa", "--seeds", "3-1"]) == 2
     assert "bad seed range" in capsys.readouterr().err
-    assert main(["run", "2d-flat-wa", "--jobs", "0", "--out", str(tmp_path)]) == 2
-    assert "jobs must be >= 1" in capsys.readouterr().err
+    for command in (["run", "2d-flat-wa"], ["sweep", "2d-flat-wa", "--param", "k_max=5,20"]):
+        with pytest.raises(SystemExit) as stop:   # refused as the arguments are read
+            main([*command, "--jobs", "0", "--out", str(tmp_path)])
+        assert stop.value.code == 2
+        assert ("argument --jobs: give a whole number of processes >= 1, got '0'"
+                in capsys.readouterr().err)
+    assert not list(tmp_path.iterdir())
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     assert "resumes" in capsys.readouterr().out
@@ -290,3 +295,18 @@ def test_a_seed_whose_worker_dies_twice_is_named(tmp_path):
     assert time.monotonic() - start < 30
     kept = store.load_manifest("dying", tmp_path / "out")["seeds"]
     assert "1" not in kept
+
+
+def test_kernels_count_as_compiled_once_any_has_numbas_index(tmp_path):
+    from types import SimpleNamespace
+
+    from hrl.engine.runner import kernels_compiled
+
+    def kernel(name):
+        return SimpleNamespace(_cache=SimpleNamespace(_cache_file=SimpleNamespace(
+            _index_path=str(tmp_path / f"{name}.nbi"))))
+
+    module = SimpleNamespace(wa=kernel("wa"), lwr=kernel("lwr"), constant=3)
+    assert not kernels_compiled([module])                    # a fresh machine: none compiled
+    (tmp_path / "wa.nbi").write_text("")
+    assert kernels_compiled([module])                        # LWR's not needed yet

@@ -95,6 +95,19 @@ def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
     assert main(["list", "--out", str(tmp_path)]) == 0
     assert any(line.startswith("2d-flat-wa+k_max=20 ") and "1 cached" in line
                for line in capsys.readouterr().out.splitlines())
+    # --set on a derived name: the changes together, under the canonical name
+    assert main(["run", "2d-flat-wa+k_max=20", "--set", "h=5", "--seeds", "0", "--out",
+                 str(tmp_path), "--quiet"]) == 0
+    assert (tmp_path / "2d-flat-wa+h=5.0+k_max=20" / "manifest.json").exists()
+    assert not (tmp_path / "2d-flat-wa+k_max=20+h=5.0").exists()
+    assert main(["verify", "--out", str(tmp_path), "2d-flat-wa+h=5.0+k_max=20"]) == 0
+    # setting aside a seed that is not cached says so, and not that it was set aside
+    capsys.readouterr()
+    assert main(["run", "2d-flat-wa+k_max=20", "--drop-seeds", "7", "--out", str(tmp_path),
+                 "--quiet"]) == 0
+    said = capsys.readouterr()
+    assert "seed 7 of 2d-flat-wa+k_max=20 is not cached" in said.err
+    assert "set aside from" not in said.out
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -104,6 +117,10 @@ def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
     (["sweep", "2d-flat-wa", "--param", "k_max=5", "--param", "k_max=6"], "given twice"),
     (["run", "2d-flat-wa", "--set", "k_max=10"], "changes nothing of 2d-flat-wa"),
     (["run", "2d-flat-wa", "--set", "k_max"], "give KEY=VALUE"),
+    (["run", "2d-flat-wa", "--set", "k_max=20", "--set", "k_max=30"], "k_max is given twice"),
+    (["run", "2d-flat-wa+k_max=20", "--set", "k_max=30"], "k_max is given twice"),
+    (["run", "2d-flat-wa+k_max=20", "--set", "h=10"], "changes nothing of 2d-flat-wa+k_max=20"),
+    (["run", "field3d-renders", "--set", "runs=2"], "field3d-renders is a measurement; --set"),
     (["run", "2d-flat-wa", "--scheduler", "tcp://127.0.0.1:9", "--jobs", "2"],
      "--jobs is the local pool's"),
 ])
