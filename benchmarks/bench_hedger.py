@@ -200,6 +200,10 @@ def main(argv=None) -> None:
     ap.add_argument("--out", default="data/benchmarks/hedger.csv",
                     help="CSV output; a JSON manifest is written beside it (default: %(default)s)")
     args = ap.parse_args(argv)
+    for what, values in (("sizes", args.sizes), ("reps", [args.reps]),
+                         ("slow-reps", [args.slow_reps])):
+        if min(values) < 1:
+            ap.error(f"--{what} must be >= 1, got {min(values)}")
 
     H.warm_up()
     print(__doc__.split("\n\n", 1)[1].rsplit("\n\n", 1)[0])

@@ -106,10 +106,8 @@ def _run(args) -> int:
         print(f"hrl: {experiment.name}: {experiment.description} Cached under that name; "
               f"{args.name}'s own cache is untouched", file=sys.stderr)
     drop = parse_seeds(args.drop_seeds) if args.drop_seeds is not None else []
-    try:
-        had = {int(s) for s in store.load_manifest(experiment.name, args.out)["seeds"]}
-    except (FileNotFoundError, store.CacheError):
-        had = set()
+    before = _records(experiment.name, args.out)
+    had = set(before)
     if args.seeds is not None:
         seeds = parse_seeds(args.seeds)
     else:
@@ -127,8 +125,19 @@ def _run(args) -> int:
         print(f"{experiment.name}: {store.seeds_named(sorted(set(drop) & had))} set aside from "
               f"{folder}")
     if seeds:
-        print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}")
+        after = _records(experiment.name, args.out)
+        ran = [s for s in seeds if after.get(s) != before.get(s)]
+        print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}"
+              + ("" if ran else " (already cached: nothing ran)"))
     return 0
+
+
+def _records(name: str, out) -> dict[int, dict]:
+    """The cached seeds' records of experiment ``name`` under ``out`` (none if not cached)."""
+    try:
+        return {int(s): r for s, r in store.load_manifest(name, out)["seeds"].items()}
+    except (FileNotFoundError, store.CacheError):
+        return {}
 
 
 def _sweep(args) -> int:

@@ -147,6 +147,8 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         raise ValueError(f"runs must be >= 1, got {runs}")
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
+    if baseline is not None:
+        resolve_commit(baseline)  # refused at once, whether or not any seed needs it
     runner.check_extra(job)
     folder = store.experiment_dir(job.name, runner.check_out(out, create=False))
     if store._archived(folder):
@@ -210,6 +212,16 @@ def _from_cache(folder: Path, todo) -> dict:
             for seed, k in todo}
 
 
+def resolve_commit(commit: str) -> str:
+    """The full hash of git ``commit`` in this checkout, else a ValueError naming it."""
+    sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"],
+                         cwd=REPOSITORY, capture_output=True, text=True)
+    if sha.returncode:
+        raise ValueError(f"--baseline {commit}: not a commit of {REPOSITORY} "
+                         f"({sha.stderr.strip()})")
+    return sha.stdout.strip()
+
+
 def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progress: bool,
                    stands_for=lambda code: False) -> tuple[dict, str, float]:
     """Each unit of ``todo`` rerun by the code at git ``commit`` on this machine.
@@ -220,12 +232,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progr
     the units' rows and arrays, the commit in full, and the wall seconds its processes took
     (summed over them).
     """
-    sha = subprocess.run(["git", "rev-parse", "--verify", f"{commit}^{{commit}}"],
-                         cwd=REPOSITORY, capture_output=True, text=True)
-    if sha.returncode:
-        raise ValueError(f"--baseline {commit}: not a commit of {REPOSITORY} "
-                         f"({sha.stderr.strip()})")
-    sha = sha.stdout.strip()
+    sha = resolve_commit(commit)
     with tempfile.TemporaryDirectory(prefix="hrl-baseline-") as tmp:
         tree = Path(tmp) / "tree"
         subprocess.run(["git", "worktree", "add", "--detach", "--quiet", str(tree), sha],

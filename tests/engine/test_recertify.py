@@ -198,3 +198,10 @@ def test_a_baseline_commit_is_compared_code_with_code(tmp_path, monkeypatch):
     provenance = store.provenance(store.load_manifest(job.name, tmp_path),
                                   identity.identity(job))
     assert "as the earlier code (commit" in provenance
+
+
+def test_a_baseline_that_is_no_commit_is_refused_even_with_nothing_to_do(capsys):
+    from hrl.engine.cli import main
+
+    assert main(["recertify", "2d-flat-wa", "--baseline", "nothex"]) == 2
+    assert "--baseline nothex: not a commit of" in capsys.readouterr().err

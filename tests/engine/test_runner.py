@@ -310,3 +310,11 @@ def test_kernels_count_as_compiled_once_any_has_numbas_index(tmp_path):
     assert not kernels_compiled([module])                    # a fresh machine: none compiled
     (tmp_path / "wa.nbi").write_text("")
     assert kernels_compiled([module])                        # LWR's not needed yet
+
+
+def test_a_run_says_when_everything_was_cached_already(tmp_path, capsys):
+    argv = ["run", "2d-flat-wa", "--seeds", "0", "--out", str(tmp_path), "--quiet"]
+    assert main(argv) == 0
+    assert "nothing ran" not in capsys.readouterr().out
+    assert main(argv) == 0
+    assert capsys.readouterr().out.strip().endswith("(already cached: nothing ran)")
