@@ -335,7 +335,7 @@ def split_cached(experiments) -> tuple[list, list]:
     """``experiments`` split into those with a cache (a manifest under ``data/``) and the rest."""
     from hrl.engine import store
 
-    have = [e for e in experiments if (store.experiment_dir(e.name) / "manifest.json").exists()]
+    have = [e for e in experiments if (store.experiment_dir(e.name) / store.MANIFEST).exists()]
     return have, [e for e in experiments if e not in have]
 
 

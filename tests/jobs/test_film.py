@@ -155,7 +155,7 @@ def test_videos_settings_are_checked(raises_naming):
 
 # ------------------------------------------------------------------------------ the cache
 def test_the_cached_videos_show_the_cached_runs():
-    if not store.experiment_dir("field3d-videos").joinpath("manifest.json").exists():
+    if not (store.experiment_dir("field3d-videos") / store.MANIFEST).exists():
         pytest.skip("field3d-videos is not cached: hrl run field3d-videos")
     rows = store.load_runs("field3d-videos")
     assert list(rows.video) == ["flat-first", "flat-learned", "flat-standup", "option-learned"]
