@@ -6,7 +6,7 @@ stand-ups' clamped servo stepping a whole agent cycle per call. *Before* rebuild
 they were (no flags, the drawn areas in the world body) and steps the stand-ups one physics step
 per Python call; it is the library's state before commit "field3d: faster simulation". Every
 stand, option and stand-up goes through :class:`hrl.envs.field3d.body.Body`, and the gait
-statistics and stand-ups run the measurements' own tasks (``hrl/jobs/field3d/tasks.py``).
+statistics and stand-ups run the measurements' own tasks (``hrl/jobs/field3d/report.py``).
 
 Measured, before and after interleaved round by round so that the machine's load falls on both:
 
@@ -18,14 +18,14 @@ Measured, before and after interleaved round by round so that the machine's load
    stand-ups included), simulated seconds (stand-ups included) per wall and CPU second, falls
    per option, stand-up attempts, successes and assisted stand-ups;
 3. **gait statistics**: the calibrated variant's chains of the ``field3d-open-ground``
-   measurement (``measurements.OpenGround``: random options from a random heading, physical
+   measurement (``report.OpenGround``: random options from a random heading, physical
    recoveries after falls; by default its 5 chains of 100 options and its seed), before and
    after interleaved chain by chain; per gait the mean and sd of the displacement along and
    across the gait's direction, the mean absolute turn and the fall rate, and the recoveries;
 4. **stand-ups**: dropped on the back, front or a side (``standup.drop_lying`` then
    ``Body.get_up``, drawn as the ``field3d-standups`` measurement draws its calibrated groups;
    before and after interleaved trial by trial, ``get_up`` timed) and pushed while walking
-   (``measurements.Standups``' push group); success rates before and after.
+   (``report.Standups``' push group); success rates before and after.
 
 Also reports whether before and after produced bit-identical states and rows, and compares the
 gait statistics' rows (every column: the option's along, across, turn and fall, and the
@@ -58,19 +58,18 @@ from hrl.envs.field3d import arena, sim, standup, walker
 from hrl.envs.field3d.body import Body
 from hrl.envs.field3d.config import HumanoidFieldConfig
 from hrl.envs.field3d.env import HumanoidField
-from hrl.jobs.field3d import measure
-from hrl.jobs.field3d import tasks as measurements
+from hrl.jobs.field3d import measure, report
 from hrl.registry.field3d import MEASUREMENTS
 
 VARIANT = "calibrated"
 SETTINGS = ("before", "after")
 #: The variant's index in the measurements' tasks (it picks their random streams).
-VARIANT_INDEX = measurements.VARIANTS.index(VARIANT)
+VARIANT_INDEX = report.VARIANTS.index(VARIANT)
 #: The cached measurements the gait statistics and the stand-ups are compared with.
 OPEN_GROUND, STANDUPS = "field3d-open-ground", "field3d-standups"
 #: The measurements' defaults (the bench's, too).
-OPEN_GROUND_TASK = measurements.OpenGround()
-STANDUPS_TASK = measurements.Standups()
+OPEN_GROUND_TASK = report.OpenGround()
+STANDUPS_TASK = report.Standups()
 #: The dropped groups of the calibrated variant ((group index, side, trials)) and its push
 #: group (index, falls) in the stand-ups measurement.
 DROP_GROUPS = tuple((g, start, count) for g, (motions, start, count)
@@ -458,7 +457,7 @@ def main(argv=None) -> None:
     ap.add_argument("--pushes", type=int, default=PUSH_GROUP[1],
                     help="pushed falls to stand up from (default: the measurement's, "
                          "%(default)s)")
-    ap.add_argument("--seed", type=int, default=measurements.REPORT_SEED,
+    ap.add_argument("--seed", type=int, default=report.REPORT_SEED,
                     help="seed of everything (default: the measurements', %(default)s)")
     ap.add_argument("--quick", action="store_true", help="a short run (fewer of everything)")
     args = ap.parse_args(argv)

@@ -7,46 +7,23 @@ import pytest
 from hrl.engine import store
 
 
-def made_on(name: str, seed: int) -> str:
-    """The processor that made a cached seed: its record's, else (older records) the manifest's."""
-    manifest = store.load_manifest(name)
-    return manifest["seeds"][str(seed)].get("cpu") or manifest["machine"]["cpu"]
+def _replays_here() -> None:
+    """Skips a test that reruns the humanoid against its cache where the cache cannot replay.
 
-
-def _on_the_cache_machine(name: str, seed: int = 0) -> None:
-    """Skips a test that reruns a humanoid seed against its cache on another kind of processor.
-
-    The humanoid's results differ in the last digits between processors (and then, the physics
-    being chaotic, in whole walks): the code that made a seed reproduces it bit for bit only on
-    the kind of processor it ran on (the ledger's 'Results and the machine'). Elsewhere,
-    ``hrl recertify --baseline`` compares code with code on one machine instead.
+    The humanoid's caches replay bit for bit on x86-64 processors at level x86-64-v3 or above
+    (README, "Which machines replay the cache"); elsewhere the last digits differ, and then,
+    the physics being chaotic, whole walks.
     """
-    here, there = store.machine()["cpu"], made_on(name, seed)
-    if there != here:
-        pytest.skip(f"seed {seed} of {name} was made on {there!r}; this machine is {here!r}, "
-                    "whose floating point differs in the last digits")
-
-
-def _seed_made_here(name: str) -> int:
-    """A cached seed of ``name`` made on this kind of processor; the test skips if none is."""
-    here = store.machine()["cpu"]
-    for seed in sorted(int(s) for s in store.load_manifest(name)["seeds"]):
-        if made_on(name, seed) == here:
-            return seed
-    pytest.skip(f"no seed of {name} was made on this kind of processor ({here!r}), whose "
-                "floating point differs in the last digits from the cache's")
+    level = store.machine()["isa"]
+    if store.replay_class(level) != store.REPLAY_V3[0]:
+        pytest.skip(f"this machine is {level}; the humanoid's caches replay bit for bit on "
+                    f"x86-64-v3 and above only")
 
 
 @pytest.fixture
-def on_the_cache_machine():
-    """A test that reruns the humanoid calls it with the cache's name (and seed) first."""
-    return _on_the_cache_machine
-
-
-@pytest.fixture
-def seed_made_here():
-    """A test that reruns the humanoid asks it for a seed made on this kind of processor."""
-    return _seed_made_here
+def replays_here():
+    """A test that reruns the humanoid against its cache calls it first."""
+    return _replays_here
 
 
 def _raises_naming(owner: str, field: str, shown: str):

@@ -12,6 +12,8 @@ it.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 
@@ -420,6 +422,70 @@ def cache_table(names) -> pd.DataFrame:
                                 f"{over}", "Experiments (units)": str(seeds),
                      "The code that made them": "; ".join(status)})
     return pd.DataFrame(rows)
+
+
+def processor_name(cpu: str | None) -> str:
+    """A processor's name as a page prints it: "Intel(R) Xeon(R) Processor" is "Intel Xeon".
+
+    Its model name without (R), (TM), "CPU" or "Processor"; "unknown" where there is none.
+    """
+    if not cpu:
+        return "unknown"
+    name = re.sub(r"\((R|TM)\)", "", cpu, flags=re.IGNORECASE)
+    name = re.sub(r"\b(CPU|Processor)\b", "", name, flags=re.IGNORECASE)
+    return " ".join(name.split()) or cpu
+
+
+def made_on_counts(manifests: dict[str, dict]) -> pd.DataFrame:
+    """How many seeds of each cache were made on each processor, at each level.
+
+    ``manifests``: experiment name → its manifest. One row per experiment, processor (``cpu``:
+    the seed's record's, older records the manifest's machine's) and level (``isa``: the
+    record's, None where it does not name it), with ``seeds``, the count; in the order given,
+    then most seeds first.
+    """
+    rows = []
+    for name, manifest in manifests.items():
+        counts: dict[tuple, int] = {}
+        for record in manifest["seeds"].values():
+            key = (record.get("cpu") or manifest.get("machine", {}).get("cpu"),
+                   record.get("isa"))
+            counts[key] = counts.get(key, 0) + 1
+        for (cpu, isa), n in sorted(counts.items(),
+                                    key=lambda c: (-c[1], c[0][0] or "", c[0][1] or "")):
+            rows.append({"experiment": name, "cpu": cpu, "isa": isa, "seeds": n})
+    frame = pd.DataFrame(rows, columns=["experiment", "cpu", "isa", "seeds"], dtype=object)
+    frame["seeds"] = frame.seeds.astype(int)
+    return frame.astype({"cpu": object, "isa": object}).where(frame.notna(), None)
+
+
+def made_on_table(names, labels: dict | None = None) -> pd.DataFrame:
+    """A table for reading: each cache's seeds by the processor and level that made them.
+
+    As :func:`made_on_counts` counts them from the seeds' records (the level: the processor's
+    instruction-set level, :func:`hrl.engine.store.isa_level`). One row per cache (``labels``
+    its names' labels, by default :func:`label`), its seeds in all, and one column per
+    processor and level, "–" where none.
+    """
+    from hrl.engine import store
+
+    labels = labels or {}
+    counts = made_on_counts({n: store.load_manifest(n) for n in names})
+    where = (counts.groupby(["cpu", "isa"], dropna=False, sort=False).seeds.sum()
+             .sort_values(ascending=False, kind="stable"))
+    columns = {key: f"{processor_name(key[0])}, "
+                    + (key[1] if isinstance(key[1], str) else "level not recorded")
+               for key in where.index}
+    rows = []
+    for name in names:
+        mine = counts[counts.experiment == name]
+        row = {"Results": labels.get(name, label(name)), "Experiments": whole(mine.seeds.sum())}
+        for (cpu, isa), column in columns.items():
+            n = mine[(mine.cpu == cpu) & ((mine.isa == isa) if isinstance(isa, str)
+                                          else mine.isa.isna())].seeds.sum()
+            row[column] = whole(n) if n else "–"
+        rows.append(row)
+    return pd.DataFrame(rows, columns=["Results", "Experiments", *columns.values()])
 
 
 def humanoid_note(counts: dict, required: int) -> str:

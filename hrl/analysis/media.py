@@ -1,8 +1,9 @@
 """The humanoid's videos in the book: a cached video's files beside the pages, and its HTML.
 
 The videos are cached in ``field3d-videos``' seed files (the MP4's bytes and a poster frame). A
-chapter writes each into the book's static folder, which the build copies next to the pages,
-and shows a ``<video>`` element that plays offline in every browser.
+chapter writes each into the static folder of the book being built (:func:`static_folder`, found
+from the folder the chapter runs in), which the build copies next to the pages, and shows a
+``<video>`` element that plays offline in every browser.
 """
 
 from __future__ import annotations
@@ -15,8 +16,11 @@ import numpy as np
 
 from hrl.engine import store
 
-#: Where the chapters write the videos (the book's static folder; ignored by git).
-FOLDER = Path(__file__).resolve().parents[2] / "book" / "_static" / "videos"
+#: The book's configuration, at its root: the folder :func:`static_folder` looks for.
+CONFIG = "_config.yml"
+#: Where the videos go under the book's root: its ``html_static_path`` (``book/_static``),
+#: ignored by git.
+STATIC = Path("book") / "_static" / "videos"
 #: The videos' address from a built page (pages are in ``book/``, static files in ``_static/``).
 ADDRESS = "../_static/videos"
 
@@ -30,15 +34,36 @@ def png(image: np.ndarray) -> bytes:
     return out.getvalue()
 
 
-def video_files(arrays: dict[str, np.ndarray], video: str, folder: Path = FOLDER
+def static_folder(start: Path | None = None) -> Path:
+    """The videos' folder in the static files of the book that holds ``start``.
+
+    Walks up from ``start`` (by default the working directory: the build and ``jupytext
+    --execute`` run a chapter in its own folder, ``book/``) to the first folder holding
+    ``_config.yml``, the book's root, and returns its ``book/_static/videos``. Nothing is read,
+    so a second checkout or an installed ``hrl`` writes beside the book being built.
+    """
+    start = Path.cwd() if start is None else Path(start)
+    here = start.resolve()
+    for folder in (here, *here.parents):
+        if (folder / CONFIG).is_file():
+            return folder / STATIC
+    raise FileNotFoundError(
+        f"no {CONFIG} in {here} or any folder above it, so no book to write the videos into: "
+        f"run the chapter from inside the book (its folder book/, as the build does), or pass "
+        f"the folder to write them into")
+
+
+def video_files(arrays: dict[str, np.ndarray], video: str, folder: Path | None = None
                 ) -> tuple[Path, Path]:
     """Writes video ``video``'s MP4 and poster from a seed's ``arrays`` into ``folder``.
 
+    ``folder``: by default :func:`static_folder`, the book's that the working directory is in.
     Written atomically, and only where the bytes differ, so a rebuild leaves them untouched.
     """
     if f"{video}_mp4" not in arrays:
         known = sorted(k[:-4] for k in arrays if k.endswith("_mp4"))
         raise ValueError(f"no video {video!r} in these arrays; they hold {known}")
+    folder = static_folder() if folder is None else Path(folder)
     paths = folder / f"{video}.mp4", folder / f"{video}.png"
     for path, content in zip(paths, (arrays[f"{video}_mp4"].tobytes(),
                                      png(arrays[f"{video}_poster"])), strict=True):
@@ -61,28 +86,98 @@ def video_html(video: str, width: int, height: int, label: str, address: str = A
             f'<a href="{address}/{name}.mp4">{html.escape(label)} (MP4)</a></video>')
 
 
-def representative_seed(runs, made_on: dict[int, str], cpu: str) -> int:
-    """The seed a video replays: the most typical of those made on processor ``cpu``.
+def machines(manifest: dict) -> dict[int, dict]:
+    """Each cached seed's machine, from its record: ``cpu`` and ``isa``.
 
-    Of those seeds, the one whose last run took nearest the median last run of all of
-    ``runs``' experiments (the lowest on a tie). ``runs``: a humanoid experiment's runs;
-    ``made_on``: each seed's processor.
+    ``cpu``: its processor (older records: the manifest's machine's); ``isa``: its
+    instruction-set level, None where the record does not name it (made before records held it).
+    """
+    return {int(s): {"cpu": record.get("cpu") or manifest["machine"]["cpu"],
+                     "isa": record.get("isa")}
+            for s, record in manifest["seeds"].items()}
+
+
+def _machine(machine: dict | str) -> dict:
+    """A machine as :func:`machines` gives it, from itself or a processor's name alone."""
+    return {"cpu": machine, "isa": None} if isinstance(machine, str) else machine
+
+
+def replays_on(made: dict | str, there: dict | str) -> bool:
+    """Whether a seed made on machine ``made`` replays bit for bit on machine ``there``.
+
+    Each: a seed's machine (:func:`machines`) or a processor's name. Where both name their
+    level, when the levels are of one class (:func:`hrl.engine.store.replay_class`: x86-64-v3
+    and v4 replay each other, no numpy function that picks its code by processor being on the
+    simulation's path); where either does not (a seed from before records named it, made by
+    code that had such functions on its path), only on the processor that made it.
+    """
+    made, there = _machine(made), _machine(there)
+    if made.get("isa") and there.get("isa"):
+        return store.replay_class(made["isa"]) == store.replay_class(there["isa"])
+    return made["cpu"] == there["cpu"]
+
+
+def _named(machine: dict | str) -> str:
+    machine = _machine(machine)
+    return repr(machine["cpu"]) + (f" ({machine['isa']})" if machine.get("isa") else "")
+
+
+def replay_note(made: dict[int, dict | str], there: dict | str) -> str:
+    """For a page: how many of the seeds ``made`` (:func:`machines`) replay on ``there``, and why.
+
+    "all 30: each made on an x86-64 processor at level x86-64-v3 or above" (both name their
+    levels), or "10 of 30: those made on an AMD EPYC" (one of them does not).
+    """
+    from hrl.analysis.common import processor_name
+
+    here = sorted(s for s, m in made.items() if replays_on(m, there))
+    if not here:
+        raise ValueError(f"no seed of these was made on a machine that {_named(there)} replays")
+    there = _machine(there)
+    levels, by_cpu = set(), False
+    for s in here:
+        if _machine(made[s]).get("isa") and there.get("isa"):
+            levels.add(store.replay_class(_machine(made[s])["isa"]))
+        else:
+            by_cpu = True
+    ways = [f"on an x86-64 processor at level {level} or above" if level == store.REPLAY_V3[0]
+            else f"at level {level}" for level in sorted(levels)]
+    if by_cpu:
+        name = processor_name(there["cpu"])
+        ways.append(f"on {'an' if name[:1].upper() in 'AEIOU' else 'a'} {name}")
+    how = "made " + " or ".join(ways)
+    if len(here) == len(made):
+        return f"all {len(here)}: each {how}"
+    return f"{len(here)} of {len(made)}: those {how}"
+
+
+def representative_seed(runs, made: dict[int, dict | str], there: dict | str) -> int:
+    """The seed a video replays: the most typical of those that replay bit for bit ``there``.
+
+    Of the seeds made on a machine whose results machine ``there`` replays (:func:`replays_on`),
+    the one whose last run took nearest the median last run of all of ``runs``' experiments (the
+    lowest on a tie). ``runs``: a humanoid experiment's runs; ``made``: each seed's machine
+    (:func:`machines`, or a processor's name).
     """
     last = runs[runs.run == runs.run.max()].set_index("seed").sim_seconds
-    here = sorted(s for s in last.index if made_on.get(int(s)) == cpu)
+    here = sorted(s for s in last.index
+                  if int(s) in made and replays_on(made[int(s)], there))
     if not here:
-        raise ValueError(f"no seed of these runs was made on {cpu!r}")
+        raise ValueError(f"no seed of these runs was made on a machine that {_named(there)} "
+                         "replays bit for bit")
     median = float(last.median())
     return int(min(here, key=lambda s: (abs(float(last.loc[s]) - median), s)))
 
 
-def check_videos(videos, cpu: str, load_runs=store.load_runs, load_manifest=store.load_manifest
+def check_videos(videos, there, load_runs=store.load_runs, load_manifest=store.load_manifest
                  ) -> None:
     """Raises ValueError, naming each fault, unless the cached videos still show the cached runs.
 
-    ``videos``: ``field3d-videos``' rows, made on processor ``cpu``. Each replayed run must have
-    its cached run's options, falls and decisions and, to 1e-6 s, its simulated seconds; and each
-    experiment's videos must replay the seed :func:`representative_seed` picks now.
+    ``videos``: ``field3d-videos``' rows; ``there``: the machine that made them, by unit
+    (:func:`machines` of ``field3d-videos``' manifest), or one machine or processor's name for
+    all. Each replayed run must have its cached run's options, falls and decisions and, to
+    1e-6 s, its simulated seconds; and each experiment's videos must replay the seed
+    :func:`representative_seed` picks now.
     """
     faults = []
     for experiment, rows in videos.groupby("experiment", sort=False):
@@ -101,7 +196,8 @@ def check_videos(videos, cpu: str, load_runs=store.load_runs, load_manifest=stor
                               f"{r.decisions} decisions and {r.sim_seconds:.6f} s, but the "
                               f"cached run has {int(c.steps)}, {int(c.falls)}, "
                               f"{int(c.decisions)} and {c.sim_seconds:.6f} s")
-        chosen = representative_seed(runs, made_on(load_manifest(experiment)), cpu)
+        filmed_on = _filming_machine(there, rows)
+        chosen = representative_seed(runs, machines(load_manifest(experiment)), filmed_on)
         filmed = sorted({int(s) for s in rows.replay_seed})
         if filmed != [chosen]:
             faults.append(f"the videos replay {experiment} seed(s) {filmed}, but the seed the "
@@ -110,7 +206,13 @@ def check_videos(videos, cpu: str, load_runs=store.load_runs, load_manifest=stor
         raise ValueError("; ".join(faults) + "; then rerun `hrl run field3d-videos --fresh`")
 
 
-def made_on(manifest: dict) -> dict[int, str]:
-    """Each cached seed's processor, from its record (older records: the manifest's machine)."""
-    return {int(s): record.get("cpu") or manifest["machine"]["cpu"]
-            for s, record in manifest["seeds"].items()}
+def _filming_machine(there, rows) -> dict | str:
+    """The machine that filmed an experiment's ``rows``: ``there``, or its entry for their unit."""
+    if isinstance(there, str) or "cpu" in there:
+        return there
+    units = sorted({int(u) for u in rows.seed})
+    made = [there[u] for u in units]
+    if any(_machine(m) != _machine(made[0]) for m in made):
+        raise ValueError(f"the videos of one experiment were filmed by units {units} on "
+                         f"different machines ({', '.join(map(_named, made))})")
+    return made[0]

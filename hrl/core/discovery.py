@@ -85,6 +85,11 @@ class DiscoveryParams:
         checks.number(own, "zeta_base", self.zeta_base, low=1, low_open=True)
         checks.number(own, "static_radius", self.static_radius, low=0)
 
+    def finder(self, goal, n_actions: int, hedger: HedgerParams, agent_params: AgentParams,
+               project: Callable[[np.ndarray], np.ndarray] | None = None) -> Discovery:
+        """A :class:`Discovery` with these parameters (its arguments as Discovery's)."""
+        return Discovery(self, goal, n_actions, hedger, agent_params, project)
+
 
 # -- the maths, plain ----------------------------------------------------------------------------
 

@@ -168,9 +168,21 @@ def _sweep(args) -> int:
     return 0
 
 
+def _replay_note(name: str, out, isa: str, versions: dict) -> str | None:
+    """:func:`store.replay_note` for a cache under ``out``; None for an archive or no manifest."""
+    if store._archived(store.experiment_dir(name, out)):
+        return None
+    try:
+        manifest = store.load_manifest(name, out)
+    except (FileNotFoundError, store.CacheError):
+        return None
+    return store.replay_note(manifest, name, isa, versions)
+
+
 def _verify(args) -> int:
     out = check_out(args.out, create=False)
     names = args.names or [*_everything(), *_derived(out)]
+    isa, versions = store.machine()["isa"], store.package_versions()
     failed = 0
     for name in names:
         experiment = get(name)
@@ -189,6 +201,9 @@ def _verify(args) -> int:
             current = identity.identity(experiment)
             print(f"ok    {name}  ({_size(experiment, len(manifest['seeds']))}; "
                   f"{store.provenance(manifest, current)}; identity {current[:12]})")
+        note = _replay_note(name, out, isa, versions)
+        if note:
+            print(f"      {note}")
     if failed:
         print(f"hrl verify: {failed} of {len(names)} experiments cannot be used as cached",
               file=sys.stderr)
@@ -299,7 +314,10 @@ def parser() -> argparse.ArgumentParser:
         description="Check each cached experiment (by default all: the named ones and those "
                     "derived from them that are cached) as the chapters' loaders "
                     "do: configuration, code, seeds, runs and checksums. One line each: ok, or "
-                    "what is wrong and the command that fixes it. Exit status 1 if any fails.")
+                    "what is wrong and the command that fixes it; and a note where this "
+                    "machine's class of processor or its package versions differ from those "
+                    "that made the seeds (a rerun here may then differ; the cache stays "
+                    "usable). Exit status 1 if any fails.")
     v.add_argument("names", nargs="*", metavar="NAME", help="experiments (default: all)")
     v.add_argument("--out", default=None,
                    help="parent folder of the results (default: $HRL_DATA_DIR, else the "

@@ -1,9 +1,22 @@
 """A job's code identity: the code that can change its results, hashed by behaviour.
 
-A module's digest is the SHA-256 of its syntax tree with every docstring removed (a module's,
-a class's, a function's, and an attribute's: every statement that is a bare string), so
-comments, docstrings and formatting leave it unchanged and any change to what the code does
-changes it.
+A module's digest is the SHA-256 of a canonical text of its syntax tree with every docstring
+removed (a module's, a class's, a function's, and an attribute's: every statement that is a bare
+string), so comments, docstrings and formatting leave it unchanged and any change to what the
+code does changes it.
+The canonical text (:func:`canonical`) is written here rather than by :func:`ast.dump`, whose
+output differs between the Pythons the library supports (3.11 to 3.13) for the same source: 3.12
+adds an empty ``type_params`` to every function and class, 3.13 leaves out empty fields, and a
+new version may add optional fields. Each node is written as its class's name and, in the order
+of its ``_fields``, ``name=value`` for each field that is neither None nor an empty list (a
+constant's value always, and its ``kind`` when it has one); lists in order; strings by
+:func:`ascii` (which, unlike :func:`repr`, does not depend on the Unicode tables of the version)
+and other constants by :func:`repr`; no positions. The literal parts of an f-string are written
+as the f-string evaluates them: 3.12 leaves empty strings around a format specification's
+replacement fields (``f"{x:{w}}"``) that 3.11 and 3.13 do not, so empty parts are dropped and
+adjacent ones joined. Every supported Python thus gives a module the same digest, and a cache made
+under one is recognised under another.
+
 A job's identity hashes the digests of its import closure: the modules its
 :meth:`~hrl.jobs.Job.code_roots` name, every ``hrl`` module they import (at the top or inside a
 function: read from the source, not from what happens to be loaded; an import for annotations
@@ -11,6 +24,9 @@ under ``if TYPE_CHECKING:`` never runs and does not count), the packages that ho
 on. The registry is left out: a job's frozen configuration, which the manifest
 compares in full, is all of it that reaches a result. Third-party code is covered by the pinned
 package versions the manifest records.
+
+Only the standard library is imported, so any interpreter can load this file on its own to
+compare the digests it computes.
 """
 
 from __future__ import annotations
@@ -97,10 +113,73 @@ def _absolute(module: str | None, level: int, name: str, package: bool) -> str |
     return ".".join([*base, *([module] if module else [])])
 
 
+#: Fields whose None is a value to write (``None``, ``case None:``), not an absent part.
+_NONE_IS_A_VALUE = {(ast.Constant, "value"), (ast.MatchSingleton, "value")}
+
+
+def _literal_parts(values: list[ast.expr]) -> list[ast.expr]:
+    """An f-string's parts with empty literal parts dropped and adjacent ones joined."""
+    parts: list[ast.expr] = []
+    for value in values:
+        if isinstance(value, ast.Constant) and isinstance(value.value, str):
+            if not value.value:
+                continue
+            last = parts[-1] if parts else None
+            if isinstance(last, ast.Constant) and isinstance(last.value, str):
+                parts[-1] = ast.Constant(value=last.value + value.value, kind=last.kind)
+                continue
+        parts.append(value)
+    return parts
+
+
+def _write(node: object, out: list[str]) -> None:
+    """Append the canonical text of ``node`` (a node, a list of them, or a value) to ``out``."""
+    if isinstance(node, ast.AST):
+        out.append(type(node).__name__ + "(")
+        first = True
+        for field in node._fields:
+            value = getattr(node, field, None)
+            if isinstance(node, ast.JoinedStr) and field == "values":
+                value = _literal_parts(value)
+            if ((value is None and (type(node), field) not in _NONE_IS_A_VALUE)
+                    or (isinstance(value, list) and not value)):
+                continue
+            out.append(("" if first else ", ") + field + "=")
+            first = False
+            _write(value, out)
+        out.append(")")
+    elif isinstance(node, list):
+        out.append("[")
+        for i, item in enumerate(node):
+            if i:
+                out.append(", ")
+            _write(item, out)
+        out.append("]")
+    elif isinstance(node, str):
+        out.append(ascii(node))
+    else:
+        out.append(repr(node))
+
+
+def _canonical(tree: ast.AST) -> str:
+    out: list[str] = []
+    _write(tree, out)
+    return "".join(out)
+
+
+def canonical(source: str | bytes) -> str:
+    """The canonical text of ``source``'s code: its syntax tree without docstrings.
+
+    Written alike by every supported Python (the module's docstring says how); a module's digest
+    is its SHA-256.
+    """
+    return _canonical(_strip_docstrings(ast.parse(source)))
+
+
 @functools.lru_cache(maxsize=512)
 def _parsed(name: str, path: Path, content: bytes) -> tuple[str, tuple[str, ...]]:
     tree = _strip_docstrings(ast.parse(content, filename=str(path)))
-    digest = hashlib.sha256(ast.dump(tree, annotate_fields=True).encode()).hexdigest()
+    digest = hashlib.sha256(_canonical(tree).encode()).hexdigest()
     found = []
     package = path.name == "__init__.py"
     for node in ast.walk(_without_type_checking(tree)):
@@ -118,7 +197,7 @@ def _read(name: str, path: Path) -> tuple[str, tuple[str, ...]]:
 
 
 def module_digest(name: str) -> str:
-    """SHA-256 of module ``name``'s syntax tree without docstrings."""
+    """SHA-256 of the canonical text of module ``name``'s code (:func:`canonical`)."""
     path = module_file(name)
     if path is None:
         raise ValueError(f"no module {name!r} under {PACKAGE_DIR}")

@@ -6,9 +6,10 @@ code identity (:mod:`hrl.engine.identity`) has changed since its seeds were made
 the whole of the cheapest one (by its recorded wall time), and compares rows (all but the time
 columns) and arrays exactly with the cache. If everything agrees, it appends to the manifest a
 certification: from which identity to which, how many runs of which seeds, which seeds in full,
-when, and with which package versions; the loaders, ``hrl verify`` and ``hrl run`` then accept
-those seeds. On any difference it refuses, naming the first differing seed, run and column, and
-changes nothing. A measurement's units are not made of runs: each is rerun whole.
+when, on which machine (its processor and instruction-set level) and with which package
+versions; the loaders, ``hrl verify`` and ``hrl run`` then accept those seeds. On any difference
+it refuses, naming the first differing seed, run and column, and changes nothing. A
+measurement's units are not made of runs: each is rerun whole.
 
 Where the cache cannot be reproduced on this machine at all, by the very code that made it (a
 computation whose last bits depend on the CPU, amplified by the humanoid's physics), the rerun
@@ -184,15 +185,15 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                         job, todo, jobs, baseline, made, progress,
                         lambda code: made <= store.certified(manifest, code))
                     method = {"against": "earlier code", "baseline_commit": commit,
-                              "baseline_wall_seconds": round(seconds, 3),
-                              "machine": store.machine()}
+                              "baseline_wall_seconds": round(seconds, 3)}
                 wall, cpu = _rerun(job, todo, jobs, expected, out, current, progress,
                                    "the cache" if baseline is None else f"the code at {baseline}")
             except runner._Signal as sig:
                 raise runner.Interrupted(sig.signum, folder, job.name, [],
                                          [s for s, _ in todo], command="hrl recertify") from None
         common = {"to": current, "runs": unit_runs, **method, "date": store.now(),
-                  "packages": store.package_versions(), "code": store.git_version(),
+                  "machine": store.machine(), "packages": store.package_versions(),
+                  "code": store.git_version(),
                   "wall_seconds": round(wall, 3), "cpu_seconds": round(cpu, 3)}
         records = [{"from": made, **common,
                     "seeds": sorted(s for s, h in stale.items() if h == made),
@@ -291,7 +292,8 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
     wall = cpu = 0.0
     try:
         job.prepare()  # once here; forked workers inherit it
-        for seed, rows, arrays, seconds, _, cpu_seconds, _ in runner.results(job, todo, jobs):
+        for unit in runner.results(job, todo, jobs):
+            seed, rows, arrays = unit.seed, unit.rows, unit.arrays
             k = runs_of[seed]
             want_rows, want_arrays = expected[seed]
             difference = (store.first_difference(want_rows, rows)
@@ -302,8 +304,8 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
                     f"differs from {against}: {difference}; nothing certified, the manifest "
                     f"unchanged. Remake it with `{store._command(job.name, out, '--fresh')}` "
                     "if the change is meant")
-            wall += seconds
-            cpu += cpu_seconds
+            wall += unit.wall_seconds
+            cpu += unit.cpu_seconds
             bar.update(1)
     finally:
         bar.close()

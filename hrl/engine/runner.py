@@ -100,17 +100,23 @@ class Unit(NamedTuple):
     load_average: float
     cpu_seconds: float
     cpu: str
-    """The processor it ran on (the model name): results differ by processor in the last digits."""
+    """The processor it ran on (the model name)."""
+    isa: str | None = None
+    """Its instruction-set level (:func:`hrl.engine.store.isa_level`): results replay bit for bit
+    only within a class of levels (:func:`hrl.engine.store.replay_class`)."""
+    packages: dict | None = None
+    """The package versions it ran with (:func:`hrl.engine.store.package_versions`)."""
 
 
 def _unit(job: Job, task: tuple[int, int | None]) -> Unit:
+    """Runs a unit; where it ran (processor, level, packages) is this process's machine's."""
     seed, runs = task
-    start, load = time.perf_counter(), os.getloadavg()[0]
-    cpu = time.process_time()
+    start, load, cpu_start = time.perf_counter(), os.getloadavg()[0], time.process_time()
     rows, arrays = job.run(seed, runs)
-    return Unit(seed, rows, arrays, time.perf_counter() - start,
-                (load + os.getloadavg()[0]) / 2, time.process_time() - cpu,
-                store.machine()["cpu"])
+    wall, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
+    here = store.machine()
+    return Unit(seed, rows, arrays, wall, (load + os.getloadavg()[0]) / 2, cpu_seconds,
+                here["cpu"], here.get("isa"), store.package_versions())
 
 
 class ForeignWorker(RuntimeError):
@@ -677,7 +683,13 @@ class _Writer:
         m["updated"] = store.now()
         store.write_json(path, m)
 
-    def add(self, seed, rows, arrays, wall, load, cpu_seconds, cpu) -> None:
+    def add(self, seed, rows, arrays, wall, load, cpu_seconds, cpu, isa=None,
+            packages=None) -> None:
+        """Writes a finished unit: its seed file, its rows, and its record in the manifest.
+
+        The record names where it ran: ``cpu``, ``isa`` (its level) and ``packages`` (the
+        versions), each as the process that ran it said (a cluster's worker, its own).
+        """
         self._check_folder()
         columns = self.manifest.get("columns")
         if columns is not None and self.manifest["seeds"] and list(rows.columns) != columns:
@@ -691,15 +703,22 @@ class _Writer:
         self.write_table()
         self.manifest["columns"] = list(rows.columns)
         here = store.machine()  # this process's: the manifest's machine (workers have theirs)
+        versions = store.package_versions()
         made_on = self.manifest.get("machine", {}).get("cpu")
+        made_with = self.manifest.get("packages")
         for record in self.manifest["seeds"].values():  # before the manifest's machine changes
             record.setdefault("cpu", made_on)
-        self.manifest["seeds"][str(seed)] = {
-            "runs": len(lines), "rows_sha256": store.rows_digest(lines),
-            "npz_sha256": store.sha256_file(path), "wall_seconds": round(wall, 3),
-            "finished": store.now(), "load_average": round(load, 2), "jobs": self.jobs,
-            "code": self.code, "cpu": cpu}
+            if store.versions_like(made_with):
+                record.setdefault("packages", dict(made_with))
+            # no "isa": a record made before they held it says nothing of its level
+        record = {"runs": len(lines), "rows_sha256": store.rows_digest(lines),
+                  "npz_sha256": store.sha256_file(path), "wall_seconds": round(wall, 3),
+                  "finished": store.now(), "load_average": round(load, 2), "jobs": self.jobs,
+                  "code": self.code, "cpu": cpu, "packages": packages or versions}
+        if isa:
+            record["isa"] = isa
+        self.manifest["seeds"][str(seed)] = record
         self.manifest.setdefault("identities", {})[self.code["identity"]] = self.modules
-        self.manifest.update(packages=store.package_versions(), machine=here, jobs=self.jobs)
+        self.manifest.update(packages=versions, machine=here, jobs=self.jobs)
         self.write_manifest()
         self.write_derived()

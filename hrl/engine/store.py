@@ -7,9 +7,11 @@ Layout of ``data/NAME/``:
 - ``seeds/NNN.npz``: per seed, what the figures need beyond the table (policy maps, the first
   runs' trajectories, the sub-goals found).
 - ``manifest.json``: the config, package versions, machine, dates and wall times; per seed the
-  code identity that made it (:mod:`hrl.engine.identity`) and the checksums of its rows and of
-  its seed file; the modules behind each identity (``identities``); the certifications that a
-  change of code kept the results (``certifications``, :mod:`hrl.engine.recertify`).
+  code identity that made it (:mod:`hrl.engine.identity`), the processor, its instruction-set
+  level and the package versions it ran with (:func:`replay_note`), and the checksums of its
+  rows and of its seed file; the modules behind each identity (``identities``); the
+  certifications that a change of code kept the results (``certifications``,
+  :mod:`hrl.engine.recertify`).
 
 The loaders the chapters call check all of it (:func:`verify`) and refuse what does not hold.
 """
@@ -143,6 +145,56 @@ def provenance(manifest: dict, current: str) -> str:
     return "certified for the current code: " + "; ".join(parts)
 
 
+#: The README's section on which machines replay a cache, and how to compare a rerun.
+REPLAY_SECTION = "Which machines replay the cache"
+
+
+def replay_note(manifest: dict, name: str, isa: str | None = None,
+                versions: dict | None = None) -> str | None:
+    """One line where this machine may not replay a cache's seeds bit for bit; None if it does.
+
+    Names the seeds made on another class of machine (:func:`replay_class`) or with other
+    versions of the packages both this machine and the seed's record have, and what this
+    machine has. ``isa`` and ``versions`` are this machine's (:func:`machine`,
+    :func:`package_versions` by default). A record without ``isa`` (from before records held
+    it) says nothing of its level; one without ``packages`` is taken to have the manifest's.
+    Where either level is not known nothing is said of it. Not a problem of the cache: a note
+    beside ``hrl verify``'s verdict.
+    """
+    isa = machine().get("isa") if isa is None else isa
+    versions = package_versions() if versions is None else versions
+    fallback = manifest.get("packages") if versions_like(manifest.get("packages")) else {}
+    groups: dict[tuple, list[int]] = {}
+    for seed, record in sound_records(manifest).items():
+        made_isa = record.get("isa")
+        level = (made_isa if made_isa and isa and replay_class(made_isa) != replay_class(isa)
+                 else None)
+        made = record.get("packages", fallback)
+        differ = tuple(sorted((k, v) for k, v in made.items()
+                              if k in versions and versions[k] != v))
+        if level or differ:
+            groups.setdefault((level, record.get("cpu") if level else None, differ),
+                              []).append(seed)
+    if not groups:
+        return None
+    parts, names, levels = [], set(), False
+    for (level, cpu, differ), seeds in sorted(groups.items(), key=lambda g: min(g[1])):
+        where = f" on {level}" + (f" ({cpu})" if cpu else "") if level else ""
+        made_with = " with " + ", ".join(f"{k} {v}" for k, v in differ) if differ else ""
+        parts.append(f"{seeds_named(seeds)} {'was' if len(seeds) == 1 else 'were'} made"
+                     f"{where}{made_with}")
+        names |= {k for k, _ in differ}
+        levels = levels or level is not None
+    here_with = ", ".join(f"{k} {versions[k]}" for k in sorted(names))
+    here = (f"this machine is {isa}" + (f" with {here_with}" if here_with else "") if levels
+            else f"this machine has {here_with}")
+    first = min(min(seeds) for seeds in groups.values())
+    return (f"note: {'; '.join(parts)}; {here}: a rerun here may differ in the last digits; "
+            f"rerunning a seed (`hrl run {shlex.quote(name)} --seeds {first} --out /tmp/check`) "
+            f"and comparing its rows with the cache's is the test (README, "
+            f"\"{REPLAY_SECTION}\")")
+
+
 @contextlib.contextmanager
 def exclusive(folder: Path):
     """Holds ``folder``'s lock, so that two runs never write one experiment's cache at once."""
@@ -179,17 +231,67 @@ def package_versions() -> dict:
     return versions
 
 
+#: The x86-64 psABI's micro-architecture levels, each with the flags of /proc/cpuinfo it adds
+#: to the level before (SSE3 shows as ``pni``, LZCNT as ``abm``, OSXSAVE as ``xsave``).
+ISA_LEVELS = (
+    ("x86-64-v2", frozenset({"cx16", "lahf_lm", "popcnt", "pni", "sse4_1", "sse4_2", "ssse3"})),
+    ("x86-64-v3", frozenset({"avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "abm", "movbe",
+                             "xsave"})),
+    ("x86-64-v4", frozenset({"avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"})),
+)
+#: The names ``platform.machine()`` gives x86-64.
+X86_64 = ("x86_64", "amd64")
+#: The levels whose machines replay one another's results bit for bit (with the pinned packages,
+#: on Linux with glibc): glibc's libm takes its FMA variants from v3 on, and a v4 machine runs
+#: the code paths of a v3 one (no numpy ufunc, dispatched by processor, is on them).
+REPLAY_V3 = ("x86-64-v3", "x86-64-v4")
+
+
+def isa_level(flags: set[str], arch: str) -> str:
+    """The instruction-set level of a processor with ``flags`` (/proc/cpuinfo's) and ``arch``.
+
+    For x86-64 the psABI's level the flags reach: ``x86-64-v4``, ``-v3``, ``-v2`` or
+    ``x86-64``; for another architecture its name (``aarch64``, ``arm64``).
+    """
+    if arch.lower() not in X86_64:
+        return arch
+    level = "x86-64"
+    for name, needs in ISA_LEVELS:
+        if not needs <= set(flags):
+            break
+        level = name
+    return level
+
+
+def replay_class(level: str | None) -> str | None:
+    """The class of machines that replay one another's results bit for bit: a level's.
+
+    ``x86-64-v3`` for v3 and v4; any other level is a class of its own (None stays None).
+    """
+    return REPLAY_V3[0] if level in REPLAY_V3 else level
+
+
 def machine() -> dict:
-    """What the results were computed on."""
-    cpu = platform.processor()
+    """What the results were computed on: the processor (``cpu``) and its level (``isa``).
+
+    ``isa`` is :func:`isa_level` of /proc/cpuinfo's flags; where they cannot be read on x86-64
+    (not Linux) it is the architecture's name, a level not known.
+    """
+    cpu, flags = None, None
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
+            key, _, value = line.partition(":")
+            if key.strip() == "model name" and cpu is None:
+                cpu = value.strip()
+            elif key.strip() == "flags" and flags is None:
+                flags = set(value.split())
+            if cpu is not None and flags is not None:
                 break
     except OSError:
         pass
-    return {"platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(),
+    cpu, arch = cpu or platform.processor(), platform.machine()
+    isa = isa_level(flags, arch) if flags is not None or arch.lower() not in X86_64 else arch
+    return {"platform": platform.platform(), "cpu": cpu, "isa": isa, "cores": os.cpu_count(),
             "load_average_1min": round(os.getloadavg()[0], 2)}
 
 
@@ -391,7 +493,18 @@ def record_problem(key, record) -> str | None:
     if not (isinstance(code, dict) and isinstance(code.get("identity")
                                                   or code.get("source_sha256"), str)):
         return "its field 'code' does not name the code identity that made it"
+    isa = record.get("isa")
+    if "isa" in record and not (isinstance(isa, str) and isa):
+        return f"its field 'isa' is {isa!r}, not the name of an instruction-set level"
+    if "packages" in record and not versions_like(record["packages"]):
+        return "its field 'packages' is not an object of package names and their versions"
     return None
+
+
+def versions_like(value) -> bool:
+    """Whether ``value`` is as :func:`package_versions` gives: package names to versions."""
+    return isinstance(value, dict) and all(isinstance(k, str) and isinstance(v, str)
+                                           for k, v in value.items())
 
 
 def sound_records(manifest: dict) -> dict[int, dict]:

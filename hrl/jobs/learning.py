@@ -15,7 +15,7 @@ import dataclasses
 import json
 import time
 from collections.abc import Callable
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import dm_env
 import numpy as np
@@ -23,9 +23,11 @@ import pandas as pd
 
 from hrl.core import checks
 from hrl.core.agent import Agent, AgentParams, run_episode
-from hrl.core.discovery import Discovery, DiscoveryParams
 from hrl.core.hedger import HedgerParams, QFunction, warm_up
 from hrl.core.options import Subgoal, SubgoalOption, pretrain, primitives
+
+if TYPE_CHECKING:  # discovery's module is part of an experiment's code only if it discovers
+    from hrl.core.discovery import DiscoveryParams
 
 
 class EnvConfig(Protocol):
@@ -100,8 +102,12 @@ class Experiment:
         return getattr(self.env, "extra", None)
 
     def code_roots(self) -> tuple[str, ...]:
-        """This module (the learning loop and what it imports) and its world's module."""
-        return (__name__, type(self.env).__module__)
+        """This module (the learning loop), its world's module, and discovery's if it discovers.
+
+        A flat learner's results do not depend on discovery's code, so it is not theirs.
+        """
+        discovery = () if self.discovery is None else (type(self.discovery).__module__,)
+        return (__name__, type(self.env).__module__, *discovery)
 
     def prepare(self) -> None:
         """Compiles HEDGER's kernels once, so that no run's time includes it."""
@@ -242,9 +248,9 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
                                                                         states).reshape(shape)
     map_runs = {r % runs for r in MAP_AFTER_RUNS}
     record = getattr(env, "run_record", None)
-    finder = None if experiment.discovery is None else Discovery(
-        experiment.discovery, experiment.env.goal, env.action_spec().num_values,
-        experiment.hedger, experiment.agent, experiment.env.project(experiment.discovery.space))
+    finder = None if experiment.discovery is None else experiment.discovery.finder(
+        experiment.env.goal, env.action_spec().num_values, experiment.hedger, experiment.agent,
+        experiment.env.project(experiment.discovery.space))
     rows, subgoals = [], []
     for r in range(runs):
         result = run_episode(env, agent)

@@ -2,7 +2,9 @@
 
 A :class:`Measurement` is a :class:`hrl.jobs.Job` whose units are the seeds: unit i is the i-th
 setting, stage, variant or figure of its task, each unit's rows numbered from 0 in ``run``,
-however many a unit gives. Its tasks are in :mod:`hrl.jobs.field3d.tasks`.
+however many a unit gives. Its tasks are in the modules of :mod:`hrl.jobs.field3d`, one per
+family (the calibration, the stand-ups' search, the gait report, the renders, the videos), each
+its own code identity.
 """
 
 from __future__ import annotations
@@ -15,6 +17,15 @@ import numpy as np
 import pandas as pd
 
 from hrl.core import checks
+
+#: A setting of the body's and the gait's parameters, as (name, value) pairs in a fixed order.
+Setting = tuple[tuple[str, float], ...]
+
+
+def check_setting(owner: str, field: str, setting: Setting) -> None:
+    """A ValueError unless every value of the (name, value) pairs is a finite number."""
+    for name, value in setting:
+        checks.number(owner, f"{field} {name}", value)
 
 
 class Task(Protocol):
@@ -85,4 +96,21 @@ class Measurement:
     def config(self) -> dict:
         """Everything that determines the results, as plain JSON data (for the manifest)."""
         return json.loads(json.dumps({"task_type": type(self.task).__name__,
-                                      "task": dataclasses.asdict(self.task)}))
+                                      "task": _plain(self.task)}))
+
+
+def _plain(value):
+    """A task's settings as plain data.
+
+    A job it holds (an experiment a video replays) is its name and its own
+    :meth:`~hrl.jobs.Job.config`, as that job's manifest records it.
+    """
+    if callable(getattr(value, "config", None)) and hasattr(value, "name"):
+        return {"name": value.name, "config": value.config()}
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value

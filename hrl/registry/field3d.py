@@ -8,22 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from hrl.jobs.field3d.film import Film, Replay, Videos
-from hrl.jobs.field3d.tasks import (
+from hrl.jobs.field3d.calibration import (
     SAGITTAL_CHOICE,
     CombinedChains,
-    FrontGrid,
-    GaitCycle,
-    IntoWall,
     LongChainGrid,
-    OpenGround,
     PairGrid,
-    Renders,
-    RollSearch,
-    Speed,
-    Standups,
     TimestepCheck,
 )
+from hrl.jobs.field3d.film import Film, Replay, Videos
+from hrl.jobs.field3d.renders import Renders
+from hrl.jobs.field3d.report import GaitCycle, IntoWall, OpenGround, Speed, Standups
+from hrl.jobs.field3d.standups import FrontGrid, RollSearch
 from hrl.jobs.learning import Experiment
 from hrl.jobs.measurement import Measurement
 

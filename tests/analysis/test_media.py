@@ -1,6 +1,7 @@
 """Tests of the videos' files and HTML for the book."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from PIL import Image
 
@@ -27,6 +28,33 @@ def test_video_files_hold_the_cached_bytes_and_are_not_rewritten(tmp_path):
     assert mp4.stat().st_ino != stamp[0] and poster.stat().st_ino == stamp[1]
 
 
+def test_the_static_folder_is_the_books_found_from_the_working_directory(tmp_path, monkeypatch):
+    (tmp_path / "_config.yml").write_text("title: a book\n")
+    chapters = tmp_path / "book"
+    chapters.mkdir()
+    assert media.static_folder(chapters) == tmp_path / "book" / "_static" / "videos"
+    assert media.static_folder(tmp_path) == tmp_path / "book" / "_static" / "videos"
+    monkeypatch.chdir(chapters)  # as the build and `jupytext --execute` run a chapter
+    assert media.static_folder() == tmp_path / "book" / "_static" / "videos"
+    mp4, poster = media.video_files(arrays(), "run")
+    assert mp4 == tmp_path / "book" / "_static" / "videos" / "run.mp4" and poster.exists()
+
+
+def test_without_a_book_the_static_folder_names_where_it_looked(tmp_path):
+    nowhere = tmp_path / "elsewhere"
+    nowhere.mkdir()
+    with pytest.raises(FileNotFoundError, match=rf"no _config.yml in {nowhere} or any folder "
+                                                r"above it.*run the chapter from inside the book"):
+        media.static_folder(nowhere)
+
+
+def test_video_files_write_into_the_folder_they_are_given(tmp_path):
+    folder = tmp_path / "somewhere" / "videos"
+    mp4, poster = media.video_files(arrays(), "run", folder)
+    assert (mp4, poster) == (folder / "run.mp4", folder / "run.png")
+    assert sorted(p.name for p in folder.iterdir()) == ["run.mp4", "run.png"]
+
+
 def test_an_unknown_video_is_named_with_the_known_ones(tmp_path):
     with pytest.raises(ValueError, match=r"no video 'walk' in these arrays; they hold \['run'\]"):
         media.video_files(arrays(), "walk", tmp_path)
@@ -41,7 +69,6 @@ def test_video_html_has_its_poster_source_and_a_fallback_link():
 
 
 def test_the_representative_seed_is_the_nearest_to_the_median_made_here():
-    import pandas as pd
     last = {0: 10.0, 1: 50.0, 2: 31.0, 3: 29.0, 4: 90.0}            # median 31
     runs = pd.DataFrame([{"seed": s, "run": r, "sim_seconds": t if r == 1 else 999.0}
                          for s, t in last.items() for r in (0, 1)])
@@ -50,14 +77,62 @@ def test_the_representative_seed_is_the_nearest_to_the_median_made_here():
     assert media.representative_seed(runs, made, "B") == 3             # 29: 2 from 31
     made[3] = "A"
     assert media.representative_seed(runs, made, "B") == 1             # 50 is nearer than 90
-    with pytest.raises(ValueError, match="no seed of these runs was made on 'C'"):
+    with pytest.raises(ValueError, match="no seed of these runs was made on a machine that "
+                                         "'C' replays bit for bit"):
         media.representative_seed(runs, made, "C")
-    manifest = {"machine": {"cpu": "old"}, "seeds": {"0": {"cpu": "A"}, "1": {}}}
-    assert media.made_on(manifest) == {0: "A", 1: "old"}
+    manifest = {"machine": {"cpu": "old"},
+                "seeds": {"0": {"cpu": "A", "isa": "x86-64-v4"}, "1": {}}}
+    assert media.machines(manifest) == {0: {"cpu": "A", "isa": "x86-64-v4"},
+                                        1: {"cpu": "old", "isa": None}}
+
+
+def test_seeds_replay_within_a_class_of_levels_and_otherwise_on_their_processor():
+    v3, v4 = {"cpu": "AMD EPYC", "isa": "x86-64-v3"}, {"cpu": "Intel Xeon", "isa": "x86-64-v4"}
+    old = {"cpu": "Intel Xeon", "isa": None}
+    assert media.replays_on(v4, v3) and media.replays_on(v3, v4)
+    assert not media.replays_on({"cpu": "AMD EPYC", "isa": "x86-64-v2"}, v3)
+    assert not media.replays_on(old, v3) and media.replays_on(old, v4)  # no level: processor
+    assert media.replays_on(v3, "AMD EPYC") and not media.replays_on(v4, "AMD EPYC")
+    made = {0: v4, 1: {"cpu": "Intel(R) Xeon(R) Processor", "isa": None}, 2: v3}
+    assert media.replay_note(made, v3) == ("2 of 3: those made on an x86-64 processor at level "
+                                           "x86-64-v3 or above")
+    assert media.replay_note({0: v4, 2: v3}, v3) == ("all 2: each made on an x86-64 processor "
+                                                     "at level x86-64-v3 or above")
+    assert media.replay_note(made, "Intel(R) Xeon(R) Processor") == (
+        "1 of 3: those made on an Intel Xeon")
+    assert media.replay_note({0: old, 1: {"cpu": "AMD EPYC", "isa": None}},
+                             {"cpu": "AMD EPYC", "isa": "x86-64-v3"}) == (
+        "1 of 2: those made on an AMD EPYC")
+    runs = pd.DataFrame([{"seed": s, "run": 0, "sim_seconds": t}
+                         for s, t in {0: 30.0, 1: 31.0, 2: 50.0}.items()])     # median 31
+    assert media.representative_seed(runs, made, v3) == 0    # seed 1 replays on its own alone
+    assert media.representative_seed(runs, made, {"cpu": "Intel(R) Xeon(R) Processor",
+                                                  "isa": "x86-64-v4"}) == 1    # all three
+    with pytest.raises(ValueError, match="no seed of these was made on a machine that 'M1' "):
+        media.replay_note(made, {"cpu": "M1", "isa": "arm64"})
+
+
+def test_check_videos_takes_the_machine_of_each_videos_unit():
+    runs = pd.DataFrame([{"seed": s, "run": 0, "steps": 5, "falls": 0, "decisions": 5,
+                          "sim_seconds": t} for s, t in {0: 30.0, 1: 31.0, 2: 50.0}.items()])
+    manifest = {"machine": {"cpu": "A"}, "seeds": {"0": {"cpu": "A", "isa": "x86-64-v3"},
+                                                   "1": {"cpu": "B"},
+                                                   "2": {"cpu": "B", "isa": "x86-64-v4"}}}
+    video = {"video": "walk", "experiment": "3d-flat", "seed": 0, "replay_seed": 1,
+             "replay_run": 0, "steps": 5, "falls": 0, "decisions": 5, "sim_seconds": 31.0}
+
+    def check(rows, there):
+        media.check_videos(pd.DataFrame(rows), there, lambda name: runs, lambda name: manifest)
+
+    check([video], {0: {"cpu": "B", "isa": None}})       # on B, levels not known: seeds 1, 2
+    with pytest.raises(ValueError, match="the seed the rule picks is now 0"):
+        check([video], {0: {"cpu": "C", "isa": "x86-64-v4"}})   # by level: seeds 0 and 2
+    with pytest.raises(ValueError, match=r"filmed by units \[0, 1\] on different machines"):
+        check([video, dict(video, seed=1)], {0: {"cpu": "B", "isa": None},
+                                              1: {"cpu": "A", "isa": None}})
 
 
 def test_check_videos_names_a_replay_that_differs_and_a_seed_the_rule_no_longer_picks():
-    import pandas as pd
     last = {0: 10.0, 1: 30.0, 2: 80.0}                                 # median 30: seed 1
     runs = pd.DataFrame([{"seed": s, "run": r, "steps": 5 + r, "falls": r, "decisions": 7,
                           "sim_seconds": t if r == 1 else 500.0}

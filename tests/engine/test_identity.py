@@ -1,7 +1,14 @@
 """A job's code identity follows what its code does, and only the code it imports."""
 
 import ast
+import glob
+import hashlib
+import json
+import os
 import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -151,3 +158,213 @@ def test_relative_imports_are_resolved(tree):
     edit(tree / "jobs" / "__init__.py", "import numpy as np\n",
          "import numpy as np\nfrom . import learning\n")
     assert "hrl.jobs.learning" in identity.imports("hrl.jobs")
+
+
+#: Read as text only (never imported): a source using every construct the library's code uses and
+#: more, whose canonical text must not depend on the Python that reads it.
+CONSTRUCTS = Path(__file__).resolve().parent / "identity_constructs.py"
+
+TINY = 'def f(x):\n    """doc"""\n    return x + 1\n'
+
+
+def digest(source: str) -> str:
+    return hashlib.sha256(identity.canonical(source).encode()).hexdigest()
+
+
+def test_the_canonical_text_of_a_tiny_module():
+    # written out by hand: a change of the format shows here (and changes every cache's identity)
+    assert identity.canonical(TINY) == (
+        "Module(body=[FunctionDef(name='f', args=arguments(args=[arg(arg='x')]), "
+        "body=[Return(value=BinOp(left=Name(id='x', ctx=Load()), op=Add(), "
+        "right=Constant(value=1)))])])")
+    # None is written where it is a value; strings by ascii(); a constant's kind when it has one
+    source = "x = None\nmatch x:\n    case None:\n        y = u'é' + b'\\xff'\n"
+    assert identity.canonical(source) == (
+        "Module(body=[Assign(targets=[Name(id='x', ctx=Store())], value=Constant(value=None)), "
+        "Match(subject=Name(id='x', ctx=Load()), cases=[match_case(pattern=MatchSingleton("
+        "value=None), body=[Assign(targets=[Name(id='y', ctx=Store())], value=BinOp(left="
+        "Constant(value='\\xe9', kind='u'), op=Add(), right=Constant(value=b'\\xff')))])])])")
+    # U+1F6DC came with Unicode 15: repr() escapes it under 3.11 and not under 3.12; ascii() always
+    assert identity.canonical('x = "\U0001F6DC"') == (
+        "Module(body=[Assign(targets=[Name(id='x', ctx=Store())], "
+        "value=Constant(value='\\U0001f6dc'))])")
+
+
+def test_a_module_digest_is_the_sha256_of_its_canonical_text(tree):
+    path = tree / "core" / "agent.py"
+    expected = hashlib.sha256(identity.canonical(path.read_bytes()).encode()).hexdigest()
+    assert identity.module_digest("hrl.core.agent") == expected
+    path.write_text(TINY)
+    assert identity.module_digest("hrl.core.agent") == digest(TINY)
+
+
+def test_behaviour_changes_a_digest_and_nothing_else_does():
+    before = digest(TINY)
+    # comments, docstrings, blank lines, parentheses and line breaks: no change of behaviour
+    for same in ('def f(x):\n    return x + 1\n',
+                 'def f(x):  # a comment\n    """Another docstring."""\n\n    return (x +\n'
+                 '            1)\n',
+                 '"""A module docstring."""\n# a comment\ndef f(x):\n    "doc"\n    return x+1\n'):
+        assert digest(same) == before, same
+    # what the code does: an operand, an operator, a name, a default, an added statement
+    changed = ['def f(x):\n    return x + 2\n', 'def f(x):\n    return x - 1\n',
+               'def f(y):\n    return y + 1\n', 'def f(x=0):\n    return x + 1\n',
+               'def f(x):\n    return x + 1.0\n', 'def f(x):\n    return x + True\n',
+               'def f(x):\n    y = 0\n    return x + 1\n', 'async def f(x):\n    return x + 1\n']
+    digests = [digest(source) for source in changed]
+    assert before not in digests and len(set(digests)) == len(digests)
+    with_default = "def g(a, b=1.5, *, c='c'):\n    return a\n"
+    assert digest(with_default) != digest(with_default.replace("1.5", "2.5"))
+    assert digest(with_default) != digest(with_default.replace("'c'", "'d'"))
+    # a string that is an expression's value is code; a bare one is a docstring
+    assert digest('x = "a"\n') != digest('x = "b"\n')
+    assert digest('x = 1\n"an attribute docstring"\n') == digest('x = 1\n')
+
+
+def test_an_f_strings_literal_parts_are_written_as_it_evaluates_them():
+    # 3.12 parses f"{x:{w}}" with an empty literal part after {w} (3.11 and 3.13 without): empty
+    # parts are dropped and adjacent ones joined, so both trees are written alike
+    def name(n):
+        return ast.Name(id=n, ctx=ast.Load())
+
+    def field(value, spec=None):
+        return ast.FormattedValue(value=value, conversion=-1, format_spec=spec)
+
+    as_311 = ast.JoinedStr(values=[field(name("x"), ast.JoinedStr(values=[field(name("w"))]))])
+    as_312 = ast.JoinedStr(values=[field(name("x"), ast.JoinedStr(values=[
+        ast.Constant(value=""), field(name("w")), ast.Constant(value="")]))])
+    assert identity._canonical(as_311) == identity._canonical(as_312)
+    joined = ast.JoinedStr(values=[ast.Constant(value="a"), ast.Constant(value="b"), field(
+        name("x")), ast.Constant(value=""), ast.Constant(value="c")])
+    assert identity._canonical(joined) == identity._canonical(ast.parse('f"ab{x}c"').body[0]
+                                                              .value)
+    # what an f-string shows is still code
+    assert digest('f"{x:{w}}"') != digest('f"{x:{w}.}"') != digest('f"{x!r:{w}}"')
+    assert digest('f"{x=}"') != digest('f"{x}"')
+
+
+def test_the_constructs_file_covers_the_language():
+    """The constructs file parses here and holds each of these, which the cross-interpreter test
+    then compares.
+
+    Functions with defaults of every literal kind (int, negative, float, complex, hex, octal,
+    binary, underscored, bool, None, Ellipsis, containers), annotations, positional-only, *args,
+    keyword-only and **kw parameters; stacked decorators with arguments; classes with bases,
+    keywords and a metaclass, properties with setters; a dataclass whose fields have attribute
+    docstrings; lambdas; list, set and dict comprehensions, nested and filtered, and generator
+    expressions; walrus (also in a comprehension and an f-string); chained comparisons, `in`,
+    `is not`, boolean operators, conditional expressions, every arithmetic and bitwise operator,
+    unary operators; slices of every form with Ellipsis and tuples; starred and double-starred
+    unpacking in displays, calls and assignments; every augmented assignment, annotated
+    assignment without a value, chained assignment; string concatenation over quote styles and
+    lines, raw, u-prefixed, escaped and non-ASCII strings, bytes of every prefix; f-strings with
+    !r/!s/!a conversions, format specs, nested replacement fields in specs (before, between and
+    after text), empty specs, = debug specifiers (with spaces, conversions and specs), nested
+    f-strings, doubled braces, concatenation with plain and u-strings, raw f-strings, multi-line
+    and backslash-continued f-strings; global and nonlocal; try/except (named, tuple,
+    bare raise, raise from)/else/finally and try/finally; except* (TryStar); with-statements with
+    several items and parenthesised; for/while with else, break and continue; if/elif/else;
+    assert with and without a message; del; import and from-import with aliases, relative
+    `from . import x` and `from .. import x`; `if TYPE_CHECKING:` with an else; yield, yield as
+    an expression and yield from; async def with await, async for (with else), async with of
+    several items, async comprehensions and async generators; match statements with literal,
+    negative and complex literal, or, None/True/False (MatchSingleton), sequence, star,
+    wildcard, mapping with rest, empty mapping, class (positional and keyword), as, value,
+    capture with guard and nested patterns; `if __name__ == "__main__":`.
+    """
+    tree = ast.parse(CONSTRUCTS.read_bytes())
+    kinds = {type(node).__name__ for node in ast.walk(tree)}
+    for kind in ("FunctionDef", "AsyncFunctionDef", "ClassDef", "Lambda", "ListComp", "SetComp",
+                 "DictComp", "GeneratorExp", "NamedExpr", "Compare", "IfExp", "Slice",
+                 "Starred", "Global", "Nonlocal", "Try", "TryStar", "With", "AsyncWith",
+                 "AsyncFor", "Await", "Match", "MatchValue", "MatchSingleton", "MatchSequence",
+                 "MatchStar", "MatchMapping", "MatchClass", "MatchAs", "MatchOr", "Assert",
+                 "Delete", "Yield", "YieldFrom", "JoinedStr", "FormattedValue", "AugAssign",
+                 "AnnAssign", "ImportFrom", "Raise", "While", "For"):
+        assert kind in kinds, kind
+    fields = [node for node in ast.walk(tree) if isinstance(node, ast.FormattedValue)]
+    assert {f.conversion for f in fields} == {-1, ord("r"), ord("s"), ord("a")}
+    assert any(isinstance(f.value, ast.JoinedStr) for f in fields)  # nested f-strings
+    constants = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)]
+    assert {int, float, complex, str, bytes, bool, type(None), type(...)} <= set(map(type,
+                                                                                   constants))
+    assert any(isinstance(n, ast.ImportFrom) and n.level == 1 and n.module is None
+               for n in ast.walk(tree))
+    assert any(identity._type_checking(n) for n in ast.walk(tree))
+    assert 'u"' in CONSTRUCTS.read_text()
+
+
+#: Run by another interpreter: loads identity.py by its path (no hrl package, no numpy) and
+#: prints its canonical text of the constructs file and the digest of each module named.
+OTHER_INTERPRETER = r"""
+import importlib.util, json, sys
+spec = importlib.util.spec_from_file_location("_identity", sys.argv[1])
+module = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(module)
+names, constructs = json.load(sys.stdin)
+with open(constructs, "rb") as f:
+    text = module.canonical(f.read())
+print(json.dumps({"constructs": text, "digests": {n: module.module_digest(n) for n in names}}))
+"""
+
+SUPPORTED = ((3, 11), (3, 12), (3, 13))
+
+
+def interpreters() -> dict[str, str]:
+    """Each Python 3.11 to 3.13 on this machine but the one running (real path to version)."""
+    candidates = sorted(glob.glob("/root/.pyenv/versions/3.1[123].*/bin/python3"))
+    candidates += sorted(glob.glob("/usr/bin/python3.1[123]") + glob.glob(
+        "/usr/local/bin/python3.1[123]"))
+    for folder in os.get_exec_path():
+        candidates += [shutil.which(f"python{major}.{minor}", path=folder)
+                       for major, minor in SUPPORTED]
+    here = os.path.realpath(sys.executable)
+    found: dict[str, str] = {}
+    for candidate in filter(None, candidates):
+        try:
+            probe = subprocess.run(
+                [candidate, "-I", "-c", "import os, sys; print(os.path.realpath(sys.executable),"
+                 " '.'.join(map(str, sys.version_info[:3])))"],
+                capture_output=True, text=True, timeout=60)
+        except (OSError, subprocess.TimeoutExpired):
+            continue
+        if probe.returncode != 0 or len(probe.stdout.split()) != 2:
+            continue  # e.g. a pyenv shim for a version that is not selected
+        real, version = probe.stdout.split()
+        if tuple(map(int, version.split(".")[:2])) in SUPPORTED and real != here:
+            found.setdefault(real, version)
+    return found
+
+
+def library_modules() -> list[str]:
+    found = []
+    for path in sorted(identity.PACKAGE_DIR.rglob("*.py")):
+        parts = path.relative_to(identity.PACKAGE_DIR.parent).with_suffix("").parts
+        found.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+    return found
+
+
+def test_every_supported_python_gives_the_same_digests():
+    others = interpreters()
+    if not others:
+        pytest.skip(f"no Python {', '.join(f'{a}.{b}' for a, b in SUPPORTED)} on this machine "
+                    f"other than the one running ({sys.executable})")
+    names = library_modules()
+    assert len(names) > 40 and "hrl.engine.identity" in names
+    text = identity.canonical(CONSTRUCTS.read_bytes())
+    here = {name: identity.module_digest(name) for name in names}
+    source = Path(identity.__file__).resolve()
+    for executable, version in sorted(others.items()):
+        result = subprocess.run([executable, "-I", "-c", OTHER_INTERPRETER, str(source)],
+                                input=json.dumps([names, str(CONSTRUCTS)]), capture_output=True,
+                                text=True, timeout=300)
+        assert result.returncode == 0, f"Python {version} ({executable}): {result.stderr}"
+        there = json.loads(result.stdout)
+        if there["constructs"] != text:
+            at = len(os.path.commonprefix([text, there["constructs"]]))
+            pytest.fail(f"Python {version} ({executable}) writes {CONSTRUCTS.name} otherwise "
+                        f"than {sys.version.split()[0]}, from ...{text[max(0, at - 80):at]}: "
+                        f"here {text[at:at + 80]!r}, there {there['constructs'][at:at + 80]!r}")
+        differ = [name for name in names if there["digests"][name] != here[name]]
+        assert not differ, (f"Python {version} ({executable}) gives {differ[0]} another digest "
+                            f"({len(differ)} of {len(names)} modules differ)")

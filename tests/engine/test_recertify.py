@@ -184,7 +184,7 @@ def test_a_baseline_commit_is_compared_code_with_code(tmp_path, monkeypatch):
     copy = tmp_path / "src" / "hrl"
     shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
     monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
-    edit(copy / "jobs" / "field3d" / "tasks.py", "import dataclasses\n",
+    edit(copy / "jobs" / "field3d" / "report.py", "import dataclasses\n",
          "import dataclasses\n_UNUSED = 0\n")
     assert "not certified" in store.verify(job, tmp_path)[0]
     with pytest.raises(ValueError, match="not a commit"):

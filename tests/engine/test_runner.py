@@ -57,11 +57,12 @@ def test_rerun_reproduces_cached_rows(name):
 
 @pytest.mark.parametrize("name", ["3d-flat", "3d-option-uninit", "3d-discovery-filter",
                                   "3d-discovery-pose"])
-def test_rerun_reproduces_cached_humanoid_rows(name, seed_made_here):
-    # The humanoid's cache too: the first three runs of a seed again, physics and stand-ups
-    # included, exactly (times aside), on the kind of processor that made it.
-    seed = seed_made_here(name)
+def test_rerun_reproduces_cached_humanoid_rows(name, replays_here):
+    # The humanoid's cache too: the first three runs of its first cached seed again, physics
+    # and stand-ups included, exactly (times aside).
+    replays_here()
     cached = common.load_humanoid(name)
+    seed = int(cached.seed.min())
     rows, arrays = run_seed(get(name), seed, runs=3)
     assert rows_equal(rows, cached[(cached.seed == seed) & (cached.run < 3)])
     np.testing.assert_array_equal(arrays["trajectory_1"],

@@ -14,8 +14,7 @@ import pytest  # noqa: E402
 from hrl import registry  # noqa: E402
 from hrl.engine import store  # noqa: E402
 from hrl.envs.field3d import gait, standup, walker  # noqa: E402
-from hrl.jobs.field3d import measure  # noqa: E402
-from hrl.jobs.field3d import tasks as M  # noqa: E402
+from hrl.jobs.field3d import calibration, measure, renders, report, standups  # noqa: E402
 from hrl.jobs.measurement import Measurement  # noqa: E402
 from hrl.registry.field3d import MEASUREMENTS  # noqa: E402
 
@@ -65,29 +64,29 @@ def test_grids_hold_every_setting_once_and_skip_moot_phases():
     assert len(settings) == lateral.units == 5 * 6 * (1 + 4 * 2) == 270
     assert len({tuple(s.items()) for s in settings}) == 270
     assert all(s["turn_phase"] == 0.0 for s in settings if s["turn_overlay"] == 0.0)
-    assert all(dict(M.SAGITTAL_CHOICE).items() <= s.items() for s in settings)
+    assert all(dict(calibration.SAGITTAL_CHOICE).items() <= s.items() for s in settings)
     assert MEASUREMENTS["field3d-calibration-sagittal"].task.units == 4 * 6 * 3 * 2 * 2
     assert MEASUREMENTS["field3d-calibration-longchain"].task.units == 32
 
 
 def test_split_setting_refuses_unknown_keys():
-    body, params = M.split_setting({"servo_gain": 7.0, "lateral_scale": 2.0})
+    body, params = calibration.split_setting({"servo_gain": 7.0, "lateral_scale": 2.0})
     assert body.servo_gain == 7.0 and params.lateral_scale == 2.0
     with pytest.raises(ValueError, match="unknown setting keys"):
-        M.split_setting({"servo": 7.0})
+        calibration.split_setting({"servo": 7.0})
 
 
 def test_roll_frames_and_motion_by_hand():
     p = {f"{x}_{n}": v for x, v in (("a", 10.0), ("b", 20.0), ("c", 30.0))
          for n in standup.ROLL_JOINTS}
     p.update(t1=0.2, t2=0.3, t3=0.4, t4=0.5)
-    frames, length = M.roll_frames(p, "abc-rest")
+    frames, length = standups.roll_frames(p, "abc-rest")
     assert [t for t, _ in frames] == pytest.approx([0.0, 0.2, 0.5, 0.9, 1.4, 1.9])
     assert length == pytest.approx(1.9)
-    motion = M.frames_to_motion(frames)
+    motion = standups.frames_to_motion(frames)
     # LARM1 rests at -90: it starts there, reaches each pose, returns to rest and holds it
     assert [a for _, a in motion["LARM1"]] == [-90.0, 10.0, 20.0, 30.0, -90.0, -90.0]
-    assert M.roll_frames(p, "ab-rest")[1] == 2.5 and M.roll_frames(p, "abc")[1] == 3.5
+    assert standups.roll_frames(p, "ab-rest")[1] == 2.5 and standups.roll_frames(p, "abc")[1] == 3.5
 
 
 def test_roll_search_stages_start_from_the_previous_best_with_their_additions():
@@ -103,11 +102,11 @@ def test_roll_search_stages_start_from_the_previous_best_with_their_additions():
 
 
 def test_front_motion_sets_the_tuck():
-    motion = M.front_motion(10.0, -20.0)
+    motion = standups.front_motion(10.0, -20.0)
     ankles = [a for _, a in motion["LEG5"]]
     assert standup.FRONT_TUCK_ANKLE not in ankles and 10.0 in ankles
     assert -89.0 not in [a for _, a in motion["LEG1"]]
-    assert M.front_motion(standup.FRONT_TUCK_ANKLE, -89.0) == standup.FROM_FRONT
+    assert standups.front_motion(standup.FRONT_TUCK_ANKLE, -89.0) == standup.FROM_FRONT
 
 
 def test_every_measurement_is_registered_with_a_plain_config():
@@ -121,8 +120,9 @@ def test_every_measurement_is_registered_with_a_plain_config():
 
 
 def test_a_small_grid_gives_the_same_rows_in_any_order():
-    task = M.PairGrid(axes=(("sagittal_scale", (1.0, 3.0)),), gaits=("forward", "backward"),
-                      base=(("step_scale", 2.5),), options=3)
+    task = calibration.PairGrid(axes=(("sagittal_scale", (1.0, 3.0)),),
+                                gaits=("forward", "backward"), base=(("step_scale", 2.5),),
+                                options=3)
     later = task.run(1)[0]
     rows = pd.concat([task.run(0)[0], task.run(1)[0]], ignore_index=True)
     pd.testing.assert_frame_equal(rows.iloc[[1]].reset_index(drop=True), later)
@@ -135,7 +135,7 @@ def test_a_small_grid_gives_the_same_rows_in_any_order():
 
 
 def test_open_ground_rows_record_every_recovery():
-    task = M.OpenGround(variants=("calibrated",), chains=1, options=6)
+    task = report.OpenGround(variants=("calibrated",), chains=1, options=6)
     rows, arrays = task.run(0)
     assert arrays == {} and len(rows) == 6 and list(rows.option) == list(range(6))
     assert set(rows.gait) <= set(gait.GAIT_NAMES)
@@ -148,7 +148,7 @@ def test_open_ground_rows_record_every_recovery():
 
 
 def test_speed_rows_are_time_like_where_they_vary():
-    rows, _ = M.Speed(tests=(("calibrated", 1 / 150),), repeats=1, options=2).run(0)
+    rows, _ = report.Speed(tests=(("calibrated", 1 / 150),), repeats=1, options=2).run(0)
     r = rows.iloc[0]
     assert r.simulated_seconds == 2 * gait.OPTION_DURATION
     assert r.seconds > 0 and r.cpu_seconds > 0
@@ -171,7 +171,8 @@ def test_the_calibration_chain_holds_in_the_cached_stages():
     tasks = {n: MEASUREMENTS[f"field3d-calibration-{n}"].task
              for n in ("sagittal", "lateral", "combined", "longchain")}
     s1, s2, s3, s4 = (cached(f"calibration-{n}") for n in tasks)
-    assert best(s1, CALIBRATION_KEYS) == dict(tasks["lateral"].base) == dict(M.SAGITTAL_CHOICE)
+    assert (best(s1, CALIBRATION_KEYS) == dict(tasks["lateral"].base)
+            == dict(calibration.SAGITTAL_CHOICE))
     ranked = s1.sort_values("score", ascending=False, kind="stable").head(len(
         tasks["combined"].bodies))
     assert [tuple((k, float(r[k])) for k in CALIBRATION_KEYS) for _, r in ranked.iterrows()] == \
@@ -187,7 +188,7 @@ def test_the_calibration_chain_holds_in_the_cached_stages():
     assert chosen["turn_overlay"] == preset["turn_overlay"] == 0.0  # so that the phase is moot
     assert {k: v for k, v in chosen.items() if k != "turn_phase"} == {
         k: pytest.approx(preset[k]) for k in chosen if k != "turn_phase"}
-    assert chosen == dict(M.CALIBRATED)
+    assert chosen == dict(calibration.CALIBRATED)
     assert dict(MEASUREMENTS["field3d-timestep-check"].task.setting) == chosen
 
 
@@ -199,11 +200,11 @@ def test_the_roll_search_chain_holds_in_the_cached_stages():
         d = rows[rows.seed == unit]
         assert set(d.stage) == {name} and len(d) == n_eval
         top = d.loc[d.score.idxmax()]
-        bests.append({c: float(top[c]) for c in M.ROLL_COLUMNS if pd.notna(top[c])})
+        bests.append({c: float(top[c]) for c in standups.ROLL_COLUMNS if pd.notna(top[c])})
         # each stage's first motion is its start
         if unit:
             first = d.iloc[0]
-            assert {c: float(first[c]) for c in M.ROLL_COLUMNS if pd.notna(first[c])} == \
+            assert {c: float(first[c]) for c in standups.ROLL_COLUMNS if pd.notna(first[c])} == \
                 search.start(unit)
     assert bests[:-1] == [dict(s) for s in search.starts]
     assert bests[-1] == standup.ROLL_PARAMETERS
@@ -228,11 +229,10 @@ def test_the_cached_gait_report_covers_its_settings():
 
 @pytest.mark.parametrize("name, unit", [("field3d-standup-front-grid", 0),
                                         ("field3d-open-ground", 7), ("field3d-wall", 13)])
-def test_rerunning_a_cached_unit_gives_its_rows(name, unit, on_the_cache_machine):
+def test_rerunning_a_cached_unit_gives_its_rows(name, unit, replays_here):
     # The measurements' caches are what the committed code makes, like the experiments': the
-    # unit's rows again, as runs.csv holds them, have the digest its manifest vouches for (on
-    # the kind of processor that made them).
-    on_the_cache_machine(name, unit)
+    # unit's rows again, as runs.csv holds them, have the digest its manifest vouches for.
+    replays_here()
     rows, _ = registry.get(name).run(unit)
     assert len(rows) > 0
     _, lines = store.csv_lines(rows)
@@ -248,77 +248,82 @@ AXES = (("step_scale", (1.0, 2.0)),)
 
 
 @pytest.mark.parametrize("task,kwargs,field,shown", [
-    (M.PairGrid, dict(axes=(("step_scale", (1.0, NAN)),)), "axes step_scale[1]", "nan"),
-    (M.PairGrid, dict(base=(("servo_gain", INF),)), "base servo_gain", "inf"),
-    (M.PairGrid, dict(seed=-1), "seed", "-1"), (M.PairGrid, dict(seed=1.5), "seed", "1.5"),
-    (M.PairGrid, dict(options=0), "options", "0"),
-    (M.PairGrid, dict(options=True), "options", "True"),
-    (M.CombinedChains, dict(bodies=((("step_scale", NAN),),)), "bodies[0] step_scale", "nan"),
-    (M.CombinedChains, dict(sideways=(("turn_phase", "0"),)), "sideways turn_phase", "'0'"),
-    (M.CombinedChains, dict(seed=NAN), "seed", "nan"),
-    (M.CombinedChains, dict(chains=0), "chains", "0"),
-    (M.CombinedChains, dict(options=2.5), "options", "2.5"),
-    (M.LongChainGrid, dict(axes=(("step_scale", (INF,)),)), "axes step_scale[0]", "inf"),
-    (M.LongChainGrid, dict(seed=True), "seed", "True"),
-    (M.LongChainGrid, dict(chains=NAN), "chains", "nan"),
-    (M.LongChainGrid, dict(options=-1), "options", "-1"),
-    (M.TimestepCheck, dict(setting=(("foot_scale", NAN),)), "setting foot_scale", "nan"),
-    (M.TimestepCheck, dict(timesteps=(0.005, 0.0)), "timesteps[1]", "0.0"),
-    (M.TimestepCheck, dict(timesteps=(INF,)), "timesteps[0]", "inf"),
-    (M.TimestepCheck, dict(seed=-5), "seed", "-5"),
-    (M.TimestepCheck, dict(chains=0), "chains", "0"),
-    (M.TimestepCheck, dict(options=NAN), "options", "nan"),
-    (M.TimestepCheck, dict(standups=1.5), "standups", "1.5"),
-    (M.RollSearch, dict(stages=(("random", 0, 4, 0, -0.5, "ab-rest"),), starts=()),
+    (calibration.PairGrid, dict(axes=(("step_scale", (1.0, NAN)),)), "axes step_scale[1]", "nan"),
+    (calibration.PairGrid, dict(base=(("servo_gain", INF),)), "base servo_gain", "inf"),
+    (calibration.PairGrid, dict(seed=-1), "seed", "-1"),
+    (calibration.PairGrid, dict(seed=1.5), "seed", "1.5"),
+    (calibration.PairGrid, dict(options=0), "options", "0"),
+    (calibration.PairGrid, dict(options=True), "options", "True"),
+    (calibration.CombinedChains, dict(bodies=((("step_scale", NAN),),)), "bodies[0] step_scale",
+     "nan"),
+    (calibration.CombinedChains, dict(sideways=(("turn_phase", "0"),)), "sideways turn_phase",
+     "'0'"),
+    (calibration.CombinedChains, dict(seed=NAN), "seed", "nan"),
+    (calibration.CombinedChains, dict(chains=0), "chains", "0"),
+    (calibration.CombinedChains, dict(options=2.5), "options", "2.5"),
+    (calibration.LongChainGrid, dict(axes=(("step_scale", (INF,)),)), "axes step_scale[0]", "inf"),
+    (calibration.LongChainGrid, dict(seed=True), "seed", "True"),
+    (calibration.LongChainGrid, dict(chains=NAN), "chains", "nan"),
+    (calibration.LongChainGrid, dict(options=-1), "options", "-1"),
+    (calibration.TimestepCheck, dict(setting=(("foot_scale", NAN),)), "setting foot_scale", "nan"),
+    (calibration.TimestepCheck, dict(timesteps=(0.005, 0.0)), "timesteps[1]", "0.0"),
+    (calibration.TimestepCheck, dict(timesteps=(INF,)), "timesteps[0]", "inf"),
+    (calibration.TimestepCheck, dict(seed=-5), "seed", "-5"),
+    (calibration.TimestepCheck, dict(chains=0), "chains", "0"),
+    (calibration.TimestepCheck, dict(options=NAN), "options", "nan"),
+    (calibration.TimestepCheck, dict(standups=1.5), "standups", "1.5"),
+    (standups.RollSearch, dict(stages=(("random", 0, 4, 0, -0.5, "ab-rest"),), starts=()),
      "stages[0] evaluations", "0"),
-    (M.RollSearch, dict(stages=(("random", 10, 2.5, 0, -0.5, "ab-rest"),), starts=()),
+    (standups.RollSearch, dict(stages=(("random", 10, 2.5, 0, -0.5, "ab-rest"),), starts=()),
      "stages[0] poses", "2.5"),
-    (M.RollSearch, dict(stages=(("random", 10, 4, -1, -0.5, "ab-rest"),), starts=()),
+    (standups.RollSearch, dict(stages=(("random", 10, 4, -1, -0.5, "ab-rest"),), starts=()),
      "stages[0] seed", "-1"),
-    (M.RollSearch, dict(stages=(("random", 10, 4, 0, NAN, "ab-rest"),), starts=()),
+    (standups.RollSearch, dict(stages=(("random", 10, 4, 0, NAN, "ab-rest"),), starts=()),
      "stages[0] threshold", "nan"),
-    (M.RollSearch, dict(tuck=(("LARM1", INF),)), "tuck LARM1", "inf"),
-    (M.RollSearch, dict(relax=NAN), "relax", "nan"),
-    (M.RollSearch, dict(relax=0.0), "relax", "0.0"),
-    (M.RollSearch, dict(pose_seed=0.5), "pose_seed", "0.5"),
-    (M.RollSearch, dict(timestep=0.0), "timestep", "0.0"),
-    (M.FrontGrid, dict(ankles=(0.0, NAN)), "ankles[1]", "nan"),
-    (M.FrontGrid, dict(hip_yaw_pitches=(-INF,)), "hip_yaw_pitches[0]", "-inf"),
-    (M.FrontGrid, dict(poses=0), "poses", "0"),
-    (M.FrontGrid, dict(pose_seed=NAN), "pose_seed", "nan"),
-    (M.FrontGrid, dict(timestep=INF), "timestep", "inf"),
-    (M.OpenGround, dict(chains=0), "chains", "0"),
-    (M.OpenGround, dict(options=NAN), "options", "nan"),
-    (M.OpenGround, dict(seed=-1), "seed", "-1"),
-    (M.IntoWall, dict(trials=0), "trials", "0"), (M.IntoWall, dict(options=1.5), "options", "1.5"),
-    (M.IntoWall, dict(start_y=NAN), "start_y", "nan"),
-    (M.IntoWall, dict(start_x=(2.0, 0.5)), "start_x[1]", "0.5"),
-    (M.IntoWall, dict(start_x=(0.5, INF)), "start_x[1]", "inf"),
-    (M.IntoWall, dict(seed=True), "seed", "True"),
-    (M.Standups, dict(groups=(("adapted", "back", 0),)), "groups[0] attempts", "0"),
-    (M.Standups, dict(groups=(("adapted", "back", NAN),)), "groups[0] attempts", "nan"),
-    (M.Standups, dict(push_tries=0), "push_tries", "0"),
-    (M.Standups, dict(seed=-1), "seed", "-1"),
-    (M.Speed, dict(tests=(("literal", NAN),)), "tests[0] timestep", "nan"),
-    (M.Speed, dict(tests=(("literal", 0.0),)), "tests[0] timestep", "0.0"),
-    (M.Speed, dict(repeats=0), "repeats", "0"), (M.Speed, dict(options=INF), "options", "inf"),
-    (M.GaitCycle, dict(start=NAN), "start", "nan"),
-    (M.GaitCycle, dict(start=-1.0), "start", "-1.0"),
-    (M.GaitCycle, dict(length=0.0), "length", "0.0"),
-    (M.GaitCycle, dict(length=INF), "length", "inf"),
-    (M.Renders, dict(football_size=(720, 0)), "football_size[1]", "0"),
-    (M.Renders, dict(field_size=(720.5, 960)), "field_size[0]", "720.5"),
-    (M.Renders, dict(field_size=(720,)), "field_size", "(720,)"),
-    (M.Renders, dict(field_seed=-1), "field_seed", "-1"),
-    (M.Renders, dict(field_pose=(1.2, NAN, 0.0)), "field_pose[1]", "nan"),
-    (M.Renders, dict(robot_height=True), "robot_height", "True"),
-    (M.Renders, dict(robot_widths=(330, NAN)), "robot_widths[1]", "nan"),
-    (M.Renders, dict(standup_size=(0, 400)), "standup_size[0]", "0"),
-    (M.Renders, dict(standup_every=0.0), "standup_every", "0.0"),
+    (standups.RollSearch, dict(tuck=(("LARM1", INF),)), "tuck LARM1", "inf"),
+    (standups.RollSearch, dict(relax=NAN), "relax", "nan"),
+    (standups.RollSearch, dict(relax=0.0), "relax", "0.0"),
+    (standups.RollSearch, dict(pose_seed=0.5), "pose_seed", "0.5"),
+    (standups.RollSearch, dict(timestep=0.0), "timestep", "0.0"),
+    (standups.FrontGrid, dict(ankles=(0.0, NAN)), "ankles[1]", "nan"),
+    (standups.FrontGrid, dict(hip_yaw_pitches=(-INF,)), "hip_yaw_pitches[0]", "-inf"),
+    (standups.FrontGrid, dict(poses=0), "poses", "0"),
+    (standups.FrontGrid, dict(pose_seed=NAN), "pose_seed", "nan"),
+    (standups.FrontGrid, dict(timestep=INF), "timestep", "inf"),
+    (report.OpenGround, dict(chains=0), "chains", "0"),
+    (report.OpenGround, dict(options=NAN), "options", "nan"),
+    (report.OpenGround, dict(seed=-1), "seed", "-1"),
+    (report.IntoWall, dict(trials=0), "trials", "0"),
+    (report.IntoWall, dict(options=1.5), "options", "1.5"),
+    (report.IntoWall, dict(start_y=NAN), "start_y", "nan"),
+    (report.IntoWall, dict(start_x=(2.0, 0.5)), "start_x[1]", "0.5"),
+    (report.IntoWall, dict(start_x=(0.5, INF)), "start_x[1]", "inf"),
+    (report.IntoWall, dict(seed=True), "seed", "True"),
+    (report.Standups, dict(groups=(("adapted", "back", 0),)), "groups[0] attempts", "0"),
+    (report.Standups, dict(groups=(("adapted", "back", NAN),)), "groups[0] attempts", "nan"),
+    (report.Standups, dict(push_tries=0), "push_tries", "0"),
+    (report.Standups, dict(seed=-1), "seed", "-1"),
+    (report.Speed, dict(tests=(("literal", NAN),)), "tests[0] timestep", "nan"),
+    (report.Speed, dict(tests=(("literal", 0.0),)), "tests[0] timestep", "0.0"),
+    (report.Speed, dict(repeats=0), "repeats", "0"),
+    (report.Speed, dict(options=INF), "options", "inf"),
+    (report.GaitCycle, dict(start=NAN), "start", "nan"),
+    (report.GaitCycle, dict(start=-1.0), "start", "-1.0"),
+    (report.GaitCycle, dict(length=0.0), "length", "0.0"),
+    (report.GaitCycle, dict(length=INF), "length", "inf"),
+    (renders.Renders, dict(football_size=(720, 0)), "football_size[1]", "0"),
+    (renders.Renders, dict(field_size=(720.5, 960)), "field_size[0]", "720.5"),
+    (renders.Renders, dict(field_size=(720,)), "field_size", "(720,)"),
+    (renders.Renders, dict(field_seed=-1), "field_seed", "-1"),
+    (renders.Renders, dict(field_pose=(1.2, NAN, 0.0)), "field_pose[1]", "nan"),
+    (renders.Renders, dict(robot_height=True), "robot_height", "True"),
+    (renders.Renders, dict(robot_widths=(330, NAN)), "robot_widths[1]", "nan"),
+    (renders.Renders, dict(standup_size=(0, 400)), "standup_size[0]", "0"),
+    (renders.Renders, dict(standup_every=0.0), "standup_every", "0.0"),
 ])
 def test_tasks_check_every_numeric_field(task, kwargs, field, shown, raises_naming):
-    required = dict(axes=AXES, gaits=("forward", "backward")) if task is M.PairGrid else (
-        dict(axes=AXES) if task is M.LongChainGrid else {})
+    required = dict(axes=AXES, gaits=("forward", "backward")) if task is calibration.PairGrid else (
+        dict(axes=AXES) if task is calibration.LongChainGrid else {})
     with raises_naming(task.__name__, field, shown):
         task(**dict(required, **kwargs))
 
@@ -326,7 +331,7 @@ def test_tasks_check_every_numeric_field(task, kwargs, field, shown, raises_nami
 @pytest.mark.parametrize("chapter,shown", [(0, "0"), (1.5, "1.5"), (NAN, "nan"), (True, "True")])
 def test_measurement_checks_its_chapter(chapter, shown, raises_naming):
     with raises_naming("Measurement('x')", "chapter", shown):
-        Measurement(name="x", description="x", task=M.Speed(), chapter=chapter)
+        Measurement(name="x", description="x", task=report.Speed(), chapter=chapter)
 
 
 @pytest.mark.parametrize("name", list(MEASUREMENTS))

@@ -10,6 +10,7 @@ drawn on the floor and do not collide.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from dm_control import mjcf
@@ -136,7 +137,7 @@ CIRCLE_SEGMENTS = 48
 def _line(parent, name, x0, y0, x1, y1, width):
     """A white line from (x0, y0) to (x1, y1) painted on the grass (no collision)."""
     length = float(np.hypot(x1 - x0, y1 - y0))
-    angle = float(np.arctan2(y1 - y0, x1 - x0))
+    angle = math.atan2(y1 - y0, x1 - x0)
     parent.add("geom", name=name, type="box", pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0.001],
                size=[length / 2 + width / 2, width / 2, 0.001],
                euler=[0, 0, angle], rgba=[1, 1, 1, 1], contype=0, conaffinity=0)

@@ -8,10 +8,11 @@ discovery read (field position, field pose).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
-from hrl.core import checks
+from hrl.core import checks, exact
 
 #: Reward on reaching the goal area (Table 2.2).
 GOAL_REWARD = 1000.0
@@ -113,7 +114,7 @@ def field_pose(config: FieldConfig, states) -> np.ndarray:
     c1, c2 = np.asarray(config.corner_f1), np.asarray(config.corner_f2)
     d = c2 - c1
     v = f2 - f1
-    heading = wrap_angle(np.arctan2(d[1], d[0]) - np.arctan2(v[..., 1], v[..., 0]))
+    heading = wrap_angle(math.atan2(d[1], d[0]) - exact.atan2(v[..., 1], v[..., 0]))
     c, si = np.cos(heading), np.sin(heading)
 
     def position(corner, f):
@@ -162,7 +163,7 @@ def describe(config: FieldConfig, space: str, points) -> dict[str, np.ndarray]:
         states = p
         pose = field_pose(config, p)
     elif space == "pose":
-        pose = np.column_stack([p[:, 0], p[:, 1], np.arctan2(p[:, 3], p[:, 2])])
+        pose = np.column_stack([p[:, 0], p[:, 1], exact.atan2(p[:, 3], p[:, 2])])
         states = np.array([field_state(config, *q) for q in pose]).reshape(len(p), 4)
     else:
         raise ValueError(f"unknown space {space!r}; the field task's spaces: {', '.join(SPACES)}")

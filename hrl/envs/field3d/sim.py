@@ -7,12 +7,14 @@ call of ``mujoco.rollout`` with no Python in the loop. States are MuJoCo's full 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from hrl.core import exact
 from hrl.envs.field3d.geometry import FALL_TILT_DEG
 from hrl.envs.field3d.walker import SERVO_GAMMA, VELOCITY_LIMIT, root_qpos_index
 
@@ -119,8 +121,8 @@ def torso_pose(qpos: np.ndarray, root: int) -> tuple[float, float, float, float]
     # Columns 1 (forward) and 2 (up) of the rotation matrix of the unit quaternion.
     fwd = np.array([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)])
     up_z = 1 - 2 * (x * x + y * y)
-    heading = float(np.arctan2(-fwd[0], fwd[1]))
-    tilt = float(np.arccos(np.clip(up_z, -1.0, 1.0)))
+    heading = math.atan2(-fwd[0], fwd[1])
+    tilt = exact.acos(up_z)
     return float(qpos[root]), float(qpos[root + 1]), heading, tilt
 
 
@@ -131,5 +133,5 @@ def first_fall(model: mujoco.MjModel, states: np.ndarray,
     q = states[:, qpos_slice(model)]
     w, x, y = q[:, root + 3], q[:, root + 4], q[:, root + 5]
     up_z = 1 - 2 * (x * x + y * y) / (w * w + x * x + y * y + q[:, root + 6] ** 2)
-    fallen = np.flatnonzero(up_z < np.cos(np.deg2rad(threshold_deg)))
+    fallen = np.flatnonzero(up_z < math.cos(math.radians(threshold_deg)))
     return int(fallen[0]) if len(fallen) else None

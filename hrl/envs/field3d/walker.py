@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from hrl.core import checks
+from hrl.core import checks, exact
 
 #: γ of eq. 1.2: 0.1 (deg/s per deg) applied as rad/s on degrees, i.e. 0.1·180/π s⁻¹ in SI.
 SERVO_GAMMA = 0.1 * 180.0 / np.pi
@@ -355,6 +355,7 @@ def _lowest_corner(model: mujoco.MjModel, data: mujoco.MjData, geom: str) -> flo
     """The lowest z of a box geom's eight corners."""
     g = model.geom(geom).id
     half = model.geom_size[g]
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    world = data.geom_xpos[g] + (corners * half) @ data.geom_xmat[g].reshape(3, 3).T
-    return float(world[:, 2].min())
+    up = data.geom_xmat[g][6:9]  # the rotation's last row: each local axis's world z
+    z = data.geom_xpos[g][2]
+    return min(z + exact.dot3_fma((sx * half[0], sy * half[1], sz * half[2]), up)
+               for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))

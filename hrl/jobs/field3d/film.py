@@ -17,6 +17,7 @@ The maths is in small pure functions: :func:`playback_speed`, :func:`frame_times
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import subprocess
 import tempfile
@@ -446,7 +447,7 @@ class Videos:
         root = root_qpos_index(model)
         poses = np.array([sim.torso_pose(samples.qpos[i], root)[:3] for i in index])
         step = speed / self.fps
-        alpha = 1.0 - np.exp(-step / (self.smoothing * max(1.0, speed ** 0.5)))
+        alpha = 1.0 - math.exp(-step / (self.smoothing * max(1.0, speed ** 0.5)))
         lookat, heading = follow(poses[:, :2], poses[:, 2], alpha)
         height, width = self.size
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)

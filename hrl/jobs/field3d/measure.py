@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hrl.core import exact
 from hrl.envs.field3d import gait as gait_lib
 from hrl.envs.field3d import geometry
 from hrl.envs.field3d.body import Body, Move
@@ -59,9 +60,10 @@ def option_displacement(start: tuple[float, float, float], end: tuple[float, flo
     forward = np.array([-np.sin(h0), np.cos(h0)])
     dx, dy = GAIT_DIRECTIONS[gait]
     direction = dx * right + dy * forward
-    left_of = np.array([-direction[1], direction[0]])
-    delta = np.array([x1 - x0, y1 - y0])
-    return float(delta @ direction), float(delta @ left_of), float(geometry.wrap_angle(h1 - h0))
+    left_of = (-direction[1], direction[0])
+    delta = (x1 - x0, y1 - y0)
+    return (exact.dot(delta, direction), exact.dot(delta, left_of),
+            float(geometry.wrap_angle(h1 - h0)))
 
 
 def record(move: Move) -> OptionRecord:
