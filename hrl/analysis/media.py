@@ -169,20 +169,17 @@ def representative_seed(runs, made: dict[int, dict | str], there: dict | str) ->
     return int(min(here, key=lambda s: (abs(float(last.loc[s]) - median), s)))
 
 
-def check_videos(videos, there, load_runs=store.load_runs, load_manifest=store.load_manifest
-                 ) -> None:
+def check_videos(videos, load_runs=store.load_runs) -> None:
     """Raises ValueError, naming each fault, unless the cached videos still show the cached runs.
 
-    ``videos``: ``field3d-videos``' rows; ``there``: the machine that made them, by unit
-    (:func:`machines` of ``field3d-videos``' manifest), or one machine or processor's name for
-    all. Each replayed run must have its cached run's options, falls and decisions and, to
-    1e-6 s, its simulated seconds; and each experiment's videos must replay the seed
-    :func:`representative_seed` picks now.
+    ``videos``: ``field3d-videos``' rows. Each replayed run must have its cached run's options,
+    falls and decisions and, to 1e-6 s, its simulated seconds. (Which seed a video replays was
+    chosen by :func:`representative_seed` when it was made; the chapters say how typical it is
+    of the experiments cached now.)
     """
     faults = []
     for experiment, rows in videos.groupby("experiment", sort=False):
-        runs = load_runs(experiment)
-        cached = runs.set_index(["seed", "run"])
+        cached = load_runs(experiment).set_index(["seed", "run"])
         for r in rows.itertuples():
             if (r.replay_seed, r.replay_run) not in cached.index:
                 faults.append(f"video {r.video!r} replays run {r.replay_run} of {experiment} "
@@ -196,23 +193,5 @@ def check_videos(videos, there, load_runs=store.load_runs, load_manifest=store.l
                               f"{r.decisions} decisions and {r.sim_seconds:.6f} s, but the "
                               f"cached run has {int(c.steps)}, {int(c.falls)}, "
                               f"{int(c.decisions)} and {c.sim_seconds:.6f} s")
-        filmed_on = _filming_machine(there, rows)
-        chosen = representative_seed(runs, machines(load_manifest(experiment)), filmed_on)
-        filmed = sorted({int(s) for s in rows.replay_seed})
-        if filmed != [chosen]:
-            faults.append(f"the videos replay {experiment} seed(s) {filmed}, but the seed the "
-                          f"rule picks is now {chosen}: set it in hrl/registry/field3d.py")
     if faults:
         raise ValueError("; ".join(faults) + "; then rerun `hrl run field3d-videos --fresh`")
-
-
-def _filming_machine(there, rows) -> dict | str:
-    """The machine that filmed an experiment's ``rows``: ``there``, or its entry for their unit."""
-    if isinstance(there, str) or "cpu" in there:
-        return there
-    units = sorted({int(u) for u in rows.seed})
-    made = [there[u] for u in units]
-    if any(_machine(m) != _machine(made[0]) for m in made):
-        raise ValueError(f"the videos of one experiment were filmed by units {units} on "
-                         f"different machines ({', '.join(map(_named, made))})")
-    return made[0]

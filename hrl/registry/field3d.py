@@ -31,10 +31,11 @@ def _measurement(name: str, description: str, task, chapter: int = 1) -> Measure
 def videos(experiments: dict[str, Experiment]) -> Measurement:
     """The videos of the humanoid, replaying seeds of ``experiments`` (the registry's).
 
-    The seeds: of those made on the machine type at hand (AMD EPYC: 3d-flat's 20-29,
-    3d-option-uninit's 21-29), the one whose last run took nearest its condition's median last
-    run over all 30 experiments (3d-flat: seed 24, 108 s against 101 s; 3d-option-uninit: seed
-    29, 66 s against 58 s). A seed reproduces exactly on the machine type that made it.
+    The seeds, chosen when the videos were made (:func:`hrl.analysis.media.representative_seed`):
+    of those the filming machine replayed (3d-flat's 20-29, 3d-option-uninit's 21-29, made on an
+    x86-64-v3 machine), the one whose last run took nearest its condition's median last run over
+    all 30 experiments then cached (3d-flat: seed 24, 108 s against 101 s; 3d-option-uninit:
+    seed 29, 66 s against 58 s). The chapters say how typical they are of what is cached now.
     """
     flat, option = experiments["3d-flat"], experiments["3d-option-uninit"]
     films = Videos(replays=(

@@ -112,37 +112,16 @@ def test_seeds_replay_within_a_class_of_levels_and_otherwise_on_their_processor(
         media.replay_note(made, {"cpu": "M1", "isa": "arm64"})
 
 
-def test_check_videos_takes_the_machine_of_each_videos_unit():
-    runs = pd.DataFrame([{"seed": s, "run": 0, "steps": 5, "falls": 0, "decisions": 5,
-                          "sim_seconds": t} for s, t in {0: 30.0, 1: 31.0, 2: 50.0}.items()])
-    manifest = {"machine": {"cpu": "A"}, "seeds": {"0": {"cpu": "A", "isa": "x86-64-v3"},
-                                                   "1": {"cpu": "B"},
-                                                   "2": {"cpu": "B", "isa": "x86-64-v4"}}}
-    video = {"video": "walk", "experiment": "3d-flat", "seed": 0, "replay_seed": 1,
-             "replay_run": 0, "steps": 5, "falls": 0, "decisions": 5, "sim_seconds": 31.0}
-
-    def check(rows, there):
-        media.check_videos(pd.DataFrame(rows), there, lambda name: runs, lambda name: manifest)
-
-    check([video], {0: {"cpu": "B", "isa": None}})       # on B, levels not known: seeds 1, 2
-    with pytest.raises(ValueError, match="the seed the rule picks is now 0"):
-        check([video], {0: {"cpu": "C", "isa": "x86-64-v4"}})   # by level: seeds 0 and 2
-    with pytest.raises(ValueError, match=r"filmed by units \[0, 1\] on different machines"):
-        check([video, dict(video, seed=1)], {0: {"cpu": "B", "isa": None},
-                                              1: {"cpu": "A", "isa": None}})
-
-
-def test_check_videos_names_a_replay_that_differs_and_a_seed_the_rule_no_longer_picks():
-    last = {0: 10.0, 1: 30.0, 2: 80.0}                                 # median 30: seed 1
+def test_check_videos_names_a_replay_that_differs_or_is_not_cached():
+    last = {0: 10.0, 1: 30.0, 2: 80.0}
     runs = pd.DataFrame([{"seed": s, "run": r, "steps": 5 + r, "falls": r, "decisions": 7,
                           "sim_seconds": t if r == 1 else 500.0}
                          for s, t in last.items() for r in (0, 1)])
-    manifest = {"machine": {"cpu": "A"}, "seeds": {str(s): {} for s in last}}
     video = {"video": "walk", "experiment": "3d-flat", "replay_seed": 1, "replay_run": 1,
              "steps": 6, "falls": 1, "decisions": 7, "sim_seconds": 30.0 + 1e-7}
 
     def check(rows):
-        media.check_videos(pd.DataFrame(rows), "A", lambda name: runs, lambda name: manifest)
+        media.check_videos(pd.DataFrame(rows), lambda name: runs)
 
     check([video, dict(video, video="stand", replay_run=0, steps=5, falls=0,
                        sim_seconds=500.0)])
@@ -152,9 +131,9 @@ def test_check_videos_names_a_replay_that_differs_and_a_seed_the_rule_no_longer_
         check([dict(video, falls=2)])
     with pytest.raises(ValueError, match=r"and 30\.000010 s, but"):
         check([dict(video, sim_seconds=30.00001)])
-    with pytest.raises(ValueError, match=r"replay 3d-flat seed\(s\) \[0\], but the seed the "
-                                         r"rule picks is now 1.*hrl run field3d-videos --fresh"):
-        check([dict(video, replay_seed=0, sim_seconds=500.0, replay_run=0, steps=5, falls=0)])
+    # Another seed's run, replayed as cached, is a sound video too (the seed was chosen when
+    # the videos were made; the chapters say how typical it is now).
+    check([dict(video, replay_seed=0, sim_seconds=500.0, replay_run=0, steps=5, falls=0)])
     with pytest.raises(ValueError, match=r"video 'walk' replays run 1 of 3d-flat seed 7, which "
                                          r"is not cached"):
         check([dict(video, replay_seed=7)])

@@ -61,8 +61,11 @@ def test_a_job_hashes_its_import_closure_only():
     closure3d = identity.closure(flat3d.code_roots())
     # the learning loop and its algorithms in both, with the packages that hold them
     for module in ("hrl", "hrl.core", "hrl.core.agent", "hrl.core.hedger", "hrl.core.kernels",
-                   "hrl.core.options", "hrl.core.discovery", "hrl.jobs", "hrl.jobs.learning"):
+                   "hrl.core.options", "hrl.jobs", "hrl.jobs.learning"):
         assert module in closure2d and module in closure3d
+    # sub-goal discovery only where a job discovers
+    assert "hrl.core.discovery" not in closure2d and "hrl.core.discovery" not in closure3d
+    assert "hrl.core.discovery" in identity.closure(get("2d-discovery-filter").code_roots())
     # each its own world: the 2D world has nothing of the humanoid's, and neither imports the
     # registry, the engine or presentation
     assert "hrl.envs.two_room" in closure2d and "hrl.envs.two_room" not in closure3d
@@ -73,8 +76,9 @@ def test_a_job_hashes_its_import_closure_only():
         assert not any(m.startswith(("hrl.registry", "hrl.engine", "hrl.analysis"))
                        for m in closure)
     assert identity.identity(flat2d) != identity.identity(flat3d)
-    # experiments of one world share their code: their configs tell them apart
-    assert identity.identity(flat2d) == identity.identity(get("2d-discovery-filter"))
+    # experiments of one world and learner share their code: their configs tell them apart
+    assert identity.identity(flat2d) == identity.identity(get("2d-option-init"))
+    assert identity.identity(flat2d) != identity.identity(get("2d-discovery-filter"))
 
 
 def test_function_level_imports_count():
@@ -104,7 +108,7 @@ def test_a_measurement_hashes_its_task_module():
     speed = get("field3d-speed")
     assert isinstance(speed, Measurement)
     closure = identity.closure(speed.code_roots())
-    assert "hrl.jobs.field3d.tasks" in closure and "hrl.envs.field3d.body" in closure
+    assert "hrl.jobs.field3d.report" in closure and "hrl.envs.field3d.body" in closure
     assert "hrl.jobs.measurement" in closure  # it numbers every unit's rows
     assert "hrl.jobs.learning" not in closure and "hrl.core.hedger" not in closure
 

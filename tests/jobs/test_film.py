@@ -159,7 +159,7 @@ def test_the_cached_videos_show_the_cached_runs():
         pytest.skip("field3d-videos is not cached: hrl run field3d-videos")
     rows = store.load_runs("field3d-videos")
     assert list(rows.video) == ["flat-first", "flat-learned", "flat-standup", "option-learned"]
-    media.check_videos(rows, store.load_manifest("field3d-videos")["machine"]["cpu"])
+    media.check_videos(rows)
     for row in rows.itertuples():
         assert row.video_seconds <= 31 and row.bytes < 4e6
         arrays = store.load_seed("field3d-videos", row.seed)
