@@ -5,7 +5,8 @@ friends run Intel's SVML routines instead of the C library's, and its ``@`` on s
 another BLAS kernel; both move results by an ulp, which the humanoid's chaotic physics turns
 into other walks. The functions here compute the same values as the C library (Python's
 ``math``) and as exact IEEE operations, one element at a time, so that a result depends on the
-inputs alone. ``tests/core/test_exact.py`` checks them against exact rational arithmetic, and
+inputs and the C library alone (glibc's libm picks its FMA variants on every x86-64-v3 and v4
+processor alike). ``tests/core/test_exact.py`` checks them against exact rational arithmetic, and
 ``tests/jobs/test_bitwise.py`` that the humanoid's rows do not move when numpy's dispatched
 functions are perturbed.
 """
@@ -22,7 +23,8 @@ def fma(a: float, b: float, c: float) -> float:
     """a·b + c rounded once, as the IEEE fused multiply-add (and a BLAS kernel with FMA) gives.
 
     Exact rational arithmetic, then one correctly rounded conversion; non-finite inputs give
-    ``a * b + c``.
+    ``a * b + c``. (Unlike IEEE's, an exact zero is +0.0, and a result beyond the largest float
+    raises OverflowError: neither happens on the path.)
     """
     a, b, c = float(a), float(b), float(c)
     if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
@@ -48,12 +50,27 @@ def dot(a, b) -> float:
 
 
 def atan2(y, x) -> np.ndarray:
-    """``math.atan2`` element by element: the C library's, whatever the processor."""
+    """``math.atan2`` element by element: the C library's."""
     y, x = np.broadcast_arrays(np.asarray(y, float), np.asarray(x, float))
     return np.array([math.atan2(p, q) for p, q in zip(y.ravel(), x.ravel(), strict=True)],
                     dtype=float).reshape(y.shape)
 
 
+def sin(x) -> np.ndarray:
+    """``math.sin`` element by element: the C library's."""
+    return _each(math.sin, x)
+
+
+def cos(x) -> np.ndarray:
+    """``math.cos`` element by element: the C library's."""
+    return _each(math.cos, x)
+
+
+def _each(function, x) -> np.ndarray:
+    x = np.asarray(x, float)
+    return np.array([function(v) for v in x.ravel()], dtype=float).reshape(x.shape)
+
+
 def acos(x: float) -> float:
-    """``math.acos`` of ``x`` clamped to [−1, 1] (rounding can push a cosine past 1)."""
-    return math.acos(min(1.0, max(-1.0, float(x))))
+    """``math.acos`` of ``x`` clamped to [−1, 1] (rounding can push a cosine past 1); NaN stays."""
+    return math.acos(min(max(float(x), -1.0), 1.0))

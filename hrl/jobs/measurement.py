@@ -74,8 +74,13 @@ class Measurement:
         return self.task.units
 
     def code_roots(self) -> tuple[str, ...]:
-        """This module (which numbers a unit's rows) and its task's (and what they import)."""
-        return (__name__, type(self.task).__module__)
+        """This module (which numbers a unit's rows), its task's, and those of the jobs it holds.
+
+        A job it holds (an experiment a video replays) runs its own code: a discovering one's
+        includes discovery's module.
+        """
+        held = [r for job in _held_jobs(self.task) for r in job.code_roots()]
+        return tuple(dict.fromkeys((__name__, type(self.task).__module__, *held)))
 
     def prepare(self) -> None:
         """Nothing to prepare."""
@@ -99,13 +104,28 @@ class Measurement:
                                       "task": _plain(self.task)}))
 
 
+def _is_job(value) -> bool:
+    return callable(getattr(value, "config", None)) and hasattr(value, "name")
+
+
+def _held_jobs(value) -> list:
+    """The jobs a task holds, anywhere in its fields (the experiments a video replays)."""
+    if _is_job(value):
+        return [value]
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return [j for f in dataclasses.fields(value) for j in _held_jobs(getattr(value, f.name))]
+    if isinstance(value, tuple | list):
+        return [j for v in value for j in _held_jobs(v)]
+    return []
+
+
 def _plain(value):
     """A task's settings as plain data.
 
     A job it holds (an experiment a video replays) is its name and its own
     :meth:`~hrl.jobs.Job.config`, as that job's manifest records it.
     """
-    if callable(getattr(value, "config", None)) and hasattr(value, "name"):
+    if _is_job(value):
         return {"name": value.name, "config": value.config()}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}

@@ -67,3 +67,15 @@ def test_acos_clamps_a_rounded_cosine():
     assert exact.acos(1.0 + 2.0 ** -52) == 0.0
     assert exact.acos(-1.0 - 2.0 ** -52) == math.pi
     assert exact.acos(0.5) == math.acos(0.5)
+
+
+def test_acos_keeps_nan():
+    assert math.isnan(exact.acos(math.nan))
+
+
+def test_sin_and_cos_are_the_c_librarys_element_by_element():
+    x = np.random.default_rng(1).uniform(-10, 10, size=(5, 3))
+    assert exact.sin(x).shape == (5, 3) and exact.cos(x[0]).shape == (3,)
+    assert exact.sin(x).ravel().tolist() == [math.sin(v) for v in x.ravel()]
+    assert exact.cos(x).ravel().tolist() == [math.cos(v) for v in x.ravel()]
+    assert exact.sin(0.5) == math.sin(0.5)  # a 0-d array

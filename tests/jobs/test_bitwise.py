@@ -27,8 +27,25 @@ pytest.importorskip("mujoco")
 from hrl import registry  # noqa: E402
 from hrl.engine import store  # noqa: E402
 
-#: numpy's functions whose machine code depends on the processor.
-DISPATCHED = ("arctan2", "arccos", "arcsin", "exp", "log", "power", "tanh", "dot", "matmul")
+#: numpy's transcendental functions (each has machine code of its own for some processor levels)
+#: and its BLAS products.
+DISPATCHED = ("sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh",
+              "tanh", "arcsinh", "arccosh", "arctanh", "exp", "exp2", "expm1", "log", "log2",
+              "log10", "log1p", "cbrt", "power", "dot", "matmul")
+#: numpy's float64 functions with machine code per processor level whose results IEEE fixes to
+#: the bit (arithmetic, comparisons, rounding, selection), so that which code runs cannot matter.
+EXACT = {"add", "subtract", "multiply", "divide", "negative", "absolute", "sqrt", "square",
+         "reciprocal", "maximum", "minimum", "fmax", "fmin", "equal", "not_equal", "less",
+         "less_equal", "greater", "greater_equal", "isfinite", "isinf", "isnan", "signbit",
+         "ceil", "floor", "rint", "trunc", "frexp", "ldexp", "argmax", "argmin"}
+#: The modules on the humanoid's path, read for what must not be there.
+PATH_MODULES = (*sorted((Path(__file__).parents[2] / "hrl" / "envs" / "field3d").glob("*.py")),
+                *sorted((Path(__file__).parents[2] / "hrl" / "jobs" / "field3d").glob("*.py")),
+                *(Path(__file__).parents[2] / "hrl" / m for m in (
+                    "jobs/learning.py", "jobs/measurement.py", "core/agent.py",
+                    "core/options.py", "core/exact.py")))
+# (Discovery's module holds numpy references of its compiled kernel, which alone runs on the
+# path; the nudged runs cover it.)
 #: (job, unit, runs): a gait cycle, an open-ground chain of the calibrated gait, and the first
 #: two runs of 3D experiments: the flat learner's seed 23 (an assisted stand-up in run 1, its
 #: robot placed standing again at the heading it lay at) and discovery in field pose.
@@ -57,6 +74,34 @@ def nudged(function):
             return np.nextafter(out, np.inf)
         return out
     return moved
+
+
+def test_every_function_numpy_dispatches_by_processor_is_nudged_or_exact():
+    from numpy.lib.introspect import opt_func_info
+
+    dispatched = {name for name, loops in opt_func_info(signature="float64").items()
+                  if any(len(t["available"].split()) > 1 for t in loops.values())}
+    assert dispatched - EXACT <= set(DISPATCHED), sorted(dispatched - EXACT - set(DISPATCHED))
+
+
+def test_the_path_calls_no_dispatched_function_nor_a_matrix_product():
+    # What the nudges cannot see: the @ operator and methods (a.dot(b)) run numpy's code
+    # without looking up np.matmul or np.dot, so the source itself is read.
+    import ast
+
+    banned = {*DISPATCHED, "linalg", "einsum", "inner", "tensordot", "vdot"}
+    found = []
+    for path in PATH_MODULES:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.BinOp) and isinstance(node.op, ast.MatMult):
+                found.append(f"{path.name}:{node.lineno}: @")
+            elif (isinstance(node, ast.Attribute) and node.attr in banned
+                  and isinstance(node.value, ast.Name) and node.value.id == "np"):
+                found.append(f"{path.name}:{node.lineno}: np.{node.attr}")
+            elif isinstance(node, ast.Attribute) and node.attr == "dot" and not (
+                    isinstance(node.value, ast.Name) and node.value.id == "exact"):
+                found.append(f"{path.name}:{node.lineno}: .dot")
+    assert not found, found
 
 
 def test_the_nudge_moves_what_it_wraps():

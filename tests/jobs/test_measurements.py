@@ -340,3 +340,15 @@ def test_every_registered_measurement_still_constructs(name):
     again = dataclasses.replace(measurement, task=dataclasses.replace(measurement.task))
     assert again == measurement and again.config() == measurement.config()
 
+
+
+def test_a_measurement_that_replays_a_job_runs_that_jobs_code():
+    from hrl.jobs.field3d.film import Film, Replay, Videos
+
+    def roots(name):
+        videos = Videos(replays=(Replay(registry.get(name), "agent", 0, (Film("a", 0),)),))
+        return Measurement(name="field3d-x", description="", task=videos).code_roots()
+
+    assert "hrl.core.discovery" in roots("3d-discovery-filter")
+    assert "hrl.core.discovery" not in roots("3d-flat")
+    assert roots("3d-flat")[:2] == ("hrl.jobs.measurement", "hrl.jobs.field3d.film")

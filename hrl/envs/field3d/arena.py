@@ -208,8 +208,8 @@ def build_football_field(config: FootballConfig | None = None,
     angles = np.linspace(0, 2 * np.pi, CIRCLE_SEGMENTS + 1)
     rc = config.centre_circle_radius
     for i, (a, b) in enumerate(zip(angles[:-1], angles[1:], strict=True)):
-        _line(world, f"circle{i}", rc * np.cos(a), rc * np.sin(a), rc * np.cos(b),
-              rc * np.sin(b), w)
+        _line(world, f"circle{i}", rc * math.cos(a), rc * math.sin(a), rc * math.cos(b),
+              rc * math.sin(b), w)
     for (x, _), direction, rgba, name in zip(config.goal_centres, (-1, 1), GOAL_COLOURS,
                                             ("goal_yellow", "goal_blue"), strict=True):
         _goal(world, name, x, direction, config, rgba)

@@ -18,7 +18,7 @@ import dataclasses
 
 import numpy as np
 
-from hrl.core import checks
+from hrl.core import checks, exact
 from hrl.envs.field3d.walker import JOINT_NAMES
 
 #: The four directional gaits, in the order of the field task's actions (0..3).
@@ -109,7 +109,7 @@ def check_gait(gait: str) -> str:
 def sinusoid(t: np.ndarray, amplitude: float, period: float, phase: float,
              offset: float) -> np.ndarray:
     """One term of eq. 1.1: ``A sin(2π t / T + φ) + C``."""
-    return amplitude * np.sin(2.0 * np.pi * np.asarray(t, float) / period + phase) + offset
+    return amplitude * exact.sin(2.0 * np.pi * np.asarray(t, float) / period + phase) + offset
 
 
 def leg_terms(gait: str, params: GaitParameters = GaitParameters()) -> tuple[Term, ...]:

@@ -92,7 +92,7 @@ def in_torso_frame(point: tuple[float, float], x: float, y: float, heading: floa
     its front; heading is counter-clockwise with 0 facing +y.
     """
     dx, dy = point[0] - x, point[1] - y
-    c, s = np.cos(heading), np.sin(heading)
+    c, s = math.cos(heading), math.sin(heading)
     return np.array([c * dx + s * dy, -s * dx + c * dy])
 
 
@@ -115,7 +115,7 @@ def field_pose(config: FieldConfig, states) -> np.ndarray:
     d = c2 - c1
     v = f2 - f1
     heading = wrap_angle(math.atan2(d[1], d[0]) - exact.atan2(v[..., 1], v[..., 0]))
-    c, si = np.cos(heading), np.sin(heading)
+    c, si = exact.cos(heading), exact.sin(heading)
 
     def position(corner, f):
         return corner[0] - (c * f[..., 0] - si * f[..., 1]), corner[1] - (si * f[..., 0]
@@ -145,7 +145,7 @@ def to_space(config: FieldConfig, space: str, states) -> np.ndarray:
     if space == "field":
         return pose[..., :2]
     if space == "pose":
-        return np.concatenate([pose[..., :2], np.cos(pose[..., 2:]), np.sin(pose[..., 2:])],
+        return np.concatenate([pose[..., :2], exact.cos(pose[..., 2:]), exact.sin(pose[..., 2:])],
                               axis=-1)
     raise ValueError(f"unknown space {space!r}; the field task's spaces: {', '.join(SPACES)}")
 

@@ -29,6 +29,7 @@ tilts less than :data:`UPRIGHT_TILT_DEG` and its centre is higher than :data:`MI
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 
 import mujoco
@@ -389,9 +390,10 @@ def drop_lying(model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Genera
     else:
         pitch = rng.uniform(np.deg2rad(60), np.deg2rad(100)) * (1 if side == "back" else -1)
         roll = rng.uniform(-0.3, 0.3)
+    tip = np.array([math.cos(pitch / 2), math.sin(pitch / 2), 0, 0])
+    lean = np.array([math.cos(roll / 2), 0, math.sin(roll / 2), 0])
     quat = walker.quat_mul(walker.yaw_quat(rng.uniform(-np.pi, np.pi)),
-                           walker.quat_mul(np.array([np.cos(pitch / 2), np.sin(pitch / 2), 0, 0]),
-                                           np.array([np.cos(roll / 2), 0, np.sin(roll / 2), 0])))
+                           walker.quat_mul(tip, lean))
     data.qpos[root:root + 3] = [xy[0], xy[1], 0.2]
     data.qpos[root + 3:root + 7] = quat
     pose = np.deg2rad(np.asarray(stance_deg, float) + rng.uniform(-15, 15, len(JOINT_NAMES)))

@@ -24,6 +24,7 @@ once per agent cycle (:func:`hrl.envs.field3d.sim.run_clamped`).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
 import numpy as np
@@ -306,7 +307,7 @@ def servo_torque(gain: float, target: np.ndarray, angle: np.ndarray,
 
 def yaw_quat(heading: float) -> np.ndarray:
     """The quaternion (w, x, y, z) of a rotation by ``heading`` about z (0 faces +y)."""
-    return np.array([np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)])
+    return np.array([math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)])
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -340,7 +341,7 @@ def place_standing(model: mujoco.MjModel, data: mujoco.MjData, angles: np.ndarra
     i = {n: k for k, n in enumerate(JOINT_NAMES)}
     pitch = np.mean([angles[i[f"{s}LEG2"]] + angles[i[f"{s}LEG4"]] + angles[i[f"{s}LEG5"]]
                      for s in "LR"])
-    tilt = np.array([np.cos(-pitch / 2), np.sin(-pitch / 2), 0.0, 0.0])
+    tilt = np.array([math.cos(-pitch / 2), math.sin(-pitch / 2), 0.0, 0.0])
     root = root_qpos_index(model)
     data.qpos[root:root + 3] = [xy[0], xy[1], 1.0]
     data.qpos[root + 3:root + 7] = quat_mul(yaw_quat(heading), tilt)
@@ -357,5 +358,5 @@ def _lowest_corner(model: mujoco.MjModel, data: mujoco.MjData, geom: str) -> flo
     half = model.geom_size[g]
     up = data.geom_xmat[g][6:9]  # the rotation's last row: each local axis's world z
     z = data.geom_xpos[g][2]
-    return min(z + exact.dot3_fma((sx * half[0], sy * half[1], sz * half[2]), up)
-               for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
+    return float(min(z + exact.dot3_fma((sx * half[0], sy * half[1], sz * half[2]), up)
+                     for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)))

@@ -9,6 +9,7 @@ turning two poses into "along" and "across" distances is the pure function
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -56,8 +57,8 @@ def option_displacement(start: tuple[float, float, float], end: tuple[float, flo
     gait_lib.check_gait(gait)
     x0, y0, h0 = start
     x1, y1, h1 = end
-    right = np.array([np.cos(h0), np.sin(h0)])
-    forward = np.array([-np.sin(h0), np.cos(h0)])
+    right = np.array([math.cos(h0), math.sin(h0)])
+    forward = np.array([-math.sin(h0), math.cos(h0)])
     dx, dy = GAIT_DIRECTIONS[gait]
     direction = dx * right + dy * forward
     left_of = (-direction[1], direction[0])

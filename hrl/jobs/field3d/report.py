@@ -8,6 +8,7 @@ summarises the raw rows (:mod:`hrl.analysis.ch1`).
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import mujoco
@@ -222,7 +223,7 @@ class Standups:
             gait = gait_lib.GAIT_NAMES[int(rng.integers(len(gait_lib.GAIT_NAMES)))]
             w.run(w.controls(gait)[:int(rng.uniform(0.25, 1.25) / w.timestep)])
             angle, speed = rng.uniform(-np.pi, np.pi), rng.uniform(0.8, 1.6)
-            w.data.qvel[dof:dof + 2] += speed * np.array([np.cos(angle), np.sin(angle)])
+            w.data.qvel[dof:dof + 2] += speed * np.array([math.cos(angle), math.sin(angle)])
             if w.option(gait).fell:
                 attempt(trial, "pushed while walking", gait)
         return pd.DataFrame(rows), {}
