@@ -1,6 +1,6 @@
 """Chapter 1's tables and figures: read from the model, the gait tables and the measurements.
 
-The measurements (:mod:`hrl.jobs.field3d.tasks`) cache raw rows and arrays under
+The measurements (the tasks of :mod:`hrl.jobs.field3d`) cache raw rows and arrays under
 ``data/field3d-NAME/``; the functions here summarise them (the per-variant statistics of the
 gait report, the stand-up rates) and draw them. Every table function takes what it shows (the
 model, or the rows of a measurement as ``store.load_runs`` gives them) and returns a frame of

@@ -444,12 +444,14 @@ def made_on_counts(manifests: dict[str, dict]) -> pd.DataFrame:
     record's, None where it does not name it), with ``seeds``, the count; in the order given,
     then most seeds first.
     """
+    from hrl.engine import store
+
     rows = []
     for name, manifest in manifests.items():
         counts: dict[tuple, int] = {}
         for record in manifest["seeds"].values():
-            key = (record.get("cpu") or manifest.get("machine", {}).get("cpu"),
-                   record.get("isa"))
+            made = store.seed_machine(manifest, record)
+            key = (made["cpu"], made["isa"])
             counts[key] = counts.get(key, 0) + 1
         for (cpu, isa), n in sorted(counts.items(),
                                     key=lambda c: (-c[1], c[0][0] or "", c[0][1] or "")):

@@ -92,8 +92,7 @@ def machines(manifest: dict) -> dict[int, dict]:
     ``cpu``: its processor (older records: the manifest's machine's); ``isa``: its
     instruction-set level, None where the record does not name it (made before records held it).
     """
-    return {int(s): {"cpu": record.get("cpu") or manifest["machine"]["cpu"],
-                     "isa": record.get("isa")}
+    return {int(s): store.seed_machine(manifest, record)
             for s, record in manifest["seeds"].items()}
 
 
@@ -122,7 +121,7 @@ def _named(machine: dict | str) -> str:
     return repr(machine["cpu"]) + (f" ({machine['isa']})" if machine.get("isa") else "")
 
 
-def replay_note(made: dict[int, dict | str], there: dict | str) -> str:
+def replayable(made: dict[int, dict | str], there: dict | str) -> str:
     """For a page: how many of the seeds ``made`` (:func:`machines`) replay on ``there``, and why.
 
     "all 30: each made on an x86-64 processor at level x86-64-v3 or above" (both name their

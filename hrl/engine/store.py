@@ -145,6 +145,9 @@ def provenance(manifest: dict, current: str) -> str:
     return "certified for the current code: " + "; ".join(parts)
 
 
+#: Versions a seed records that do not change its numbers: the code identity is the same under
+#: every supported Python (:mod:`hrl.engine.identity`), and the cached numbers with it.
+SAME_ANYWHERE = ("python",)
 #: The README's section on which machines replay a cache, and how to compare a rerun.
 REPLAY_SECTION = "Which machines replay the cache"
 
@@ -171,7 +174,7 @@ def replay_note(manifest: dict, name: str, isa: str | None = None,
                  else None)
         made = record.get("packages", fallback)
         differ = tuple(sorted((k, v) for k, v in made.items()
-                              if k in versions and versions[k] != v))
+                              if k in versions and versions[k] != v and k not in SAME_ANYWHERE))
         if level or differ:
             groups.setdefault((level, record.get("cpu") if level else None, differ),
                               []).append(seed)
@@ -221,8 +224,11 @@ def git_version() -> dict:
 
 
 def package_versions() -> dict:
-    """Versions of Python and of the packages that can change the numbers."""
+    """Versions of Python, of the C library, and of the packages that can change the numbers."""
     versions = {"python": sys.version.split()[0]}
+    libc, libc_version = platform.libc_ver()
+    if libc == "glibc" and libc_version:
+        versions["glibc"] = libc_version
     for name in PACKAGES:
         try:
             versions[name] = metadata.version(name)
@@ -274,8 +280,8 @@ def replay_class(level: str | None) -> str | None:
 def machine() -> dict:
     """What the results were computed on: the processor (``cpu``) and its level (``isa``).
 
-    ``isa`` is :func:`isa_level` of /proc/cpuinfo's flags; where they cannot be read on x86-64
-    (not Linux) it is the architecture's name, a level not known.
+    ``isa`` is :func:`isa_level` of /proc/cpuinfo's flags; None where they cannot be read on
+    x86-64 (not Linux): a level not known, of which nothing is said.
     """
     cpu, flags = None, None
     try:
@@ -290,7 +296,7 @@ def machine() -> dict:
     except OSError:
         pass
     cpu, arch = cpu or platform.processor(), platform.machine()
-    isa = isa_level(flags, arch) if flags is not None or arch.lower() not in X86_64 else arch
+    isa = isa_level(flags, arch) if flags is not None or arch.lower() not in X86_64 else None
     return {"platform": platform.platform(), "cpu": cpu, "isa": isa, "cores": os.cpu_count(),
             "load_average_1min": round(os.getloadavg()[0], 2)}
 
@@ -494,7 +500,7 @@ def record_problem(key, record) -> str | None:
                                                   or code.get("source_sha256"), str)):
         return "its field 'code' does not name the code identity that made it"
     isa = record.get("isa")
-    if "isa" in record and not (isinstance(isa, str) and isa):
+    if isa is not None and not (isinstance(isa, str) and isa):
         return f"its field 'isa' is {isa!r}, not the name of an instruction-set level"
     if "packages" in record and not versions_like(record["packages"]):
         return "its field 'packages' is not an object of package names and their versions"
@@ -505,6 +511,16 @@ def versions_like(value) -> bool:
     """Whether ``value`` is as :func:`package_versions` gives: package names to versions."""
     return isinstance(value, dict) and all(isinstance(k, str) and isinstance(v, str)
                                            for k, v in value.items())
+
+
+def seed_machine(manifest: dict, record: dict) -> dict:
+    """The machine a seed's record names: its processor (``cpu``) and level (``isa``).
+
+    ``cpu``: the record's, older records the manifest's machine's, "unknown" where neither names
+    it; ``isa``: None where the record does not name it (made before records held it).
+    """
+    return {"cpu": record.get("cpu") or manifest.get("machine", {}).get("cpu") or "unknown",
+            "isa": record.get("isa")}
 
 
 def sound_records(manifest: dict) -> dict[int, dict]:

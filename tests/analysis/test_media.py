@@ -94,13 +94,13 @@ def test_seeds_replay_within_a_class_of_levels_and_otherwise_on_their_processor(
     assert not media.replays_on(old, v3) and media.replays_on(old, v4)  # no level: processor
     assert media.replays_on(v3, "AMD EPYC") and not media.replays_on(v4, "AMD EPYC")
     made = {0: v4, 1: {"cpu": "Intel(R) Xeon(R) Processor", "isa": None}, 2: v3}
-    assert media.replay_note(made, v3) == ("2 of 3: those made on an x86-64 processor at level "
+    assert media.replayable(made, v3) == ("2 of 3: those made on an x86-64 processor at level "
                                            "x86-64-v3 or above")
-    assert media.replay_note({0: v4, 2: v3}, v3) == ("all 2: each made on an x86-64 processor "
+    assert media.replayable({0: v4, 2: v3}, v3) == ("all 2: each made on an x86-64 processor "
                                                      "at level x86-64-v3 or above")
-    assert media.replay_note(made, "Intel(R) Xeon(R) Processor") == (
+    assert media.replayable(made, "Intel(R) Xeon(R) Processor") == (
         "1 of 3: those made on an Intel Xeon")
-    assert media.replay_note({0: old, 1: {"cpu": "AMD EPYC", "isa": None}},
+    assert media.replayable({0: old, 1: {"cpu": "AMD EPYC", "isa": None}},
                              {"cpu": "AMD EPYC", "isa": "x86-64-v3"}) == (
         "1 of 2: those made on an AMD EPYC")
     runs = pd.DataFrame([{"seed": s, "run": 0, "sim_seconds": t}
@@ -109,7 +109,7 @@ def test_seeds_replay_within_a_class_of_levels_and_otherwise_on_their_processor(
     assert media.representative_seed(runs, made, {"cpu": "Intel(R) Xeon(R) Processor",
                                                   "isa": "x86-64-v4"}) == 1    # all three
     with pytest.raises(ValueError, match="no seed of these was made on a machine that 'M1' "):
-        media.replay_note(made, {"cpu": "M1", "isa": "arm64"})
+        media.replayable(made, {"cpu": "M1", "isa": "arm64"})
 
 
 def test_check_videos_names_a_replay_that_differs_or_is_not_cached():

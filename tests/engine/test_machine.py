@@ -155,6 +155,25 @@ def test_no_note_where_class_and_packages_agree():
                        {k: v for k, v in VERSIONS.items() if k != "mujoco"}) is None
 
 
+def test_no_note_for_another_python_whose_identities_are_the_same():
+    manifest = {"seeds": {"0": _record(isa="x86-64-v3", cpu="AMD EPYC", packages=VERSIONS)},
+                "config": {}}
+    assert replay_note(manifest, "3d-flat", "x86-64-v3", dict(VERSIONS, python="3.12.1")) is None
+    note = replay_note(manifest, "3d-flat", "x86-64-v3",
+                       dict(VERSIONS, python="3.12.1", numpy="2.5.0"))
+    assert "numpy 2.4.6" in note and "python" not in note
+
+
+def test_the_c_library_is_recorded_beside_the_packages():
+    versions = store.package_versions()
+    if store.platform.libc_ver()[0] == "glibc":
+        assert versions["glibc"] == store.platform.libc_ver()[1]
+    manifest = {"seeds": {"0": _record(isa="x86-64-v3", packages=dict(VERSIONS, glibc="2.36"))},
+                "config": {}}
+    assert "glibc 2.36" in replay_note(manifest, "3d-flat", "x86-64-v3",
+                                       dict(VERSIONS, glibc="2.39"))
+
+
 def test_a_note_names_the_differing_package_and_both_versions():
     older = dict(VERSIONS, numpy="2.4.5")
     manifest = {"seeds": {str(s): _record(isa="x86-64-v3", cpu="AMD EPYC",

@@ -1,7 +1,8 @@
 """Videos of the humanoid's runs: a cached experiment's seed replayed exactly and filmed.
 
 The :class:`Videos` measurement runs one experiment seed again from its start (the seed's runs
-reproduce exactly on the machine type that made them), and for the runs it films it keeps, at
+reproduce exactly on every machine that replays the cache: README, "Which machines replay the
+cache"), and for the runs it films it keeps, at
 every option's start, MuJoCo's full state and the controls. Afterwards each option is walked
 again from that state on a second copy of the physics, keeping every physics step, and the
 replay must end in exactly the state the run reached (else the video is refused: it would not be
