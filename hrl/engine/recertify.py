@@ -165,7 +165,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         stale = store.stale_seeds(manifest, current)
         if not stale:
             return []
-        other = store.verify(job, out, code=False)
+        other = store.verify(job, out, code=False, complete=False)
         if other:
             raise store.CacheError("the cache must be sound before it can be recertified:\n  "
                                    + "\n  ".join(other))

@@ -667,7 +667,8 @@ def _command(name: str, data_dir: Path | None, *flags: str, verb: str = "run") -
     return " ".join(shlex.quote(w) for w in [*words, *flags])
 
 
-def verify(experiment, data_dir: Path | None = None, code: bool = True) -> list[str]:
+def verify(experiment, data_dir: Path | None = None, code: bool = True,
+           complete: bool = True) -> list[str]:
     """Everything that keeps the cache of ``experiment`` from being used, each with its fix.
 
     Checked as the chapters need it: the manifest is readable, of the schema
@@ -677,7 +678,10 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True) -> list[
     (every run once, its rows and its seed file as the manifest's checksums say); runs.csv's
     header is the manifest's columns and it holds nothing else. An archive
     (:data:`ARCHIVES`) is checked against its own manifest (:func:`verify_archive`). An empty
-    list means the cache is sound.
+    list means the cache is sound. ``code=False`` leaves out whether the code that made the seeds
+    is the current code's; ``complete=False`` whether there are as many as the chapters need
+    (what recertification asks of a cache: its seeds, however many, whole and of the registry's
+    configuration).
     """
     name = experiment.name
     folder = experiment_dir(name, data_dir)
@@ -715,7 +719,7 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True) -> list[
                         f"({seed_ranges(listed - declared)}); set them aside with "
                         f"`{_command(name, data_dir, '--drop-seeds', beyond)}`")
     required = experiment.required_seeds or experiment.seeds
-    if declared - listed and len(listed & declared) < required:
+    if complete and declared - listed and len(listed & declared) < required:
         one = len(declared - listed) == 1
         problems.append(f"{folder}: {seeds_named(declared - listed)} "
                         f"{'is' if one else 'are'} not finished (at least {required} are "

@@ -91,6 +91,21 @@ def test_a_code_edit_is_refused_until_recertified(cache, tree, capsys):
     assert store.verify(bigger, cache) == []
 
 
+def test_fewer_seeds_than_the_chapters_need_are_recertified_and_then_extended(cache, tree):
+    # Seeds set aside to be made again leave fewer than the chapters need: what remains is
+    # certified for the current code all the same, and the runner then adds the others.
+    needing = dataclasses.replace(SMALL, seeds=6, required_seeds=4)
+    edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
+    problems = store.verify(needing, cache)
+    assert any("not finished (at least 4 are needed)" in p for p in problems)
+    with pytest.raises(store.CacheError, match="made by other code"):
+        run(needing, [3], out=cache, progress=False)
+    [record] = recertify.recertify(needing, runs=2, out=cache, progress=False)
+    assert record["seeds"] == [0, 1, 2]
+    run(needing, [3], out=cache, progress=False)
+    assert store.verify(needing, cache) == []
+
+
 def test_a_behavioural_change_is_refused_with_the_first_differing_row(cache, tree,
                                                                        monkeypatch):
     # the 2D world's step a tenth longer, in code: the identity changes and so do the rows
