@@ -19,31 +19,23 @@ ROLES = ("core", "envs", "jobs", "registry", "engine", "analysis")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def modules() -> list[str]:
-    found = []
-    for path in sorted(identity.PACKAGE_DIR.rglob("*.py")):
-        parts = path.relative_to(identity.PACKAGE_DIR.parent).with_suffix("").parts
-        found.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
-    return found
-
-
 def role(module: str) -> int:
     parts = module.split(".")
     return ROLES.index(parts[1]) if len(parts) > 1 else -1
 
 
 def test_every_module_has_a_role():
-    assert [m for m in modules() if role(m) < 0] == ["hrl"]
+    assert [m for m in identity.library_modules() if role(m) < 0] == ["hrl"]
 
 
 def test_no_module_imports_a_role_above_its_own():
-    wrong = [(m, i) for m in modules() for i in identity.imports(m)
+    wrong = [(m, i) for m in identity.library_modules() for i in identity.imports(m)
              if role(i) > role(m)]
     assert wrong == [], "\n".join(f"{m} imports {i}" for m, i in wrong)
 
 
 def test_no_import_circle():
-    graph = {m: {i for i in identity.imports(m) if i != m} for m in modules()}
+    graph = {m: {i for i in identity.imports(m) if i != m} for m in identity.library_modules()}
     state: dict[str, int] = {}
 
     def visit(m, path):
@@ -55,7 +47,7 @@ def test_no_import_circle():
                 visit(i, [*path, m])
         state[m] = 2
 
-    for m in modules():
+    for m in identity.library_modules():
         if m not in state:
             visit(m, [])
 

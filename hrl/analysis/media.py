@@ -125,7 +125,9 @@ def replayable(made: dict[int, dict | str], there: dict | str) -> str:
     """For a page: how many of the seeds ``made`` (:func:`machines`) replay on ``there``, and why.
 
     "all 30: each made on an x86-64 processor at level x86-64-v3 or above" (both name their
-    levels), or "10 of 30: those made on an AMD EPYC" (one of them does not).
+    levels), "10 of 30: those made on an AMD EPYC" (neither does), or, where the seeds replay
+    in both ways, "all 12: 2 made on an x86-64 processor at level x86-64-v3 or above, 10 on an
+    AMD EPYC before seed records named the level".
     """
     from hrl.analysis.common import processor_name
 
@@ -133,21 +135,24 @@ def replayable(made: dict[int, dict | str], there: dict | str) -> str:
     if not here:
         raise ValueError(f"no seed of these was made on a machine that {_named(there)} replays")
     there = _machine(there)
-    levels, by_cpu = set(), False
+    name = processor_name(there["cpu"])
+    by_cpu = f"on {'an' if name[:1].upper() in 'AEIOU' else 'a'} {name}"
+    ways: dict[str, int] = {}
     for s in here:
-        if _machine(made[s]).get("isa") and there.get("isa"):
-            levels.add(store.replay_class(_machine(made[s])["isa"]))
-        else:
-            by_cpu = True
-    ways = [f"on an x86-64 processor at level {level} or above" if level == store.REPLAY_V3[0]
-            else f"at level {level}" for level in sorted(levels)]
-    if by_cpu:
-        name = processor_name(there["cpu"])
-        ways.append(f"on {'an' if name[:1].upper() in 'AEIOU' else 'a'} {name}")
-    how = "made " + " or ".join(ways)
-    if len(here) == len(made):
-        return f"all {len(here)}: each {how}"
-    return f"{len(here)} of {len(made)}: those {how}"
+        level = _machine(made[s]).get("isa") and there.get("isa") and store.replay_class(
+            _machine(made[s])["isa"])
+        way = (by_cpu if not level else
+               f"on an x86-64 processor at level {level} or above" if level == store.REPLAY_V3[0]
+               else f"at level {level}")
+        ways[way] = ways.get(way, 0) + 1
+    if len(ways) == 1:
+        how = ("each made " if len(here) == len(made) else "those made ") + next(iter(ways))
+    else:
+        how = ", ".join(f"{n} made {way}" + (" before seed records named the level"
+                                               if way == by_cpu else "")
+                        for way, n in sorted(ways.items(), key=lambda item: item[0] == by_cpu))
+    return f"all {len(here)}: {how}" if len(here) == len(made) else (
+        f"{len(here)} of {len(made)}: {how}")
 
 
 def representative_seed(runs, made: dict[int, dict | str], there: dict | str) -> int:

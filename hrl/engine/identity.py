@@ -44,6 +44,15 @@ PACKAGE = "hrl"
 LEFT_OUT = ("hrl.registry",)
 
 
+def library_modules() -> list[str]:
+    """Every module of the library under :data:`PACKAGE_DIR`, by name, sorted by file."""
+    found = []
+    for path in sorted(PACKAGE_DIR.rglob("*.py")):
+        parts = path.relative_to(PACKAGE_DIR.parent).with_suffix("").parts
+        found.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+    return found
+
+
 def module_file(name: str) -> Path | None:
     """The source file of module ``name`` (a package's ``__init__.py``), or None.
 

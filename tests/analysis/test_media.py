@@ -103,6 +103,10 @@ def test_seeds_replay_within_a_class_of_levels_and_otherwise_on_their_processor(
     assert media.replayable({0: old, 1: {"cpu": "AMD EPYC", "isa": None}},
                              {"cpu": "AMD EPYC", "isa": "x86-64-v3"}) == (
         "1 of 2: those made on an AMD EPYC")
+    assert media.replayable({0: v3, 1: {"cpu": "AMD EPYC", "isa": None}, 2: v4,
+                             3: {"cpu": "AMD EPYC", "isa": None}, 4: old}, v3) == (
+        "4 of 5: 2 made on an x86-64 processor at level x86-64-v3 or above, 2 made on an AMD "
+        "EPYC before seed records named the level")
     runs = pd.DataFrame([{"seed": s, "run": 0, "sim_seconds": t}
                          for s, t in {0: 30.0, 1: 31.0, 2: 50.0}.items()])     # median 31
     assert media.representative_seed(runs, made, v3) == 0    # seed 1 replays on its own alone

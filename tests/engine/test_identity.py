@@ -340,20 +340,12 @@ def interpreters() -> dict[str, str]:
     return found
 
 
-def library_modules() -> list[str]:
-    found = []
-    for path in sorted(identity.PACKAGE_DIR.rglob("*.py")):
-        parts = path.relative_to(identity.PACKAGE_DIR.parent).with_suffix("").parts
-        found.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
-    return found
-
-
 def test_every_supported_python_gives_the_same_digests():
     others = interpreters()
     if not others:
         pytest.skip(f"no Python {', '.join(f'{a}.{b}' for a, b in SUPPORTED)} on this machine "
                     f"other than the one running ({sys.executable})")
-    names = library_modules()
+    names = identity.library_modules()
     assert len(names) > 40 and "hrl.engine.identity" in names
     text = identity.canonical(CONSTRUCTS.read_bytes())
     here = {name: identity.module_digest(name) for name in names}
