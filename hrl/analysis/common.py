@@ -368,7 +368,8 @@ def cache_status(name: str) -> str:
     from hrl.registry import get
 
     job = get(name)
-    return store.provenance(store.load_manifest(name), identity.identity(job))
+    return store.provenance(store.load_manifest(name), identity.identity(job),
+                            "unit" if job.runs is None else "seed")
 
 
 def cache_brief(names) -> str:

@@ -185,7 +185,12 @@ def _verify(args) -> int:
     isa, versions = store.machine()["isa"], store.package_versions()
     failed = 0
     for name in names:
-        experiment = get(name)
+        try:
+            experiment = get(name)
+        except ValueError as err:  # a stray folder: said, and the others verified all the same
+            failed += 1
+            print(f"FAIL  {name}\n      {err}")
+            continue
         problems = store.verify(experiment, out)
         if problems:
             failed += 1
@@ -200,7 +205,8 @@ def _verify(args) -> int:
                 continue
             current = identity.identity(experiment)
             print(f"ok    {name}  ({_size(experiment, len(manifest['seeds']))}; "
-                  f"{store.provenance(manifest, current)}; identity {current[:12]})")
+                  f"{store.provenance(manifest, current, _unit(experiment))}; identity "
+                  f"{current[:12]})")
         note = _replay_note(name, out, isa, versions)
         if note:
             print(f"      {note}")
@@ -215,18 +221,22 @@ def _recertify(args) -> int:
     for name in args.names:
         job = get(name)
         records = recertify.recertify(job, runs=args.runs, jobs=args.jobs, out=out,
-                                      progress=not args.quiet, baseline=args.baseline)
+                                      progress=not args.quiet, baseline=args.baseline,
+                                      whole=args.whole)
         if not records:
             print(f"{name}: every seed is already the current code's own or certified for it")
         for r in records:
-            what = (f"the first {r['runs']} runs of {store.seeds_named(r['seeds'])}, "
-                    f"{store.seeds_named(r['seeds_in_full'])} in full," if r["runs"]
-                    else f"{store.seeds_named(r['seeds'])} in full,")
             against = ("as cached" if r["against"] == "cache"
                        else f"as the code at {r['baseline_commit'][:7]} reruns them here")
-            print(f"{name}: certified {r['from'][:12]} -> {r['to'][:12]}: {what} rerun "
-                  f"by the current code exactly {against} ({r['cpu_seconds']:.0f} CPU seconds)")
+            print(f"{name}: certified {r['from'][:12]} -> {r['to'][:12]} by "
+                  f"{store.certified_by(r, _unit(job))}, exactly {against} "
+                  f"({r['cpu_seconds']:.0f} CPU seconds)")
     return 0
+
+
+def _unit(job) -> str:
+    """What a job's seeds are called: a measurement's are "units"."""
+    return "unit" if job.runs is None else "seed"
 
 
 def _jobs(text: str) -> int:
@@ -326,17 +336,24 @@ def parser() -> argparse.ArgumentParser:
     c = sub.add_parser(
         "recertify", help="show by an exact rerun that cached seeds hold for the current code",
         description="For each named experiment or measurement whose cached seeds were made by "
-                    "other code (a changed module it imports), rerun under the current code the "
-                    "first RUNS runs of every such seed and the whole of the cheapest one, and "
-                    "compare rows and arrays exactly with the cache. If all agree, append a "
+                    "other code (a changed module it imports), rerun under the current code "
+                    "every such seed whole (where that costs at most "
+                    f"{recertify.WHOLE_SECONDS:.0f} s by their recorded wall times, as every "
+                    "2D experiment's, or with --whole), else the first RUNS runs of every such "
+                    "seed and the whole of the cheapest one, and compare rows and arrays "
+                    "exactly with the cache. If all agree, append a "
                     "certification to the manifest (from and to code identity, runs, seeds, "
                     "date, package versions), after which verify, run and the chapters accept "
                     "the seeds; on any difference refuse, naming the first differing seed, run "
                     "and column, and change nothing. A measurement's units are rerun whole.")
     c.add_argument("names", nargs="+", metavar="NAME", help="experiments or measurements")
     c.add_argument("--runs", type=int, default=recertify.RUNS,
-                   help=f"runs of every seed to rerun (default {recertify.RUNS}: the first "
-                        "sub-goal of three in four discovery experiments falls within them)")
+                   help=f"runs of every seed to rerun where not every seed is rerun whole "
+                        f"(default {recertify.RUNS}: the first sub-goal of three in four "
+                        "discovery experiments falls within them)")
+    c.add_argument("--whole", action="store_true",
+                   help="rerun every seed whole, however long it takes (a certification by a "
+                        "sample says which seeds and runs it compared)")
     c.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
     c.add_argument("--out", default=None,
                    help="parent folder of the results (default: $HRL_DATA_DIR, else the "
@@ -362,7 +379,7 @@ def main(argv: list[str] | None = None) -> int:
     except Interrupted as stop:
         print(f"hrl: {stop.message()}", file=sys.stderr)
         return stop.exit_code
-    except (ValueError, FileNotFoundError, WorkerLost, ForeignWorker) as err:
+    except (ValueError, FileNotFoundError, WorkerLost, ForeignWorker, identity.CodeChanged) as err:
         print(f"hrl: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:

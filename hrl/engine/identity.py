@@ -25,6 +25,10 @@ on. The registry is left out: a job's frozen configuration, which the manifest
 compares in full, is all of it that reaches a result. Third-party code is covered by the pinned
 package versions the manifest records.
 
+A process runs the code it imported, which is the code on disk only while the files are not
+changed under it: :func:`loaded_identity` is the identity of what a process runs, refused where a
+module file of the job changed after the process started (a worker that outlived an edit).
+
 Only the standard library is imported, so any interpreter can load this file on its own to
 compare the digests it computes.
 """
@@ -35,6 +39,9 @@ import ast
 import functools
 import hashlib
 import importlib.util
+import os
+import sys
+import time
 from pathlib import Path
 
 #: The library's root folder; tests point it at a copy to see what an edit does to identities.
@@ -263,3 +270,64 @@ def of(digests: dict[str, str]) -> str:
     for name, digest in sorted(digests.items()):
         h.update(f"{name} {digest}\n".encode())
     return h.hexdigest()
+
+
+class CodeChanged(RuntimeError):
+    """Code on disk that differs from the code a process has loaded and runs."""
+
+
+def _process_started_ns() -> int:
+    """When this process started, in ns since the epoch.
+
+    Linux: from /proc; elsewhere this module's first import, the latest it can be said to have
+    loaded the library's code.
+    """
+    try:
+        fields = Path(f"/proc/{os.getpid()}/stat").read_text().rsplit(")", 1)[1].split()
+        ticks = int(fields[19])  # field 22, starttime: clock ticks after boot
+        for line in Path("/proc/stat").read_text().splitlines():
+            if line.startswith("btime "):
+                return int(line.split()[1]) * 10**9 + ticks * 10**9 // os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        pass
+    return _IMPORTED_NS
+
+
+_IMPORTED_NS = time.time_ns()
+#: One-second grace: /proc gives the start in clock ticks from a boot time given in seconds.
+_GRACE_NS = 10**9
+
+
+def changed_since_loaded(names) -> list[str]:
+    """Those of modules ``names`` this process imported whose files changed after it started.
+
+    What runs here of them may not be what their files say.
+    """
+    started = _process_started_ns() + _GRACE_NS
+    changed = []
+    for name in names:
+        path = module_file(name)
+        if name in sys.modules and path is not None and path.stat().st_mtime_ns > started:
+            changed.append(name)
+    return changed
+
+
+def loaded_modules(job) -> dict[str, str]:
+    """The modules of the code this process runs ``job`` with, each with its digest.
+
+    The files' (:func:`modules`), where no module of the job that this process has imported was
+    changed on disk after the process started; a :class:`CodeChanged` names them otherwise
+    (restart the process: it cannot tell what it runs).
+    """
+    digests = modules(job)
+    changed = changed_since_loaded(digests)
+    if changed:
+        raise CodeChanged(f"{', '.join(changed)} changed on disk after this process (pid "
+                          f"{os.getpid()}) loaded {'it' if len(changed) == 1 else 'them'}, so "
+                          f"what it runs for {job.name} is not what the files say: restart it")
+    return digests
+
+
+def loaded_identity(job) -> str:
+    """The identity of the code this process runs ``job`` with (:func:`loaded_modules`)."""
+    return of(loaded_modules(job))

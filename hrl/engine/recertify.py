@@ -2,9 +2,12 @@
 
 A seed's result stays valid while the code that can change it behaves the same. When a job's
 code identity (:mod:`hrl.engine.identity`) has changed since its seeds were made,
-:func:`recertify` reruns, under the current code, the first ``runs`` runs of every such seed and
-the whole of the cheapest one (by its recorded wall time), and compares rows (all but the time
-columns) and arrays exactly with the cache. If everything agrees, it appends to the manifest a
+:func:`recertify` reruns them under the current code and compares rows (all but the time
+columns) and arrays exactly with the cache: every such seed whole where that costs at most
+:data:`WHOLE_SECONDS` by the seeds' recorded wall times (every 2D experiment) or where asked
+(``whole``); otherwise a sample, the first ``runs`` runs of every seed and the whole of the
+cheapest one, which the certification records as such. With ``whole``, seeds certified before
+by a sample are rerun whole too. If everything agrees, it appends to the manifest a
 certification: from which identity to which, how many runs of which seeds, which seeds in full,
 when, on which machine (its processor and instruction-set level) and with which package
 versions; the loaders, ``hrl verify`` and ``hrl run`` then accept those seeds. On any difference
@@ -43,6 +46,9 @@ from hrl.jobs import Job
 #: experiments with the filter falls within them (upper quartile of the first sub-goal's run:
 #: run 13.75 in 2D and in 3D), so the rerun covers discovery handing an option to the agent.
 RUNS = 15
+#: Stale seeds whose recorded wall times sum to at most this (in seconds) are all rerun whole:
+#: every 2D experiment's 30 seeds (at most about 4 minutes), not the humanoid's (an hour and up).
+WHOLE_SECONDS = 600.0
 
 
 #: The git checkout whose commits ``baseline`` names.
@@ -134,12 +140,21 @@ print(json.dumps({"identity": made_by, "config": job.config()}))
 """
 
 
+def rerun_whole(manifest: dict, stale: dict[int, str]) -> bool:
+    """Whether rerunning every stale seed whole costs at most :data:`WHOLE_SECONDS`."""
+    return sum(float(manifest["seeds"][str(s)].get("wall_seconds", np.inf))
+               for s in stale) <= WHOLE_SECONDS
+
+
 def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None,
-              progress: bool = True, baseline: str | None = None) -> list[dict]:
+              progress: bool = True, baseline: str | None = None,
+              whole: bool = False) -> list[dict]:
     """Certifies ``job``'s cached seeds for the current code, or raises :class:`NotCertified`.
 
-    ``baseline``: a git commit of the code that made the seeds; the current code's reruns are
-    then compared with that code's reruns on this machine rather than with the cache.
+    Every stale seed is rerun whole where that is cheap (:func:`rerun_whole`) or ``whole`` asks
+    it; otherwise its first ``runs`` runs, and the cheapest seed whole. ``baseline``: a git
+    commit of the code that made the seeds; the current code's reruns are then compared with
+    that code's reruns on this machine rather than with the cache.
 
     Returns the certifications appended to the manifest (one per earlier identity), none when
     every seed is already the current code's own or certified for it.
@@ -160,16 +175,20 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                                f"`{store._command(job.name, out)}`")
     with store.exclusive(folder):
         manifest = store.read_manifest(folder / store.MANIFEST)
-        modules = identity.modules(job)
+        modules = identity.loaded_modules(job)  # the code this process reruns them with
         current = identity.of(modules)
         stale = store.stale_seeds(manifest, current)
+        if whole:  # every seed not the current code's own, however it was certified
+            stale = {s: store.seed_identity(r) for s, r in store.sound_records(manifest).items()
+                     if store.seed_identity(r) != current}
         if not stale:
             return []
         other = store.verify(job, out, code=False, complete=False)
         if other:
             raise store.CacheError("the cache must be sound before it can be recertified:\n  "
                                    + "\n  ".join(other))
-        unit_runs = None if job.runs is None or runs >= job.runs else runs
+        unit_runs = (None if job.runs is None or runs >= job.runs or whole
+                     or rerun_whole(manifest, stale) else runs)
         todo, whole = plan(manifest, stale, unit_runs)
         if baseline is not None and len(set(stale.values())) > 1:
             raise NotCertified(f"{job.name}: its seeds were made by several earlier codes; "

@@ -47,10 +47,10 @@ def parse_seeds(text: str) -> list[int]:
         raise ValueError(f"no seeds given ({text!r}): {allowed}")
     ranges = []
     for part in text.split(","):
-        match = re.fullmatch(r"\s*(\d+)(?:\s*-\s*(\d+))?\s*", part)
+        match = re.fullmatch(r"\s*([0-9]{1,10})(?:\s*-\s*([0-9]{1,10}))?\s*", part)
         lo, hi = (int(match[1]), int(match[2] or match[1])) if match else (0, -1)
-        if hi < lo:
-            raise ValueError(f"bad seed range {text!r}: {allowed}")
+        if hi < lo or hi > store.MAX_SEED:
+            raise ValueError(f"bad seed range {text!r}: {allowed}, at most {store.MAX_SEED}")
         ranges.append((lo, hi))
     if sum(hi - lo + 1 for lo, hi in ranges) > MAX_SEEDS:
         raise ValueError(f"too many seeds in {text!r}: at most {MAX_SEEDS} in one run")
@@ -132,13 +132,24 @@ def _remote_unit(job: Job, task: tuple[int, int | None]) -> tuple[Unit, dict]:
     """A unit on a cluster's worker, with the code identity and versions it ran under.
 
     The first unit of a job in a worker process prepares the job there (its kernels compiled or
-    loaded), so that no unit's time includes it, as in the local pool.
+    loaded), so that no unit's time includes it, as in the local pool. The identity reported is
+    of the code the worker has loaded (:func:`hrl.engine.identity.loaded_identity`), checked
+    before every unit: a worker whose modules' files changed after it started refuses with
+    :class:`~hrl.engine.identity.CodeChanged`, naming itself.
     """
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    try:
+        loaded = identity.loaded_identity(job)
+    except identity.CodeChanged as err:
+        raise identity.CodeChanged(f"worker {worker}: {err}; nothing of it written") from None
     if job.name not in _PREPARED:
         job.prepare()
-        _PREPARED[job.name] = {"identity": identity.identity(job),
-                               "packages": store.package_versions(),
+        _PREPARED[job.name] = {"identity": loaded, "packages": store.package_versions(),
                                "host": socket.gethostname(), "pid": os.getpid()}
+    if loaded != _PREPARED[job.name]["identity"]:
+        raise identity.CodeChanged(f"worker {worker}: the code of {job.name} on disk is not "
+                                   "the code it prepared the job with: restart it; nothing of "
+                                   "it written")
     return _unit(job, task), _PREPARED[job.name]
 
 
@@ -234,6 +245,9 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     if store._archived(folder):
         raise ValueError(f"{folder} is an archive of earlier code's results, read-only to the "
                          "runner (its README says how it was made); write elsewhere with --out")
+    unmovable = store.unmovable_problem(folder)
+    if unmovable:
+        raise store.CacheError(unmovable)
     folder.mkdir(parents=True, exist_ok=True)
     with store.exclusive(folder):
         return _run_locked(experiment, seeds, jobs, folder, progress, fresh, list(drop),
@@ -283,16 +297,18 @@ def _read_manifest(folder: Path, quarantine: store.Quarantine) -> dict | None:
 
 def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor,
                 labels) -> Path:
+    quarantine = store.Quarantine(folder)
+    for p, kind in store.set_aside_strange(folder, quarantine).items():
+        _say(f"{p} is {store.said(kind)}: set aside in {quarantine.path}, unopened")
     for p in store.remove_temporary(folder):
         _say(f"removed {p}, left by an interrupted write")
-    quarantine = store.Quarantine(folder)
     manifest_path, runs_path = folder / store.MANIFEST, folder / store.RUNS
     config = experiment.config()
-    modules = identity.modules(experiment)
+    modules = identity.loaded_modules(experiment)
     current = identity.of(modules)
     code = {"identity": current, **store.git_version()}
     manifest = _read_manifest(folder, quarantine)
-    listed = {int(k) for k in (manifest or {}).get("seeds", {}) if k.isdigit()}
+    listed = {store.seed_key(k) for k in (manifest or {}).get("seeds", {})} - {None}
     if fresh and manifest is not None and listed & set(range(experiment.seeds)) <= set(seeds):
         for p in [manifest_path, runs_path, *(folder / n for n in store.DERIVED),
                   *sorted((folder / store.SEEDS).glob("*.npz"))]:
@@ -324,8 +340,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
                                                    folder.parent)
                                + (" (without --seeds, to remake them all)" if fresh else ""))
     try:
-        text = runs_path.read_text() if runs_path.exists() else ""
-    except (OSError, UnicodeDecodeError) as err:
+        text = store.read_text(runs_path) if runs_path.exists() else ""
+    except (OSError, UnicodeDecodeError, store.CacheError) as err:
         _say(f"{runs_path} cannot be read ({err}); running its seeds again")
         text = ""
     header, lines, junk = store.split_rows(text)
@@ -333,7 +349,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
         mismatch = store.columns_mismatch(folder, manifest, header)
         if mismatch:
             raise store.CacheError(mismatch)
-    for seed in sorted(set(drop) - {int(k) for k in manifest["seeds"] if k.isdigit()}):
+    for seed in sorted(set(drop) - {store.seed_key(k) for k in manifest["seeds"]}):
         _say(f"seed {seed} of {experiment.name} is not cached in {folder}: nothing to set aside")
     repaired = _repair(experiment, folder, manifest, lines, junk, quarantine,
                        set(drop) | (set(seeds) if fresh else set()))
@@ -365,6 +381,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
                 experiment.prepare()
             bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
             for unit in results(experiment, [(s, None) for s in todo], jobs, executor):
+                _same_code(experiment, current, unit.seed)
                 with caught.deferred():
                     state.add(*unit)
                     kept.append(unit.seed)
@@ -379,6 +396,21 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
     return folder
 
 
+def _same_code(experiment, current: str, seed: int) -> None:
+    """Refuses a finished seed when the code on disk is no longer the code the run started with.
+
+    The run's processes execute what they loaded at its start, so such a seed is the old code's
+    while the files say otherwise: it is not written, the seeds before it are kept.
+    """
+    now = identity.identity(experiment)
+    if now != current:
+        raise identity.CodeChanged(
+            f"the code of {experiment.name} changed on disk while this run went on (identity "
+            f"{current[:12]} at its start, {now[:12]} now): seed {seed}, finished after, is not "
+            "written, the seeds finished before are kept; run it again to make the rest with "
+            "the code as it is now")
+
+
 def _repair(experiment, folder, manifest, lines, junk, quarantine, remake) -> set[int]:
     """Takes out of ``manifest`` and ``lines`` what cannot be vouched for; returns those seeds.
 
@@ -390,9 +422,10 @@ def _repair(experiment, folder, manifest, lines, junk, quarantine, remake) -> se
     if junk:
         _say(f"{runs_path}: {junk} lines are not whole rows; they are set aside")
     damaged = set()
-    for key in sorted(manifest["seeds"], key=lambda k: (not k.isdigit(), k.zfill(12))):
+    for key in sorted(manifest["seeds"], key=lambda k: (store.seed_key(k) is None,
+                                                         store.seed_key(k) or 0, k)):
         record = manifest["seeds"][key]
-        seed = int(key) if key.isdigit() else None
+        seed = store.seed_key(key)
         if seed in remake:
             problem = None
         else:
@@ -421,8 +454,9 @@ def _repair(experiment, folder, manifest, lines, junk, quarantine, remake) -> se
         _say(f"{runs_path}: the rows of seed {seed}, which the manifest does not vouch for, are "
              "set aside")
         del lines[seed]
+    files = {store.seed_path(folder, seed) for seed in vouched}
     for path in sorted((folder / store.SEEDS).glob("*.npz")):
-        if not (path.stem.isdigit() and int(path.stem) in vouched):
+        if path not in files:
             quarantine.keep(path, "no record of the manifest vouches for it")
     return damaged
 
@@ -617,6 +651,15 @@ def cluster_executor(address: str):
     except ImportError:
         raise ValueError("--scheduler needs the cluster extra (distributed not installed): "
                          "pip install -c constraints.txt -e '.[cluster]'") from None
+    import dask
+
+    if address.startswith("tls://") and not all(
+            dask.config.get(f"distributed.comm.tls.{key}", None)
+            for key in ("ca-file", "client.cert", "client.key")):
+        raise ValueError(f"--scheduler {address} needs this client's certificate: set "
+                         "DASK_DISTRIBUTED__COMM__TLS__CA_FILE, "
+                         "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT and "
+                         "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY (README, \"On a cluster\")")
     try:
         client = Client(address, timeout="30s")
     except (OSError, TimeoutError) as err:
@@ -662,7 +705,7 @@ class _Writer:
         seeds = [int(s) for s in self.manifest["seeds"]]
         for name, text in store.derived_tables(self.folder, seeds).items():
             path = self.folder / name
-            if not path.exists() or path.read_text() != text:
+            if not path.exists() or store.read_text(path) != text:
                 store.atomic_write(path, lambda p, text=text: p.write_text(text))
 
     def write_manifest(self) -> None:
@@ -673,7 +716,7 @@ class _Writer:
         m["wall_seconds"] = round(sum(s.get("wall_seconds", 0.0) for s in m["seeds"].values()), 3)
         path = self.folder / store.MANIFEST
         try:
-            old = json.loads(path.read_text())
+            old = json.loads(store.read_text(path))
         except (OSError, ValueError):
             old = None
         if isinstance(old, dict) and ({k: v for k, v in old.items() if k != "updated"}
@@ -712,7 +755,8 @@ class _Writer:
                 record.setdefault("packages", dict(made_with))
             # no "isa": a record made before they held it says nothing of its level
         record = {"runs": len(lines), "rows_sha256": store.rows_digest(lines),
-                  "npz_sha256": store.sha256_file(path), "wall_seconds": round(wall, 3),
+                  "npz_sha256": store.sha256_file(path),
+                  "npz_bytes": path.stat().st_size, "wall_seconds": round(wall, 3),
                   "finished": store.now(), "load_average": round(load, 2), "jobs": self.jobs,
                   "code": self.code, "cpu": cpu, "packages": packages or versions}
         if isa:

@@ -19,7 +19,9 @@ The loaders the chapters call check all of it (:func:`verify`) and refuse what d
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
+import functools
 import hashlib
 import io
 import json
@@ -28,6 +30,7 @@ import platform
 import re
 import shlex
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -40,8 +43,33 @@ import pandas as pd
 
 from hrl.engine import identity
 
-#: Where the cached results live: ``data/`` at the top of the repository, or ``$HRL_DATA_DIR``.
-DATA_DIR = Path(os.environ.get("HRL_DATA_DIR", Path(__file__).resolve().parents[2] / "data"))
+
+def _data_dir() -> tuple[Path, str | None]:
+    """``$HRL_DATA_DIR``, or ``data/`` at the top of the repository; why not, where unusable.
+
+    The variable must name a folder (or one to be made) by an absolute path: a relative one
+    would mean one folder to ``hrl run`` at the repository's root and another to a chapter,
+    which runs in ``book/``.
+    """
+    value = os.environ.get("HRL_DATA_DIR")
+    if value is None:
+        return Path(__file__).resolve().parents[2] / "data", None
+    if not value.strip():
+        return Path(), ("HRL_DATA_DIR is set but empty: unset it (the default is the "
+                        "repository's data/) or give the folder of the results")
+    path = Path(value).expanduser()
+    if not path.is_absolute():
+        return path, (f"HRL_DATA_DIR is {value!r}, a relative path, which each process would "
+                      "take from its own folder (a chapter runs in book/): give it as an "
+                      f"absolute path ({path.absolute()}, say)")
+    if path.exists() and not path.is_dir():
+        return path, f"HRL_DATA_DIR is {path}, which is not a folder: give the folder of results"
+    return path, None
+
+
+#: Where the cached results live: ``data/`` at the top of the repository, or ``$HRL_DATA_DIR``
+#: (absolute); :data:`DATA_DIR_PROBLEM` says why not, where the variable is unusable.
+DATA_DIR, DATA_DIR_PROBLEM = _data_dir()
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 #: The 2D caches made by the numpy implementation before the compiled core (commit 7d0067d),
 #: kept so that the chapters can show that the compiled core did not move the results.
@@ -124,25 +152,33 @@ def certifications_used(manifest: dict, current: str) -> list[dict] | None:
     return [c for c in manifest.get("certifications", []) if c.get("to") in reach]
 
 
-def provenance(manifest: dict, current: str) -> str:
-    """How a sound cache's seeds stand to the current code, in a few words for a reader."""
+def certified_by(c: dict, unit: str = "seed") -> str:
+    """What a certification reran: "all 30 seeds whole", "2 of 12 seeds whole, the rest to run 5".
+
+    ``unit``: "seed", or "unit" for a measurement's.
+    """
+    seeds, full = c.get("seeds") or [], c.get("seeds_in_full") or []
+    if not c.get("runs"):
+        return f"all {len(seeds)} {unit}s whole" if seeds else f"every {unit} whole"
+    return f"{len(full)} of {len(seeds)} {unit}s whole, the rest to run {c['runs']}"
+
+
+def provenance(manifest: dict, current: str, unit: str = "seed") -> str:
+    """How a sound cache's seeds stand to the current code, in a few words for a reader.
+
+    ``unit``: what its seeds are called (:func:`certified_by`).
+    """
     used = certifications_used(manifest, current)
     if used is None:
         return "made by the current code"
     parts = []
     for c in used:
-        full = c.get("seeds_in_full") or []
-        if c.get("runs"):
-            what = f"the first {c['runs']} runs of every seed"
-            whole = f", and {seeds_named(full)} in full,"
-        else:
-            what, whole = "every unit", " whole,"
         how = ("as cached" if c.get("against", "cache") == "cache" else
                f"as the earlier code (commit {c.get('baseline_commit', '?')[:7]}) reruns them "
                f"on one machine ({c.get('machine', {}).get('cpu', '?')}; the cache was made on "
                f"{manifest.get('machine', {}).get('cpu', 'another')})")
-        parts.append(f"{what}{whole} rerun exactly {how} ({c.get('date', '?')[:10]})")
-    return "certified for the current code: " + "; ".join(parts)
+        parts.append(f"by {certified_by(c, unit)}, rerun exactly {how} ({c.get('date', '?')[:10]})")
+    return "certified for the current code " + "; ".join(parts)
 
 
 #: Versions a seed records that do not change its numbers: the code identity is the same under
@@ -200,8 +236,24 @@ def replay_note(manifest: dict, name: str, isa: str | None = None,
 
 @contextlib.contextmanager
 def exclusive(folder: Path):
-    """Holds ``folder``'s lock, so that two runs never write one experiment's cache at once."""
-    with open(Path(folder) / ".lock", "a") as f:  # "a": the file is never changed
+    """Holds ``folder``'s lock, so that two runs never write one experiment's cache at once.
+
+    The lock is a regular file in the folder, made if missing and never written to; a link or
+    anything else in its place is refused (:func:`strange_entries`) rather than followed.
+    """
+    path = Path(folder) / LOCK
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK
+                     | os.O_CLOEXEC, 0o644)
+    except OSError as err:
+        raise CacheError(f"{path} is {entry_kind(path)}, not a regular file ({err.strerror}): "
+                         "the store never follows a link out of an experiment's folder; move "
+                         "it away yourself and run again") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise CacheError(f"{path} is {entry_kind(path)}, not a regular file; move it away "
+                         "yourself and run again")
+    with os.fdopen(fd, "a") as f:
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -316,7 +368,9 @@ def now() -> str:
 
 
 def experiment_dir(name: str, data_dir: Path | None = None) -> Path:
-    """The folder of experiment ``name``."""
+    """The folder of experiment ``name`` (under ``$HRL_DATA_DIR`` unless ``data_dir``)."""
+    if data_dir is None and DATA_DIR_PROBLEM:
+        raise CacheError(DATA_DIR_PROBLEM)
     return Path(data_dir or DATA_DIR) / name
 
 
@@ -342,9 +396,154 @@ def seed_path(folder: Path, seed: int) -> Path:
     return Path(folder) / SEEDS / f"{seed:03d}.npz"
 
 
-def sha256_file(path: Path) -> str:
-    """SHA-256 of a file's bytes."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+#: The most a cached file is read to: ten times the largest the runner writes (a 3D seed's file,
+#: about 2 MB, its rows, its manifest), so that a file swollen past it is refused unread.
+MAX_FILE_BYTES = 256 * 2**20
+
+
+def open_regular(path: Path, limit: int = MAX_FILE_BYTES):
+    """``path`` opened for reading in binary, if it is a regular file of at most ``limit`` bytes.
+
+    Never follows a symbolic link at the last step and never waits on a named pipe (the type is
+    read from the opened file before a byte of it); a ``CacheError`` names the file and what it
+    is otherwise (:func:`entry_kind`). A missing file raises ``FileNotFoundError``.
+    """
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as err:
+        if err.errno == errno.ENOENT:
+            raise
+        kind = entry_kind(path)
+        raise CacheError(f"{path} is {kind if kind != 'file' else 'unreadable'} "
+                         f"({err.strerror}); cached files are regular files") from None
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode) or info.st_size > limit:
+        os.close(fd)
+        what = (f"{info.st_size} bytes, more than the {limit} a cached file of its kind can be"
+                if stat.S_ISREG(info.st_mode) else _kind(info.st_mode))
+        raise CacheError(f"{path} is {what}; cached files are regular files, never read past "
+                         "that size")
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, "rb")
+
+
+def read_bytes(path: Path, limit: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of a cached file, read through :func:`open_regular`."""
+    with open_regular(path, limit) as f:
+        return f.read(limit + 1)
+
+
+def read_text(path: Path, limit: int = MAX_FILE_BYTES) -> str:
+    """The text (UTF-8) of a cached file, read through :func:`open_regular`."""
+    return read_bytes(path, limit).decode()
+
+
+def sha256_file(path: Path, limit: int = MAX_FILE_BYTES) -> str:
+    """SHA-256 of a regular file's bytes, read in blocks (:func:`open_regular`)."""
+    digest = hashlib.sha256()
+    with open_regular(path, limit) as f:
+        for block in iter(lambda: f.read(2**20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"),
+                       (stat.S_ISFIFO, "a named pipe"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "file" if stat.S_ISREG(mode) else "not a file"
+
+
+def entry_kind(path: Path) -> str | None:
+    """What ``path`` is, without following it: "file", "folder", or what else, or None if absent.
+
+    A symbolic link is "a symbolic link (to TARGET)", whatever it points at.
+    """
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return None
+    except OSError as err:
+        return f"unreadable ({err.strerror})"
+    if stat.S_ISLNK(mode):
+        try:
+            return f"a symbolic link (to {os.readlink(path)})"
+        except OSError:
+            return "a symbolic link"
+    return "folder" if stat.S_ISDIR(mode) else _kind(mode)
+
+
+def said(kind: str) -> str:
+    """An :func:`entry_kind` for a sentence: "a folder", "a regular file", or as it is."""
+    return {"folder": "a folder", "file": "a regular file"}.get(kind, kind)
+
+
+#: The lock's file in an experiment's folder (:func:`exclusive`).
+LOCK = ".lock"
+
+
+def _entries() -> dict[str, str]:
+    """The entries of an experiment's folder that the store reads or writes, each with its kind."""
+    return {LOCK: "file", MANIFEST: "file", RUNS: "file", SEEDS: "folder", QUARANTINE: "folder",
+            **{name: "file" for name in DERIVED}}
+
+
+def strange_entries(folder: Path) -> dict[Path, str]:
+    """The entries of an experiment's folder that the store would touch and are not as expected.
+
+    The folder is the boundary: no link out of it is followed, and nothing but a regular file is
+    opened. Each entry found with what it is: the folder itself, its lock, manifest, rows,
+    derived tables, ``seeds/`` and ``quarantine/`` (a file or a folder as each should be, never a
+    link), and each entry of ``seeds/`` (a regular file). Found with ``lstat`` alone: nothing is
+    followed or opened. Empty where all is as the runner writes it.
+    """
+    folder = Path(folder)
+    kind = entry_kind(folder)
+    if kind not in (None, "folder"):
+        return {folder: kind}
+    found = {}
+    for name, want in _entries().items():
+        got = entry_kind(folder / name)
+        if got not in (None, want):
+            found[folder / name] = got
+    if kind and entry_kind(folder / SEEDS) == "folder":
+        for path in sorted((folder / SEEDS).iterdir()):
+            got = entry_kind(path)
+            if got != "file":
+                found[path] = got
+    return found
+
+
+def _strange(folder: Path, path: Path, kind: str, rerun: str) -> str:
+    """The problem of one strange entry, with its fix: the runner's, or the user's own."""
+    want = ("folder" if path == Path(folder) or path.name in (SEEDS, QUARANTINE)
+            and path.parent == Path(folder) else "regular file")
+    unmovable = path in (Path(folder), Path(folder) / LOCK, Path(folder) / QUARANTINE)
+    fix = (f"move it away yourself (the runner needs it as a real {want}) and run again"
+           if unmovable else f"the runner sets it aside, unopened: `{rerun}`")
+    return (f"{path} is {said(kind)}, not a {want}: the store never follows a link out of an "
+            f"experiment's folder nor opens anything but a regular file; {fix}")
+
+
+def strange_problems(folder: Path, rerun: str) -> list[str]:
+    """:func:`strange_entries` as problems for :func:`verify`, each with its fix."""
+    return [_strange(folder, path, kind, rerun) for path, kind in strange_entries(folder).items()]
+
+
+def unmovable_problem(folder: Path) -> str | None:
+    """Where the folder itself, its lock or its quarantine is strange: the runner cannot go on.
+
+    A runner that sets strange entries aside (:func:`set_aside_strange`) needs all three as it
+    writes them; None where they are (or are still to be made).
+    """
+    folder = Path(folder)
+    for path, kind in strange_entries(folder).items():
+        if path in (folder, folder / LOCK, folder / QUARANTINE):
+            return _strange(folder, path, kind, "")
+    return None
 
 
 def rows_digest(lines: list[str]) -> str:
@@ -377,7 +576,9 @@ def split_rows(text: str) -> tuple[str, dict[int, list[str]], int]:
         return header, {}, max(0, len(text.splitlines()) - 1)
     if cut and len(frame):
         frame = frame.iloc[:-1]
-    whole = frame.notna().all(axis=1) & frame.iloc[:, 0].str.fullmatch(r"\d+")
+    plain = ~frame.apply(lambda column: column.str.contains(r'["\x00-\x1f\x7f]')).any(axis=1)
+    whole = (frame.notna().all(axis=1) & frame.iloc[:, 0].str.fullmatch(_SEED.pattern)
+             & plain)
     junk = len(bad) + int(cut) + int((~whole).sum())
     frame = frame[whole]
     rows: dict[int, list[str]] = {}
@@ -421,23 +622,115 @@ def rows_equal(a: pd.DataFrame, b: pd.DataFrame) -> bool:
     return first_difference(a, b) is None
 
 
-def read_json(path: Path) -> dict:
-    """A JSON file; a clear error names it if it cannot be read or is not valid JSON."""
+#: The most digits a number in a manifest may have: SHA-256 digests are strings, sizes and times
+#: have at most 12, so anything longer is damage (and Python refuses integers of 4,300 digits).
+MAX_DIGITS = 30
+
+
+class _BadJSON(ValueError):
+    """What the JSON parser's hooks refuse: a duplicated key, a number too long."""
+
+
+def _object(pairs: list[tuple[str, object]]) -> dict:
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _BadJSON(f"the key {key!r} appears twice in one object (which one holds "
+                           "cannot be told)")
+        out[key] = value
+    return out
+
+
+def _number(text: str, parse):
+    if len(text) > MAX_DIGITS + 8:
+        raise _BadJSON(f"a number of {len(text)} characters ({text[:12]}...), more than a "
+                       f"manifest's numbers have ({MAX_DIGITS} digits)")
+    return parse(text)
+
+
+def parse_json(text: str):
+    """JSON text as Python, refusing what :func:`json.loads` would read silently or crash on.
+
+    A key twice in one object (the last would win), a number of more than :data:`MAX_DIGITS`
+    digits, nesting deeper than the interpreter can follow: each a ``ValueError`` that says so.
+    """
     try:
-        return json.loads(Path(path).read_text())
-    except FileNotFoundError:
+        return json.loads(text, object_pairs_hook=_object,
+                          parse_int=lambda t: _number(t, int),
+                          parse_float=lambda t: _number(t, float))
+    except RecursionError:
+        raise _BadJSON("its values are nested deeper than it can be read") from None
+
+
+def read_json(path: Path) -> dict:
+    """A JSON file (:func:`parse_json`); a clear error names it if it cannot be read as JSON."""
+    try:
+        return parse_json(read_text(path))
+    except (FileNotFoundError, CacheError):
         raise
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+    except (OSError, UnicodeDecodeError, ValueError) as err:
         raise CacheError(f"{path} cannot be read as JSON ({err})") from None
 
 
 HEX64 = re.compile(r"[0-9a-f]{64}")
-#: The fields of a manifest, each with the JSON type it must have (the first two are required).
-MANIFEST_FIELDS = {"seeds": dict, "config": dict, "columns": list, "certifications": list,
-                   "identities": dict, "experiment": str, "description": str, "packages": dict,
-                   "machine": dict, "updated": str, "jobs": int, "wall_seconds": (int, float),
-                   "sweep": str}
-REQUIRED_FIELDS = ("seeds", "config")
+#: The largest seed: numpy's generators take any, but a seed past it is no experiment of ours.
+MAX_SEED = 2**31 - 1
+_SEED = re.compile(r"0|[1-9][0-9]{0,9}")
+
+
+def seed_key(key) -> int | None:
+    """The seed a manifest's key names ("0" to "2147483647", ASCII digits, no leading zero)."""
+    if isinstance(key, str) and _SEED.fullmatch(key) and int(key) <= MAX_SEED:
+        return int(key)
+    return None
+_TEXT = {"type": "string"}
+_DIGEST = {"type": "string", "pattern": "^[0-9a-f]{64}$"}
+_VERSIONS = {"type": "object", "additionalProperties": _TEXT}
+#: The schema every manifest is read against (JSON Schema, draft 2020-12): the fields the runner
+#: writes, each of its type. A seed's record has its own (:data:`RECORD_SCHEMA`), so that one
+#: malformed record costs that seed alone. A new field is validated by declaring it here.
+MANIFEST_SCHEMA = {
+    "type": "object",
+    "required": ["seeds", "config"],
+    "properties": {
+        "seeds": {"type": "object"},
+        "config": {"type": "object"},
+        "columns": {"type": "array", "items": _TEXT, "uniqueItems": True,
+                    "prefixItems": [{"const": "seed"}, {"const": "run"}], "minItems": 2},
+        "certifications": {"type": "array", "items": {
+            "type": "object", "required": ["from", "to"],
+            "properties": {"from": _TEXT, "to": _TEXT}}},
+        "identities": {"type": "object", "additionalProperties": _VERSIONS},
+        "experiment": _TEXT, "description": _TEXT, "packages": _VERSIONS,
+        "machine": {"type": "object"}, "updated": _TEXT, "sweep": _TEXT,
+        "jobs": {"type": "integer", "minimum": 1}, "wall_seconds": {"type": "number"},
+    },
+}
+#: The schema of one seed's record in a manifest's ``seeds``.
+RECORD_SCHEMA = {
+    "type": "object",
+    "required": ["runs", "rows_sha256", "npz_sha256", "code"],
+    "properties": {
+        "runs": {"type": "integer", "minimum": 1},
+        "rows_sha256": _DIGEST, "npz_sha256": _DIGEST,
+        "npz_bytes": {"type": "integer", "minimum": 1, "maximum": MAX_FILE_BYTES},
+        "code": {"type": "object", "anyOf": [
+            {"required": ["identity"], "properties": {"identity": _TEXT}},
+            {"required": ["source_sha256"], "properties": {"source_sha256": _TEXT}}]},
+        "isa": {"type": ["string", "null"], "minLength": 1},
+        "packages": _VERSIONS,
+    },
+}
+_WHAT = {"columns": "distinct names beginning with 'seed', 'run'",
+         "certifications": "an object leading from one code identity to another ('from' and "
+                           "'to')",
+         "identities": "an object of module names and their digests",
+         "code": "naming the code identity that made it",
+         "rows_sha256": "a SHA-256 in hexadecimal", "npz_sha256": "a SHA-256 in hexadecimal",
+         "runs": "a whole number >= 1",
+         "npz_bytes": f"a size in bytes from 1 to {MAX_FILE_BYTES}",
+         "isa": "the name of an instruction-set level",
+         "packages": "an object of package names and their versions"}
 
 
 def _json_type(value) -> str:
@@ -445,66 +738,68 @@ def _json_type(value) -> str:
             type(None): "null"}.get(type(value), "a number")
 
 
+@functools.cache
+def _validator(which: str):
+    import jsonschema
+
+    schema = {"manifest": MANIFEST_SCHEMA, "record": RECORD_SCHEMA}[which]
+    jsonschema.Draft202012Validator.check_schema(schema)
+    return jsonschema.Draft202012Validator(schema)
+
+
+def _schema_problem(value, which: str) -> tuple[list, str] | None:
+    """Where ``value`` first breaks schema ``which`` (the path to the field) and what it is."""
+    errors = sorted(_validator(which).iter_errors(value),
+                    key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    if not errors:
+        return None
+    error = errors[0]
+    if error.validator == "required":
+        missing = next(f for f in error.validator_value if f not in error.instance)
+        return list(error.absolute_path), f"has no field {missing!r}"
+    return list(error.absolute_path), _json_type(error.instance)
+
+
 def manifest_problem(manifest, path: Path) -> str | None:
     """What makes a manifest unusable as a whole, naming the file and the field; None if sound.
 
-    The one schema every manifest is read against: an object; ``seeds`` and ``config``
-    objects; ``columns`` distinct names beginning with seed and run; ``certifications``
-    objects each leading from one identity to another; ``identities`` module digests; the
-    other fields of their types. A seed's own record is checked by :func:`record_problem`, so
-    that one malformed record costs that seed alone.
+    Checked against :data:`MANIFEST_SCHEMA`; a seed's own record is checked by
+    :func:`record_problem`.
     """
-    if not isinstance(manifest, dict):
-        return f"{path} holds {_json_type(manifest)}, not an object of fields"
-    for field in REQUIRED_FIELDS:
-        if field not in manifest:
-            return f"{path} has no field {field!r}"
-    for field, kind in MANIFEST_FIELDS.items():
-        value = manifest.get(field)
-        if field in manifest and (not isinstance(value, kind) or isinstance(value, bool)):
-            return f"{path}: field {field!r} is {_json_type(value)}, not of its type"
-    columns = manifest.get("columns")
-    if columns is not None and (not all(isinstance(c, str) for c in columns)
-                                or len(set(columns)) != len(columns)
-                                or columns[:2] != ["seed", "run"]):
-        return (f"{path}: field 'columns' is {columns!r}, not distinct names beginning with "
-                "'seed', 'run'")
-    for i, c in enumerate(manifest.get("certifications", [])):
-        if not (isinstance(c, dict) and isinstance(c.get("from"), str)
-                and isinstance(c.get("to"), str)):
-            return (f"{path}: field 'certifications', item {i}, does not lead from one code "
-                    "identity to another ('from' and 'to')")
-    for key, mods in manifest.get("identities", {}).items():
-        if not (isinstance(mods, dict) and all(isinstance(m, str) and isinstance(d, str)
-                                               for m, d in mods.items())):
-            return (f"{path}: field 'identities', key {key!r}, is not an object of module "
-                    "names and their digests")
-    return None
+    found = _schema_problem(manifest, "manifest")
+    if found is None:
+        return None
+    where, what = found
+    if not where:
+        return (f"{path} {what}" if what.startswith("has no field")
+                else f"{path} holds {what}, not an object of fields")
+    field, what = where[0], _WHAT.get(where[0], "of its type")
+    if len(where) > 1 and field != "columns":
+        item = f"item {where[1]}" if isinstance(where[1], int) else f"key {where[1]!r}"
+        return f"{path}: field {field!r}, {item}, is not {what}"
+    value = manifest[field]
+    shown = f"{value!r}" if field == "columns" and isinstance(value, list) else _json_type(value)
+    return f"{path}: field {field!r} is {shown}, not {what}"
 
 
 def record_problem(key, record) -> str | None:
     """What is malformed in the record of seed ``key`` in a manifest's ``seeds``; None if sound."""
-    if not (isinstance(key, str) and key.isdigit() and str(int(key)) == key):
-        return f"its key {key!r} is not a seed number"
-    if not isinstance(record, dict):
-        return f"its record is {_json_type(record)}, not an object"
-    runs = record.get("runs")
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        return f"its field 'runs' is {runs!r}, not a whole number >= 1"
-    for field in ("rows_sha256", "npz_sha256"):
-        value = record.get(field)
-        if not (isinstance(value, str) and HEX64.fullmatch(value)):
-            return f"its field {field!r} is {value!r}, not a SHA-256 in hexadecimal"
-    code = record.get("code")
-    if not (isinstance(code, dict) and isinstance(code.get("identity")
-                                                  or code.get("source_sha256"), str)):
-        return "its field 'code' does not name the code identity that made it"
-    isa = record.get("isa")
-    if isa is not None and not (isinstance(isa, str) and isa):
-        return f"its field 'isa' is {isa!r}, not the name of an instruction-set level"
-    if "packages" in record and not versions_like(record["packages"]):
-        return "its field 'packages' is not an object of package names and their versions"
-    return None
+    if seed_key(key) is None:
+        return (f"its key {key!r} is not a seed number (0 to {MAX_SEED} in ASCII digits, "
+                "without leading zeros)")
+    found = _schema_problem(record, "record")
+    if found is None:
+        return None
+    where, what = found
+    if what.startswith("has no field"):
+        return f"its field {what.split()[-1]} is missing"
+    if not where:
+        return f"its record is {what}, not an object"
+    field = where[0]
+    value = record.get(field)
+    return (f"its field {field!r} is {value!r}, not {_WHAT.get(field, 'of its type')}"
+            if not isinstance(value, (dict, list)) else
+            f"its field {field!r} is not {_WHAT.get(field, 'of its type')}")
 
 
 def versions_like(value) -> bool:
@@ -591,10 +886,30 @@ class Quarantine:
         return dest
 
 
+def set_aside_strange(folder: Path, quarantine: Quarantine) -> dict[Path, str]:
+    """Moves each :func:`strange_entries` entry into ``quarantine``, unopened; returns them.
+
+    A link is moved as a link (what it points at is not touched), a pipe or a folder as the
+    entry it is. The folder itself, its lock and its quarantine cannot be moved by the runner
+    that needs them: a ``CacheError`` names them first.
+    """
+    problem = unmovable_problem(folder)
+    if problem:
+        raise CacheError(problem)
+    strange = strange_entries(folder)
+    for path, kind in strange.items():
+        quarantine.keep(path, f"it is {said(kind)}, not what the store writes there, and was not "
+                              "opened")
+    return strange
+
+
 def remove_temporary(folder: Path) -> list[Path]:
-    """Removes the temporary files that an interrupted atomic write left; returns them."""
-    found = [p for d in (Path(folder), Path(folder) / SEEDS) if d.is_dir()
-             for p in d.glob(".*.tmp")]
+    """Removes the temporary files that an interrupted atomic write left; returns them.
+
+    Only regular files in the folder and in ``seeds/`` as real folders (:func:`entry_kind`).
+    """
+    found = [p for d in (Path(folder), Path(folder) / SEEDS) if entry_kind(d) == "folder"
+             for p in d.glob(".*.tmp") if entry_kind(p) == "file"]
     for p in found:
         p.unlink(missing_ok=True)
     return found
@@ -612,20 +927,70 @@ def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
     lines = lines or []
     if runs is None:
         runs = int(record.get("runs", -1))
-    runs_of = sorted(int(line.split(",", 2)[1]) if line.split(",", 2)[1].isdigit() else -1
-                     for line in lines)
+    runs_of = sorted(seed_key(line.split(",", 2)[1]) if seed_key(line.split(",", 2)[1])
+                     is not None else -1 for line in lines)
     if len(lines) < runs:
         return f"{RUNS} holds {len(lines)} of its {runs} runs"
     if runs_of != list(range(runs)):
         return f"{RUNS} holds {len(lines)} rows for its {runs} runs (duplicated or foreign rows)"
     if rows_digest(lines) != record.get("rows_sha256"):
         return f"its rows in {RUNS} differ from those the manifest vouches for"
+    return seed_file_problem(folder, seed, record)
+
+
+def seed_file_problem(folder: Path, seed: int, record: dict) -> str | None:
+    """What is wrong with a seed's file, by the manifest's record of it, or None if it checks out.
+
+    It must be a regular file (never followed if a link, never opened if anything else), of the
+    record's size where the record gives it (``npz_bytes``), with the record's checksum, and hold
+    no object array (which loading would unpickle).
+    """
+    for part in (Path(folder), Path(folder) / SEEDS):
+        kind = entry_kind(part)
+        if kind not in (None, "folder"):
+            return f"{part} is {said(kind)}, not a folder"
     path = seed_path(folder, seed)
-    if not path.exists():
+    kind = entry_kind(path)
+    if kind is None:
         return f"{SEEDS}/{path.name} is missing"
-    if sha256_file(path) != record.get("npz_sha256"):
+    if kind != "file":
+        return f"{SEEDS}/{path.name} is {said(kind)}, not a regular file"
+    try:
+        digest = sha256_file(path, record.get("npz_bytes") or MAX_FILE_BYTES)
+    except (OSError, CacheError) as err:
+        return f"{SEEDS}/{path.name} cannot be read ({err})"
+    if digest != record.get("npz_sha256"):
         return f"{SEEDS}/{path.name} is damaged (its checksum differs from the manifest's)"
+    objects = object_arrays(path)
+    if objects:
+        return (f"{SEEDS}/{path.name} holds {objects}, which loading would unpickle and the "
+                "store never loads")
     return None
+
+
+def object_arrays(path: Path) -> str | None:
+    """What of a seed file is not plain arrays (object arrays, a member that is no array), or None.
+
+    Read from the members' ``.npy`` headers alone, so nothing is unpickled.
+    """
+    import zipfile
+
+    readers = {(1, 0): np.lib.format.read_array_header_1_0,
+               (2, 0): np.lib.format.read_array_header_2_0}
+    found = []
+    try:
+        with open_regular(path) as f, zipfile.ZipFile(f) as archive:
+            for name in archive.namelist():
+                with archive.open(name) as member:
+                    version = np.lib.format.read_magic(member)
+                    if version not in readers:
+                        found.append(f"{name} (an .npy format {version[0]}.{version[1]})")
+                        continue
+                    if readers[version](member)[2].hasobject:
+                        found.append(f"an object array ({name})")
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
+        return f"no archive of arrays ({err})"
+    return ", ".join(found) or None
 
 
 #: Tables derived from the seed files, for reading: file name → the array key; the array's
@@ -688,6 +1053,9 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
     if _archived(folder):
         return verify_archive(folder)
     rerun, fresh = _command(name, data_dir), _command(name, data_dir, "--fresh")
+    strange = strange_problems(folder, rerun)
+    if strange:
+        return strange
     if not (folder / MANIFEST).exists():
         return [f"{folder}: no cached results; make them with `{rerun}`"]
     try:
@@ -709,10 +1077,10 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
     declared = set(range(experiment.seeds))
     malformed = {k: record_problem(k, r) for k, r in manifest["seeds"].items()}
     for key, problem in malformed.items():
-        if problem and not key.isdigit():
+        if problem and seed_key(key) is None:
             problems.append(f"{folder / MANIFEST}: field 'seeds': {problem}; the runner sets it "
                             f"aside: `{rerun}`")
-    listed = {int(k) for k in manifest["seeds"] if k.isdigit()}
+    listed = {seed_key(k) for k in manifest["seeds"] if seed_key(k) is not None}
     if listed - declared:
         beyond = seed_ranges(listed - declared).replace(" ", "")
         problems.append(f"{folder}: seeds beyond the declared 0-{experiment.seeds - 1} "
@@ -725,10 +1093,15 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
                         f"{'is' if one else 'are'} not finished (at least {required} are "
                         f"needed); `{rerun}` runs {'it' if one else 'them'}")
     try:
-        text = (folder / RUNS).read_text()
+        text = read_text(folder / RUNS)
     except FileNotFoundError:
+        if listed:  # one line, not one per seed
+            return [*problems, f"{folder / RUNS} is missing, so none of the "
+                               f"{len(listed)} seeds the manifest lists can be checked; restore "
+                               f"it (`git checkout -- {shlex.quote(str(folder / RUNS))}`), or "
+                               f"the runner runs them again: `{rerun}`"]
         text = ""
-    except (OSError, UnicodeDecodeError) as err:
+    except (OSError, UnicodeDecodeError, CacheError) as err:
         return [*problems, f"{folder / RUNS} cannot be read ({err}); the runner repairs it: "
                            f"`{rerun}`"]
     header, rows, junk = split_rows(text)
@@ -796,7 +1169,7 @@ def verify_archive(folder: Path) -> list[str]:
         return [f"{folder / MANIFEST}: not an archive's manifest (no 'seeds' and 'config'); {fix}"]
     config = manifest["config"]
     seeds, runs = config.get("seeds"), config.get("runs")
-    listed = {int(k) for k in manifest["seeds"] if str(k).isdigit()}
+    listed = {seed_key(str(k)) for k in manifest["seeds"] if seed_key(str(k)) is not None}
     problems = []
     if isinstance(seeds, int) and listed != set(range(seeds)):
         problems.append(f"{folder / MANIFEST}: lists {len(listed)} seeds, not the 0-{seeds - 1} "
@@ -912,9 +1285,10 @@ def load_seed(name, seed: int, data_dir: Path | None = None) -> dict[str, np.nda
         if record is None:
             raise CacheError(f"{folder / MANIFEST} does not vouch for seed {seed}; "
                              f"`{rerun}` runs it")
-        if not path.exists() or sha256_file(path) != record.get("npz_sha256"):
-            raise CacheError(f"{path} is {'damaged' if path.exists() else 'missing'}; the "
-                             f"runner repairs it: `{rerun}`")
+        problem = seed_file_problem(folder, seed, record)
+        if problem:
+            raise CacheError(f"{folder}: seed {seed}: {problem}; the runner repairs it: "
+                             f"`{rerun}`")
         manifest = load_manifest(experiment.name, data_dir)
         current = identity.identity(experiment)
         if seed_identity(record) not in certified(manifest, current):

@@ -89,6 +89,10 @@ def _short(base: Experiment, key: str) -> str:
     return field if matches == [key] else key
 
 
+#: The most bytes a derived experiment's name (its folder's) may have: a file system's limit.
+MAX_NAME_BYTES = 255
+
+
 def derive(base: Experiment, changes: dict) -> Experiment:
     """``base`` with ``changes`` (dotted or short keys to values), named from them.
 
@@ -112,6 +116,10 @@ def derive(base: Experiment, changes: dict) -> Experiment:
                 for part, fields in parts.items()}
     name = "+".join([base.name, *(f"{_short(base, k)}={_shown(v)}"
                                   for k, v in sorted(kept.items()))])
+    if len(name.encode()) > MAX_NAME_BYTES:
+        raise ValueError(f"the derived experiment's name, {name[:40]}..., would be "
+                         f"{len(name.encode())} bytes, more than the {MAX_NAME_BYTES} a folder's "
+                         f"name can have: make fewer changes at once ({len(kept)} here)")
     said = ", ".join(f"{_short(base, k)} = {_shown(v)}" for k, v in sorted(kept.items()))
     return dataclasses.replace(
         base, **own, **replaced, name=name, ablation_of=base.name,

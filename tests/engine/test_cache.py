@@ -119,7 +119,7 @@ def test_seed_files_missing_or_damaged(cache, capsys, damage):
         path.write_bytes(before[:100] if damage == "truncated" else b"not a zip file")
     word = "missing" if damage == "missing" else "damaged"
     assert any(f"seed 1: seeds/001.npz is {word}" in p for p in store.verify(SMALL, out))
-    with pytest.raises(store.CacheError, match=f"001.npz is {word}; the runner repairs it"):
+    with pytest.raises(store.CacheError, match=f"001.npz is {word}.*; the runner repairs it"):
         store.load_seed(SMALL, 1, out)
     assert "seed 1 of small is damaged" in rerun(out, capsys)
     assert path.read_bytes() == before
@@ -219,7 +219,8 @@ def test_a_folder_removed_while_writing_stops_the_run(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("", "no seeds given"), ("  ", "no seeds given"), ("0-9999999999", "too many seeds"),
+    ("", "no seeds given"), ("  ", "no seeds given"), ("0-999999999", "too many seeds"),
+    ("0-9999999999", "at most 2147483647"),
     ("5-2", "bad seed range"),
 ])
 def test_bad_seed_lists(text, message):

@@ -127,3 +127,62 @@ def test_sigterm_cancels_the_cluster_run_and_keeps_what_was_written(tmp_path, ex
     kept = json.loads(manifest.read_text())["seeds"]
     assert 0 < len(kept) < 10
     assert store.verify(get("2d-flat-wa"), tmp_path)[0].endswith("runs them")  # resumable
+
+
+def _library_copy(tmp_path) -> Path:
+    """A copy of the library, its files' times kept (older than this process, as checked out)."""
+    import shutil
+
+    copy = tmp_path / "hrl"
+    shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    return copy
+
+
+def _edit(copy: Path) -> None:
+    """Changes what HEDGER's module does, as an edit on disk would (its time now)."""
+    path = copy / "core" / "hedger.py"
+    path.write_text(path.read_text() + "\nCHANGED = 1\n")
+
+
+def test_workers_that_outlived_an_edit_of_the_code_are_refused(tmp_path, executor):
+    """The workers keep running the modules they imported; the files they would report change."""
+    job = get("2d-flat-wa")
+    copy = _library_copy(tmp_path)
+    client = executor._client
+
+    def point_at(folder):
+        from hrl.engine import identity as worker_identity
+        worker_identity.PACKAGE_DIR = Path(folder)
+
+    client.run(point_at, str(copy))
+    try:
+        run(job, [0], out=tmp_path / "before", progress=False, executor=executor)  # loaded
+        _edit(copy)
+        with pytest.raises(identity.CodeChanged, match=r"^worker \S+:\d+: hrl.core.hedger "
+                                                       r"changed on disk after this process"):
+            run(job, [1], out=tmp_path / "before", progress=False, executor=executor)
+    finally:
+        client.run(point_at, str(identity.PACKAGE_DIR))
+    assert list(store.load_manifest("2d-flat-wa", tmp_path / "before")["seeds"]) == ["0"]
+
+
+def test_a_seed_finished_after_the_code_changed_on_disk_is_not_written(tmp_path, monkeypatch):
+    copy = _library_copy(tmp_path)
+    monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
+    small = dataclasses.replace(get("2d-flat-wa"), name="small", runs=2, seeds=3)
+    real = type(small).run
+
+    def run_then_edit(self, seed, runs=None):
+        out = real(self, seed, runs)
+        if seed == 1:
+            _edit(copy)
+        return out
+
+    monkeypatch.setattr(type(small), "run", run_then_edit)
+    with pytest.raises(identity.CodeChanged, match=r"changed on disk while this run went on .*"
+                                                   r"seed 1, finished after, is not written"):
+        run(small, [0, 1, 2], out=tmp_path, progress=False)
+    assert list(store.load_manifest("small", tmp_path)["seeds"]) == ["0"]
+    with pytest.raises(identity.CodeChanged, match=r"hrl.core.hedger changed on disk after "
+                                                   r"this process .* restart it"):
+        run(small, [1], out=tmp_path, progress=False)    # this process loaded the old code

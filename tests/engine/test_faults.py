@@ -172,8 +172,9 @@ def test_a_seed_key_that_is_no_number_is_named_and_set_aside(cache, capsys):
     problems = store.verify(SMALL, cache)
     assert len(problems) == 1 and "its key 'abc' is not a seed number" in problems[0]
     run(SMALL, [0, 1, 2], out=cache, progress=False)
-    assert "its key 'abc' is not a seed number; its record is set aside" in \
-        capsys.readouterr().err
+    said = capsys.readouterr().err
+    assert "its key 'abc' is not a seed number (0 to 2147483647" in said
+    assert "; its record is set aside" in said
     assert store.verify(SMALL, cache) == []
     assert list((folder(cache) / "quarantine").rglob("manifest.json"))
 
@@ -346,3 +347,87 @@ def test_sigterm_ends_a_run_promptly_after_a_worker_was_killed(tmp_path):
                  "--out", str(tmp_path)]) == 0
     problems = store.verify(get("2d-flat-wa"), tmp_path)   # seeds 0-9 whole, the rest not run
     assert len(problems) == 1 and "seeds 10-29 are not finished" in problems[0]
+
+
+@pytest.mark.parametrize("text, said", [
+    ('{"seeds": {}, "seeds": {}, "config": {}}', "the key 'seeds' appears twice in one object"),
+    ('{"seeds": {}, "config": {"n": 1' + "0" * 5000 + '}}', "a number of 5001 characters"),
+    ("[" * 100_000 + "]" * 100_000, "nested deeper than it can be read"),
+])
+def test_json_that_would_be_read_silently_or_crash_is_refused_by_name(cache, capsys, text, said):
+    before = snapshot(cache)
+    path = folder(cache) / "manifest.json"
+    path.write_text(text)
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and problems[0].startswith(f"{path} cannot be read as JSON")
+    assert said in problems[0]
+    run(SMALL, [0, 1, 2], out=cache, progress=False)   # set aside, not deleted; run again
+    assert said in capsys.readouterr().err
+    everything_kept(before, cache)
+    assert store.verify(SMALL, cache) == []
+
+
+@pytest.mark.parametrize("key", ["00", "²", "١", "2147483648", " 1"])
+def test_a_seed_key_in_other_digits_or_out_of_range_is_named_and_set_aside(cache, capsys, key):
+    _edit_manifest(cache, lambda m: m["seeds"].update({key: m["seeds"]["0"]}))
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and f"its key {key!r} is not a seed number (0 to 2147483647" \
+        in problems[0]
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert f"its key {key!r} is not a seed number" in capsys.readouterr().err
+    assert store.verify(SMALL, cache) == []
+
+
+@pytest.mark.parametrize("field", ['"1\f2"', '"a\nb"', '"x""y"'])
+def test_rows_with_control_characters_or_quotes_are_set_aside_as_not_whole(cache, field):
+    path = folder(cache) / "runs.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    parts = lines[2].split(",")
+    parts[2] = field
+    lines[2] = ",".join(parts)
+    path.write_text("".join(lines))
+    problems = store.verify(SMALL, cache)
+    assert any("lines are not whole rows" in p for p in problems), problems
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert store.verify(SMALL, cache) == []
+
+
+def test_seeds_are_bounded_where_they_are_read():
+    assert runner.parse_seeds("2147483647") == [2147483647]
+    for text in ("2147483648", "1" * 24, "١", "0-99999999999"):
+        with pytest.raises(ValueError, match="use non-negative integers"):
+            runner.parse_seeds(text)
+
+
+@pytest.mark.parametrize("value, said", [
+    ("", "HRL_DATA_DIR is set but empty"),
+    ("relative/data", "HRL_DATA_DIR is 'relative/data', a relative path"),
+    ("/etc/hostname", "HRL_DATA_DIR is /etc/hostname, which is not a folder"),
+])
+def test_an_unusable_data_folder_is_refused_in_one_line(value, said):
+    done = subprocess.run([sys.executable, "-m", "hrl.engine.cli", "verify", "2d-flat-wa"],
+                          env={**os.environ, "HRL_DATA_DIR": value}, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.startswith(f"hrl: error: {said}")
+    assert len(done.stderr.splitlines()) == 1 and not done.stdout
+
+
+def test_verify_over_everything_names_a_stray_folder_and_goes_on(tmp_path, capsys):
+    run(SMALL, [0], out=tmp_path, progress=False)
+    stray = tmp_path / "2d-flat-wa+nosuchfield=1"
+    stray.mkdir()
+    (stray / "manifest.json").write_text("{}")
+    assert main(["verify", "--out", str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL  2d-flat-wa+nosuchfield=1" in out
+    assert "FAIL  2d-flat-wa\n" in out          # the others verified (here: not cached)
+
+
+def test_rows_missing_are_said_in_one_line_with_the_fix(cache):
+    (folder(cache) / "runs.csv").unlink()
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and "runs.csv is missing, so none of the 3 seeds" in problems[0]
+    assert "git checkout -- " in problems[0]
+    with pytest.raises(store.CacheError, match="runs.csv is missing") as refused:
+        store.load_runs(SMALL, cache)
+    assert len(str(refused.value).splitlines()) == 2      # the heading and the one problem

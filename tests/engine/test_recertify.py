@@ -37,9 +37,16 @@ def tree(tmp_path, monkeypatch):
 
 
 def edit(path, old, new):
+    """Edits a source file of the copy as if before this process started (its time set back).
+
+    The process runs the code it loaded, so a file changed after it started would be refused
+    (:func:`hrl.engine.identity.loaded_modules`); each test makes what runs what the edit says
+    (a monkeypatch), or the edit changes no behaviour.
+    """
     text = path.read_text()
     assert old in text
     path.write_text(text.replace(old, new, 1))
+    os.utime(path, ns=(0, 0))
 
 
 def manifest_bytes(out):
@@ -65,20 +72,18 @@ def test_a_code_edit_is_refused_until_recertified(cache, tree, capsys):
         store.load_runs(SMALL, cache)
     with pytest.raises(store.CacheError, match="not certified"):
         run(SMALL, [0, 1, 2], out=cache, progress=False)
-    # the rerun of the first 2 runs of every seed and seed 0 (the cheapest) in full agrees
-    wall = {s: r["wall_seconds"] for s, r in store.load_manifest("small", cache)["seeds"].items()}
-    cheapest = int(min(wall, key=lambda s: (wall[s], int(s))))
+    # a cheap cache: every seed rerun whole (runs=2 would be the sample's), and it agrees
     records = recertify.recertify(SMALL, runs=2, out=cache, progress=False)
     assert len(records) == 1
     record = records[0]
-    assert (record["from"], record["to"], record["runs"]) == (made, now, 2)
-    assert record["seeds"] == [0, 1, 2] and record["seeds_in_full"] == [cheapest]
+    assert (record["from"], record["to"], record["runs"]) == (made, now, None)
+    assert record["seeds"] == [0, 1, 2] and record["seeds_in_full"] == [0, 1, 2]
     assert {"numpy", "python"} <= set(record["packages"]) and record["date"]
     assert store.verify(SMALL, cache) == []
     manifest = store.load_manifest("small", cache)
     assert manifest["certifications"][-1] == record and now in manifest["identities"]
     assert store.provenance(manifest, now).startswith(
-        "certified for the current code: the first 2 runs of every seed, and seed ")
+        "certified for the current code by all 3 seeds whole, rerun exactly as cached (")
     # recertifying again has nothing to do; a further seed is made by the current code
     assert recertify.recertify(SMALL, runs=2, out=cache, progress=False) == []
     bigger = dataclasses.replace(SMALL, seeds=4)
@@ -167,6 +172,67 @@ def test_an_interrupted_recertification_leaves_the_manifest(cache, tree, monkeyp
     assert stop.value.exit_code == 130 and "nothing done" in stop.value.message()
     assert "`hrl recertify` command again" in stop.value.message()
     assert manifest_bytes(cache) == before
+
+
+def _cheapest(out) -> int:
+    wall = {s: r["wall_seconds"] for s, r in store.load_manifest("small", out)["seeds"].items()}
+    return int(min(wall, key=lambda s: (wall[s], int(s))))
+
+
+def _last_run_moved(monkeypatch, seed):
+    """The learner's rows as before but for ``seed``'s last run, one step longer."""
+    from hrl.jobs import learning
+
+    real = learning.run_seed
+
+    def moved(experiment, s, runs=None):
+        rows, arrays = real(experiment, s, runs)
+        if s == seed:
+            rows.loc[rows.run == SMALL.runs - 1, "steps"] += 1
+        return rows, arrays
+
+    monkeypatch.setattr(learning, "run_seed", moved)
+
+
+def test_a_cheap_cache_is_rerun_whole_so_a_change_in_its_last_run_is_caught(cache, tree,
+                                                                            monkeypatch):
+    # a change that shows in the last run of a seed that a sample would rerun only in part
+    edit(tree / "jobs" / "learning.py", "import dataclasses\n", "import dataclasses\n_X = 0\n")
+    seed = next(s for s in (0, 1, 2) if s != _cheapest(cache))
+    _last_run_moved(monkeypatch, seed)
+    with pytest.raises(recertify.NotCertified, match=rf"seed {seed}, run 4, column steps"):
+        recertify.recertify(SMALL, runs=2, out=cache, progress=False)
+    monkeypatch.undo()                       # the change undone: every seed whole, certified
+    monkeypatch.setattr(identity, "PACKAGE_DIR", tree)
+    [record] = recertify.recertify(SMALL, runs=2, out=cache, progress=False)
+    assert record["runs"] is None and record["seeds_in_full"] == [0, 1, 2]
+    assert store.provenance(store.load_manifest("small", cache), identity.identity(SMALL)) \
+        .startswith("certified for the current code by all 3 seeds whole, rerun exactly as")
+
+
+def test_a_costly_cache_is_certified_by_a_sample_that_says_so_and_whole_reruns_all(
+        cache, tree, monkeypatch):
+    from hrl.engine.cli import parser
+
+    monkeypatch.setattr(recertify, "WHOLE_SECONDS", 0.0)   # as the humanoid's: a sample
+    edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
+    [sample] = recertify.recertify(SMALL, runs=2, out=cache, progress=False)
+    assert sample["runs"] == 2 and sample["seeds_in_full"] == [_cheapest(cache)]
+    assert store.certified_by(sample) == "1 of 3 seeds whole, the rest to run 2"
+    assert store.verify(SMALL, cache) == []
+    assert store.provenance(store.load_manifest("small", cache), identity.identity(SMALL)) \
+        .startswith("certified for the current code by 1 of 3 seeds whole, the rest to run 2, ")
+    # a change in a seed's last run, which the sample did not rerun: --whole finds it
+    seed = next(s for s in (0, 1, 2) if s != _cheapest(cache))
+    _last_run_moved(monkeypatch, seed)
+    with pytest.raises(recertify.NotCertified, match=rf"seed {seed}, run 4, column steps"):
+        recertify.recertify(SMALL, out=cache, progress=False, whole=True)
+    monkeypatch.undo()
+    monkeypatch.setattr(identity, "PACKAGE_DIR", tree)
+    [record] = recertify.recertify(SMALL, out=cache, progress=False, whole=True)
+    assert record["runs"] is None and record["seeds_in_full"] == [0, 1, 2]
+    assert store.certified_by(record) == "all 3 seeds whole"
+    assert parser().parse_args(["recertify", "3d-flat", "--whole"]).whole
 
 
 def test_plan_reruns_the_cheapest_seed_of_each_identity_whole():

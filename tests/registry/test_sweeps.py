@@ -129,3 +129,18 @@ def test_bad_sweeps_and_settings_are_one_line(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not list(tmp_path.iterdir())
+
+
+def test_a_derived_name_longer_than_a_folder_name_can_be_is_refused_whole():
+    base = get("2d-flat-wa")
+    changes = {"alpha": 0.1234567890123456, "gamma": 0.9876543210123456,
+               "h": 2.123456789012345, "k_max": 12, "k_min": 4, "d_max": 4.123456789012345,
+               "epsilon": 0.2123456789012345, "q_default": 0.5123456789012345,
+               "lwr_ridge": 0.01123456789012345, "runs": 50, "env.goal_reward": 1.123456789012345,
+               "env.step_size": 0.5123456789012345}
+    with pytest.raises(ValueError, match=r"would be (\d+) bytes, more than the 255 a folder's "
+                                         r"name can have: make fewer changes at once \(12 here\)"
+                       ) as refused:
+        sweeps.derive(base, changes)
+    assert int(refused.value.args[0].split(" would be ")[1].split()[0]) > 255
+    assert sweeps.derive(base, dict(list(changes.items())[:5])).name.startswith("2d-flat-wa+")

@@ -1,0 +1,185 @@
+"""The experiment's folder as a boundary: hostile entries in a cache from someone else's clone.
+
+Each test puts a link or a special file where the store expects its own files, with a canary
+outside the folder, and checks that the loaders name the entry, that the runner sets aside (as
+the entry itself, unopened) what it can and refuses what it cannot, and that the canary comes
+through unchanged: nothing outside the experiment's folder is written, moved or deleted, and
+nothing but a regular file is opened.
+"""
+
+import dataclasses
+import os
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hrl.engine import store
+from hrl.engine.runner import run
+from hrl.registry import get
+
+SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=3, seeds=3)
+
+
+@pytest.fixture
+def cache(tmp_path):
+    """A sound cache of SMALL under ``tmp_path/out``, and a canary folder outside it."""
+    out = tmp_path / "out"
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    canary = tmp_path / "outside"
+    canary.mkdir()
+    (canary / "000.npz").write_bytes(b"a user's file")
+    (canary / ".000.npz.abc.tmp").write_bytes(b"another user's file")
+    return out, canary
+
+
+def contents(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.fixture
+def prompt():
+    """Fails a call that would block (a named pipe opened for reading) instead of hanging."""
+    def expire(*_):
+        raise TimeoutError("the store blocked")
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, 60)
+    yield
+    signal.setitimer(signal.ITIMER_REAL, 0)
+    signal.signal(signal.SIGALRM, old)
+
+
+def named(problems: list[str], path: Path, kind: str) -> bool:
+    return any(p.startswith(f"{path} is {kind}") for p in problems)
+
+
+def test_seeds_linked_outside_are_set_aside_as_a_link_and_the_outside_kept(cache):
+    out, canary = cache
+    base = out / SMALL.name
+    before = contents(canary)
+    (base / "seeds").rename(base / "seeds-real")
+    (base / "seeds").symlink_to(canary)
+    assert named(store.verify(SMALL, out), base / "seeds", f"a symbolic link (to {canary})")
+    with pytest.raises(store.CacheError, match="symbolic link"):
+        store.load_seed(SMALL, 0, out)
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert contents(canary) == before
+    kept = list((base / "quarantine").glob("*/seeds"))
+    assert len(kept) == 1 and kept[0].is_symlink()      # the link itself, moved
+    assert store.verify(SMALL, out) == []                # its seeds run again
+
+
+def test_a_quarantine_linked_outside_is_refused_before_anything_is_written(cache):
+    out, canary = cache
+    base = out / SMALL.name
+    store.seed_path(base, 1).write_bytes(b"damaged")     # a repair would set it aside
+    (base / "quarantine").symlink_to(canary)
+    before, inside = contents(canary), contents(base / "seeds")
+    problems = store.verify(SMALL, out)
+    assert named(problems, base / "quarantine", "a symbolic link")
+    assert "move it away yourself" in problems[0]
+    with pytest.raises(store.CacheError, match=r"quarantine is a symbolic link .* move it away"):
+        run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert contents(canary) == before and contents(base / "seeds") == inside
+
+
+def test_a_lock_linked_outside_is_refused_and_its_target_never_made(cache):
+    out, canary = cache
+    base = out / SMALL.name
+    (base / ".lock").unlink()
+    (base / ".lock").symlink_to(canary / "made-by-the-lock")
+    with pytest.raises(store.CacheError, match=r"\.lock is a symbolic link"):
+        run(SMALL, [0, 1, 2], out=out, progress=False)
+    with pytest.raises(store.CacheError, match=r"\.lock is a symbolic link"):
+        with store.exclusive(base):
+            pass
+    assert not (canary / "made-by-the-lock").exists()
+
+
+def test_an_experiment_folder_linked_elsewhere_is_refused(cache, tmp_path):
+    out, canary = cache
+    (out / SMALL.name).rename(tmp_path / "moved")
+    (out / SMALL.name).symlink_to(tmp_path / "moved")
+    before = {p: p.read_bytes() for p in (tmp_path / "moved").rglob("*") if p.is_file()}
+    assert named(store.verify(SMALL, out), out / SMALL.name, "a symbolic link")
+    with pytest.raises(store.CacheError, match="small is a symbolic link"):
+        run(SMALL, [0, 1, 2], out=out, progress=False, fresh=True)
+    assert {p: p.read_bytes() for p in (tmp_path / "moved").rglob("*") if p.is_file()} == before
+
+
+@pytest.mark.parametrize("make, kind", [
+    (lambda p: os.mkfifo(p), "a named pipe"),
+    (lambda p: p.symlink_to("/dev/zero"), "a symbolic link (to /dev/zero)"),
+    (lambda p: p.mkdir(), "a folder"),
+])
+def test_a_seed_file_that_is_no_regular_file_is_named_unopened_and_run_again(cache, prompt,
+                                                                               make, kind):
+    out, _ = cache
+    path = store.seed_path(out / SMALL.name, 2)
+    path.unlink()
+    make(path)
+    problems = store.verify(SMALL, out)
+    assert named(problems, path, kind) and "the runner sets it aside" in problems[0]
+    with pytest.raises(store.CacheError, match=kind.split(" (")[0]):
+        store.load_seed(SMALL, 2, out)
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert store.verify(SMALL, out) == []
+    assert len(list((out / SMALL.name / "quarantine").glob("*/seeds/002.npz"))) == 1
+
+
+def test_a_manifest_or_rows_linked_outside_are_set_aside_and_the_outside_kept(cache):
+    out, canary = cache
+    base = out / SMALL.name
+    for name in ("manifest.json", "runs.csv"):
+        (base / name).rename(canary / name)
+        (base / name).symlink_to(canary / name)
+    before = contents(canary)
+    problems = store.verify(SMALL, out)
+    assert named(problems, base / "manifest.json", "a symbolic link")
+    assert named(problems, base / "runs.csv", "a symbolic link")
+    with pytest.raises(store.CacheError):
+        store.load_runs(SMALL, out)
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert contents(canary) == before
+    assert store.verify(SMALL, out) == []
+
+
+def test_rows_that_are_a_named_pipe_do_not_block_the_loaders(cache, prompt):
+    out, _ = cache
+    path = out / SMALL.name / "runs.csv"
+    path.unlink()
+    os.mkfifo(path)
+    assert named(store.verify(SMALL, out), path, "a named pipe")
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert store.verify(SMALL, out) == []
+
+
+def test_a_seed_file_past_its_recorded_size_is_refused_unread(cache):
+    out, _ = cache
+    path = store.seed_path(out / SMALL.name, 0)
+    record = store.load_manifest(SMALL.name, out)["seeds"]["0"]
+    assert record["npz_bytes"] == path.stat().st_size
+    with open(path, "ab") as f:
+        f.truncate(path.stat().st_size + 2**30)           # a sparse gigabyte more
+    problem = store.seed_file_problem(out / SMALL.name, 0, record)
+    assert "more than the" in problem and f"{record['npz_bytes']} a cached file" in problem
+
+
+def test_an_object_array_is_named_and_the_seed_run_again_though_its_checksum_holds(cache):
+    out, _ = cache
+    base = out / SMALL.name
+    path = store.seed_path(base, 1)
+    with open(path, "wb") as f:
+        np.savez(f, trap=np.array([{"a": 1}], dtype=object))
+    manifest = store.load_manifest(SMALL.name, out)
+    manifest["seeds"]["1"].update(npz_sha256=store.sha256_file(path),
+                                  npz_bytes=path.stat().st_size)
+    store.write_json(base / "manifest.json", manifest)
+    problems = store.verify(SMALL, out)
+    assert any("seeds/001.npz holds an object array (trap.npy)" in p for p in problems)
+    with pytest.raises(store.CacheError, match="object array"):
+        store.load_seed(SMALL, 1, out)
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert store.verify(SMALL, out) == []
+    assert "trap" not in store.load_seed(SMALL, 1, out)
