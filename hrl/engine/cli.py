@@ -15,6 +15,7 @@ from hrl.engine import identity, recertify, store
 from hrl.engine.runner import (
     ForeignWorker,
     Interrupted,
+    SchedulerLost,
     WorkerLost,
     check_out,
     cluster_executor,
@@ -379,7 +380,8 @@ def main(argv: list[str] | None = None) -> int:
     except Interrupted as stop:
         print(f"hrl: {stop.message()}", file=sys.stderr)
         return stop.exit_code
-    except (ValueError, FileNotFoundError, WorkerLost, ForeignWorker, identity.CodeChanged) as err:
+    except (ValueError, FileNotFoundError, WorkerLost, SchedulerLost, ForeignWorker,
+            identity.CodeChanged) as err:
         print(f"hrl: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:

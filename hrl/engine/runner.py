@@ -226,9 +226,9 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     ones, say). Seeds beyond the declared ones need ``beyond_declared``. ``executor`` sends the
     seeds elsewhere (:func:`results`); this process stays the only writer. ``labels`` are
     fields for the manifest beyond the config (the ``sweep`` a derived experiment is a point
-    of). Archives (:data:`hrl.engine.store.ARCHIVES`) are refused. A signal (Ctrl-C, SIGTERM)
-    stops the workers and raises :class:`Interrupted`, keeping every finished seed. Returns the
-    folder.
+    of), written where the manifest has none. Archives (:data:`hrl.engine.store.ARCHIVES`) are
+    refused. A signal (Ctrl-C, SIGTERM) stops the workers and raises :class:`Interrupted`,
+    keeping every finished seed. Returns the folder.
     """
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
@@ -331,7 +331,9 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
     if manifest is None:
         manifest = {"seeds": {}}
     manifest.update(experiment=experiment.name, description=experiment.description,
-                    config=config, **labels)
+                    config=config)
+    for field, value in labels.items():  # a label once given stays: a second sweep of a point
+        manifest.setdefault(field, value)  # that is cached changes no file
     stale = store.stale_seeds(manifest, current)
     if fresh:
         stale = {s: h for s, h in stale.items() if s not in seeds}
@@ -510,6 +512,10 @@ class WorkerLost(RuntimeError):
     """A worker process died twice while running the same seed (killed, out of memory)."""
 
 
+class SchedulerLost(RuntimeError):
+    """The cluster's scheduler stopped answering during a run: the finished seeds are kept."""
+
+
 def _worker_loop(conn, job: Job, parent: int) -> None:
     """A worker: runs the units its parent sends, and sends back each result or error."""
     _worker_start(parent)
@@ -621,6 +627,11 @@ def _executor_results(job: Job, todo: list[tuple[int, int | None]],
                 task = pending.pop(future)
                 try:
                     unit, said = future.result()
+                except concurrent.futures.CancelledError:
+                    raise SchedulerLost(
+                        f"the cluster stopped answering (its scheduler ended?) while seed "
+                        f"{task[0]} of {job.name} was out; the seeds finished before are kept: "
+                        "start the scheduler again and run the same command") from None
                 except Exception as err:
                     if not _died(err):
                         raise

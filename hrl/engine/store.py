@@ -1140,8 +1140,11 @@ def columns_mismatch(folder: Path, manifest: dict, header: str) -> str | None:
     found = header.rstrip("\n")
     if columns is None or not found or found == ",".join(columns):
         return None
+    shown = found.replace(",", ", ")
+    if not found.isprintable():  # a byte-order mark, say: two lists that would print alike
+        shown = f"{ascii(found)}, which holds characters that do not print"
     return (f"{folder / MANIFEST}: field 'columns' ({', '.join(columns)}) is not the header of "
-            f"{RUNS} ({found.replace(',', ', ')}); one of the two was changed and nothing tells "
+            f"{RUNS} ({shown}); one of the two was changed and nothing tells "
             f"which: restore it (`git checkout -- {shlex.quote(str(folder))}`, or from a "
             "copy), or set the folder aside and make it again")
 

@@ -186,3 +186,46 @@ def test_a_seed_finished_after_the_code_changed_on_disk_is_not_written(tmp_path,
     with pytest.raises(identity.CodeChanged, match=r"hrl.core.hedger changed on disk after "
                                                    r"this process .* restart it"):
         run(small, [1], out=tmp_path, progress=False)    # this process loaded the old code
+
+
+@dataclasses.dataclass(frozen=True)
+class SlowTask:
+    """A measurement's task whose units take a second each."""
+
+    units: int = 6
+
+    def run(self, unit):
+        time.sleep(1.0)
+        return pd.DataFrame({"square": [unit * unit]}), {}
+
+
+def test_a_scheduler_that_stops_mid_run_ends_it_in_one_line_keeping_the_seeds(tmp_path):
+    import threading
+
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None)
+    client = distributed.Client(cluster)
+    slow = Measurement("slow", "units of a second each", SlowTask())
+    done = threading.Event()
+
+    def stop_after_the_first_seed():
+        manifest = tmp_path / "slow" / "manifest.json"
+        while not done.wait(0.2):
+            if manifest.exists() and '"0"' in manifest.read_text():
+                cluster.close()                      # the scheduler stops mid-run
+                return
+
+    stopper = threading.Thread(target=stop_after_the_first_seed)
+    stopper.start()
+    try:
+        with pytest.raises(runner.SchedulerLost, match=r"^the cluster stopped answering "
+                                                       r"\(its scheduler ended\?\) while seed"):
+            run(slow, list(range(6)), out=tmp_path, progress=False,
+                executor=client.get_executor(pure=False))
+    finally:
+        done.set()
+        stopper.join()
+        client.close()
+        cluster.close()
+    kept = store.load_manifest("slow", tmp_path)["seeds"]
+    assert 0 < len(kept) < 6 and store.verify(slow, tmp_path, complete=False) == []

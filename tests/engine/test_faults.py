@@ -431,3 +431,21 @@ def test_rows_missing_are_said_in_one_line_with_the_fix(cache):
     with pytest.raises(store.CacheError, match="runs.csv is missing") as refused:
         store.load_runs(SMALL, cache)
     assert len(str(refused.value).splitlines()) == 2      # the heading and the one problem
+
+
+def test_a_second_sweep_over_a_cached_point_changes_no_file(tmp_path):
+    run(SMALL, [0], out=tmp_path, progress=False, labels={"sweep": "small:h"})
+    path = folder(tmp_path) / "manifest.json"
+    before = path.read_bytes()
+    run(SMALL, [0], out=tmp_path, progress=False, labels={"sweep": "small:h,k_max"})
+    run(SMALL, [0], out=tmp_path, progress=False)
+    assert path.read_bytes() == before
+    assert store.load_manifest("small", tmp_path)["sweep"] == "small:h"
+
+
+def test_a_byte_order_mark_in_the_rows_is_shown_not_printed_alike(cache):
+    path = folder(cache) / "runs.csv"
+    path.write_bytes("\ufeff".encode() + path.read_bytes())
+    [problem] = store.verify(SMALL, cache)
+    assert "is not the header of runs.csv ('\\ufeffseed,run," in problem
+    assert "which holds characters that do not print" in problem
