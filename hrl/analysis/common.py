@@ -375,8 +375,9 @@ def cache_status(name: str) -> str:
 def cache_brief(names) -> str:
     """In a few words, how the caches ``names`` stand to the current code (the index's column).
 
-    "current code", "certified: as cached", or "certified: as the earlier code reruns it" (a
-    cache this machine could not reproduce); several at once are joined.
+    "current code", or "certified" with how: "every seed rerun" or "a sample rerun" (the first
+    runs of every seed and one whole, the humanoid's), "as cached" or "as the earlier code
+    reruns it" (a cache this machine could not reproduce); several at once are joined.
     """
     from hrl.engine import identity, store
     from hrl.registry import get
@@ -385,14 +386,11 @@ def cache_brief(names) -> str:
     for name in names:
         used = store.certifications_used(store.load_manifest(name),
                                          identity.identity(get(name)))
-        if used is None:
-            text = "current code"
-        else:
-            ways = {c.get("against", "cache") for c in used}
-            text = "; ".join(sorted("certified: as cached" if w == "cache" else
-                                    "certified: as the earlier code reruns it" for w in ways))
-        if text not in said:
-            said.append(text)
+        ways = ["current code"] if used is None else sorted({
+            "certified: " + ("a sample rerun" if c.get("runs") else "every seed rerun") + ", "
+            + ("as cached" if c.get("against", "cache") == "cache" else
+               "as the earlier code reruns it") for c in used})
+        said += [way for way in ways if way not in said]
     return "; ".join(said) if said else "–"
 
 
