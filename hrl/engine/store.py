@@ -143,13 +143,16 @@ def stale_seeds(manifest: dict, current: str) -> dict[int, str]:
 def certifications_used(manifest: dict, current: str) -> list[dict] | None:
     """The certifications that lead a sound cache's seeds to ``current``.
 
-    None where every seed is the current code's own.
+    None where every seed is the current code's own. A certification by a sample (its first
+    runs) is left out where one by every seed whole leads from the same code to the same.
     """
     made = {seed_identity(r) for r in manifest.get("seeds", {}).values()}
     if made <= {current}:
         return None
     reach = certified(manifest, current)
-    return [c for c in manifest.get("certifications", []) if c.get("to") in reach]
+    used = [c for c in manifest.get("certifications", []) if c.get("to") in reach]
+    whole = {(c["from"], c["to"]) for c in used if not c.get("runs")}
+    return [c for c in used if not c.get("runs") or (c["from"], c["to"]) not in whole]
 
 
 def certified_by(c: dict, unit: str = "seed") -> str:

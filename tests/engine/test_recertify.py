@@ -286,3 +286,14 @@ def test_a_baseline_that_is_no_commit_is_refused_even_with_nothing_to_do(capsys)
 
     assert main(["recertify", "2d-flat-wa", "--baseline", "nothex"]) == 2
     assert "--baseline nothex: not a commit of" in capsys.readouterr().err
+
+
+def test_a_whole_certification_supersedes_a_sample_of_the_same_change():
+    sample = {"from": "a", "to": "b", "runs": 15, "seeds": [0, 1], "seeds_in_full": [0]}
+    whole = {"from": "a", "to": "b", "runs": None, "seeds": [0, 1], "seeds_in_full": [0, 1]}
+    other = {"from": "z", "to": "a", "runs": 15, "seeds": [2], "seeds_in_full": [2]}
+    manifest = {"seeds": {"0": {"code": {"identity": "a"}}, "2": {"code": {"identity": "z"}}},
+                "certifications": [other, sample, whole]}
+    assert store.certifications_used(manifest, "b") == [other, whole]
+    manifest["certifications"] = [other, sample]
+    assert store.certifications_used(manifest, "b") == [other, sample]
