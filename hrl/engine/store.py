@@ -675,7 +675,6 @@ def read_json(path: Path) -> dict:
         raise CacheError(f"{path} cannot be read as JSON ({err})") from None
 
 
-HEX64 = re.compile(r"[0-9a-f]{64}")
 #: The largest seed: numpy's generators take any, but a seed past it is no experiment of ours.
 MAX_SEED = 2**31 - 1
 _SEED = re.compile(r"0|[1-9][0-9]{0,9}")
@@ -686,6 +685,8 @@ def seed_key(key) -> int | None:
     if isinstance(key, str) and _SEED.fullmatch(key) and int(key) <= MAX_SEED:
         return int(key)
     return None
+
+
 _TEXT = {"type": "string"}
 _DIGEST = {"type": "string", "pattern": "^[0-9a-f]{64}$"}
 _VERSIONS = {"type": "object", "additionalProperties": _TEXT}
