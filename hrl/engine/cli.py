@@ -136,7 +136,7 @@ def _run(args) -> int:
 def _records(name: str, out) -> dict[int, dict]:
     """The cached seeds' records of experiment ``name`` under ``out`` (none if not cached)."""
     try:
-        return {int(s): r for s, r in store.load_manifest(name, out)["seeds"].items()}
+        return store.sound_records(store.load_manifest(name, out))
     except (FileNotFoundError, store.CacheError):
         return {}
 
@@ -372,6 +372,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``hrl`` command."""
     try:
         args = parser().parse_args(argv)
+        if store.DATA_DIR_PROBLEM and getattr(args, "out", None) is None:
+            raise ValueError(store.DATA_DIR_PROBLEM)
         return args.func(args)
     except KeyboardInterrupt:
         print("hrl: interrupted by SIGINT before any seed started; nothing changed",

@@ -344,7 +344,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
     try:
         text = store.read_text(runs_path) if runs_path.exists() else ""
     except (OSError, UnicodeDecodeError, store.CacheError) as err:
-        _say(f"{runs_path} cannot be read ({err}); running its seeds again")
+        kept = quarantine.keep(runs_path, f"unreadable ({err})")
+        _say(f"{runs_path} cannot be read ({err}): set aside as {kept}, its seeds run again")
         text = ""
     header, lines, junk = store.split_rows(text)
     if manifest["seeds"]:
@@ -716,7 +717,11 @@ class _Writer:
         seeds = [int(s) for s in self.manifest["seeds"]]
         for name, text in store.derived_tables(self.folder, seeds).items():
             path = self.folder / name
-            if not path.exists() or store.read_text(path) != text:
+            try:
+                same = path.exists() and store.read_text(path) == text
+            except (OSError, UnicodeDecodeError, store.CacheError):  # derived: made again
+                same = False
+            if not same:
                 store.atomic_write(path, lambda p, text=text: p.write_text(text))
 
     def write_manifest(self) -> None:

@@ -556,7 +556,8 @@ def rows_digest(lines: list[str]) -> str:
 
 def csv_lines(frame: pd.DataFrame) -> tuple[str, list[str]]:
     """The header line and the row lines of ``frame`` exactly as runs.csv holds them."""
-    lines = frame.to_csv(index=False, lineterminator="\n").splitlines(keepends=True)
+    lines = [line + "\n" for line in frame.to_csv(index=False, lineterminator="\n")
+             .split("\n")[:-1]]
     return lines[0], lines[1:]
 
 
@@ -577,9 +578,12 @@ def split_rows(text: str) -> tuple[str, dict[int, list[str]], int]:
                             on_bad_lines=lambda fields: bad.append(fields))
     except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError):
         return header, {}, max(0, len(text.splitlines()) - 1)
+    if not isinstance(frame.index, pd.RangeIndex):  # a field more than the header in every
+        return header, {}, len(frame) + len(bad)  # row, which pandas takes as an index
     if cut and len(frame):
         frame = frame.iloc[:-1]
-    plain = ~frame.apply(lambda column: column.str.contains(r'["\x00-\x1f\x7f]')).any(axis=1)
+    plain = ~frame.apply(lambda column: column.str.contains(
+        '["\x00-\x1f\x7f\x85\u2028\u2029]')).any(axis=1)
     whole = (frame.notna().all(axis=1) & frame.iloc[:, 0].str.fullmatch(_SEED.pattern)
              & plain)
     junk = len(bad) + int(cut) + int((~whole).sum())
@@ -690,6 +694,7 @@ def seed_key(key) -> int | None:
 _TEXT = {"type": "string"}
 _DIGEST = {"type": "string", "pattern": "^[0-9a-f]{64}$"}
 _VERSIONS = {"type": "object", "additionalProperties": _TEXT}
+_SEEDS = {"type": "array", "items": {"type": "integer", "minimum": 0, "maximum": 2**31 - 1}}
 #: The schema every manifest is read against (JSON Schema, draft 2020-12): the fields the runner
 #: writes, each of its type. A seed's record has its own (:data:`RECORD_SCHEMA`), so that one
 #: malformed record costs that seed alone. A new field is validated by declaring it here.
@@ -703,7 +708,10 @@ MANIFEST_SCHEMA = {
                     "prefixItems": [{"const": "seed"}, {"const": "run"}], "minItems": 2},
         "certifications": {"type": "array", "items": {
             "type": "object", "required": ["from", "to"],
-            "properties": {"from": _TEXT, "to": _TEXT}}},
+            "properties": {"from": _TEXT, "to": _TEXT, "date": _TEXT, "against": _TEXT,
+                           "baseline_commit": _TEXT, "machine": {"type": "object"},
+                           "runs": {"type": ["integer", "null"], "minimum": 1},
+                           "seeds": _SEEDS, "seeds_in_full": _SEEDS}}},
         "identities": {"type": "object", "additionalProperties": _VERSIONS},
         "experiment": _TEXT, "description": _TEXT, "packages": _VERSIONS,
         "machine": {"type": "object"}, "updated": _TEXT, "sweep": _TEXT,
@@ -723,6 +731,8 @@ RECORD_SCHEMA = {
             {"required": ["source_sha256"], "properties": {"source_sha256": _TEXT}}]},
         "isa": {"type": ["string", "null"], "minLength": 1},
         "packages": _VERSIONS,
+        "cpu": {"type": ["string", "null"]},
+        "wall_seconds": {"type": "number", "minimum": 0},
     },
 }
 _WHAT = {"columns": "distinct names beginning with 'seed', 'run'",
@@ -907,13 +917,20 @@ def set_aside_strange(folder: Path, quarantine: Quarantine) -> dict[Path, str]:
     return strange
 
 
+#: The name :func:`atomic_write` gives a temporary file: ``.NAME.XXXXXXXX.tmp``, NAME one of the
+#: files the store writes (tempfile's eight random characters); no other file is removed.
+TEMPORARY = re.compile(r"\.(manifest\.json|runs\.csv|subgoals\.csv|[0-9]{3,10}\.npz)"
+                       r"\.[a-z0-9_]{8}\.tmp")
+
+
 def remove_temporary(folder: Path) -> list[Path]:
     """Removes the temporary files that an interrupted atomic write left; returns them.
 
     Only regular files in the folder and in ``seeds/`` as real folders (:func:`entry_kind`).
     """
     found = [p for d in (Path(folder), Path(folder) / SEEDS) if entry_kind(d) == "folder"
-             for p in d.glob(".*.tmp") if entry_kind(p) == "file"]
+             for p in d.glob(".*.tmp") if TEMPORARY.fullmatch(p.name)
+             and entry_kind(p) == "file"]
     for p in found:
         p.unlink(missing_ok=True)
     return found
@@ -931,8 +948,8 @@ def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
     lines = lines or []
     if runs is None:
         runs = int(record.get("runs", -1))
-    runs_of = sorted(seed_key(line.split(",", 2)[1]) if seed_key(line.split(",", 2)[1])
-                     is not None else -1 for line in lines)
+    runs_of = sorted(-1 if seed_key((line.split(",", 2) + [""])[1]) is None
+                     else seed_key(line.split(",", 2)[1]) for line in lines)
     if len(lines) < runs:
         return f"{RUNS} holds {len(lines)} of its {runs} runs"
     if runs_of != list(range(runs)):
@@ -1128,7 +1145,11 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
     if not problems:
         for name, text in derived_tables(folder, listed).items():
             path = folder / name
-            if not path.exists() or path.read_text() != text:
+            try:
+                same = path.exists() and read_text(path) == text
+            except (OSError, UnicodeDecodeError, CacheError):
+                same = False
+            if not same:
                 problems.append(f"{path} differs from the seed files it is made from; the "
                                 f"runner rewrites it: `{rerun}`")
     return problems

@@ -195,7 +195,7 @@ def test_missing_and_foreign_seeds(cache, capsys):
 
 def test_stray_temporary_files_are_removed(cache, capsys):
     out, _ = cache
-    stray = folder(out) / ".runs.csv.abc.tmp"
+    stray = folder(out) / ".runs.csv.abcd_123.tmp"
     stray.write_text("half")
     assert "left by an interrupted write" in rerun(out, capsys)
     assert not stray.exists()

@@ -449,3 +449,73 @@ def test_a_byte_order_mark_in_the_rows_is_shown_not_printed_alike(cache):
     [problem] = store.verify(SMALL, cache)
     assert "is not the header of runs.csv ('\\ufeffseed,run," in problem
     assert "which holds characters that do not print" in problem
+
+
+@pytest.mark.parametrize("key", ["abc", "1e3", "²"])
+def test_a_seed_key_that_int_cannot_read_does_not_stop_the_command_line(tmp_path, capsys, key):
+    command = ["run", "2d-flat-wa", "--set", "runs=2", "--seeds", "0-1", "--out",
+               str(tmp_path), "--quiet"]
+    assert main(command) == 0
+    path = tmp_path / "2d-flat-wa+runs=2" / "manifest.json"
+    manifest = json.loads(path.read_text())
+    manifest["seeds"][key] = manifest["seeds"].pop("1")
+    path.write_text(json.dumps(manifest))
+    assert main(command) == 0
+    assert f"its key {key!r} is not a seed number" in capsys.readouterr().err
+    assert sorted(json.loads(path.read_text())["seeds"]) == ["0", "1"]
+
+
+def test_only_the_stores_own_temporary_files_are_removed(cache, capsys):
+    base = folder(cache)
+    notes, ours = base / ".notes.tmp", base / "seeds" / ".001.npz.abcd_123.tmp"
+    notes.write_text("a user's notes")
+    ours.write_bytes(b"half a seed file")
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert notes.read_text() == "a user's notes" and not ours.exists()
+
+
+@pytest.mark.parametrize("damage", ["one column", "extra leading field", "line separator"])
+def test_rows_that_verify_would_misread_are_not_vouched_for(cache, damage):
+    path = folder(cache) / "runs.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    if damage == "one column":
+        text = "seed\n" + "0\n" * 6
+    elif damage == "extra leading field":
+        text = lines[0] + "".join("JUNK," + line for line in lines[1:])
+    else:
+        text = "".join(lines).replace(",False,", ",Fa\u2028lse,", 1).replace(
+            ",True,", ",Tr\u2028ue,", 1)
+    path.write_text(text)
+    problems = store.verify(SMALL, cache)
+    if damage == "one column":   # the header changed: refused, nothing tells which is right
+        assert "is not the header of runs.csv (seed)" in problems[0]   # and no IndexError
+        return
+    assert any("lines are not whole rows" in p for p in problems), problems
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert store.verify(SMALL, cache) == []
+
+
+def test_an_unreadable_rows_file_is_kept_not_replaced(cache):
+    path = folder(cache) / "runs.csv"
+    path.write_bytes(path.read_bytes()[:200] + b"\xff" + path.read_bytes()[201:])
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    kept = list((folder(cache) / "quarantine").glob("*/runs.csv"))
+    assert len(kept) == 1 and b"\xff" in kept[0].read_bytes()
+    assert store.verify(SMALL, cache) == []
+
+
+@pytest.mark.parametrize("edit, said", [
+    (lambda m: m["certifications"].append({"from": "a" * 64, "to": "b" * 64, "date": 5}),
+     "field 'certifications', item 0, is not an object leading from one code identity"),
+    (lambda m: m["certifications"].append({"from": "a" * 64, "to": "b" * 64, "seeds": 3}),
+     "field 'certifications', item 0, is not an object leading from one code identity"),
+    (lambda m: m["seeds"]["0"].update(cpu={"m": 1}), "seed 0: its field 'cpu' is not of its"),
+    (lambda m: m["seeds"]["0"].update(wall_seconds="abc"),
+     "seed 0: its field 'wall_seconds' is 'abc', not of its type"),
+])
+def test_fields_read_elsewhere_are_in_the_schema_too(cache, edit, said):
+    _edit_manifest(cache, lambda m: (m.setdefault("certifications", []), edit(m)))
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and said in problems[0]
+    run(SMALL, [0, 1, 2], out=cache, progress=False)    # repaired, no traceback
+    assert store.verify(SMALL, cache) == []
