@@ -15,8 +15,7 @@ author: The hrl replication
 only_build_toc_files: true
 exclude_patterns:
   - _build
-  - .venv
-  - .venv-core
+  - .venv*
   - data
   - tests
   - hrl
