@@ -228,7 +228,7 @@ def _from_cache(folder: Path, todo) -> dict:
     """What each unit of ``todo`` must give: its cached rows (as text) and arrays."""
     full = _cached_rows(folder)
     return {seed: (full[seed] if k is None else full[seed][full[seed]["run"].astype(int) < k],
-                   store_arrays(folder, seed))
+                   store.read_arrays(store.seed_path(folder, seed)))
             for seed, k in todo}
 
 
@@ -283,8 +283,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progr
             if seed == "identity":
                 return None
             rows = pd.read_csv(rows_path, dtype=str, na_filter=False)
-            with np.load(arrays_path) as f:
-                return seed, rows, dict(f), time.perf_counter() - start
+            return seed, rows, store.read_arrays(arrays_path), time.perf_counter() - start
 
         try:
             one("identity", None)
@@ -330,8 +329,3 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
         bar.close()
     return wall, cpu
 
-
-def store_arrays(folder: Path, seed: int) -> dict[str, np.ndarray]:
-    """The cached arrays of ``seed`` in ``folder`` (checked against the manifest already)."""
-    with np.load(store.seed_path(folder, seed)) as f:
-        return dict(f)

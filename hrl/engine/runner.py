@@ -415,7 +415,9 @@ def _same_code(experiment, current: str, seed: int) -> None:
 
 
 def _repair(experiment, folder, manifest, lines, junk, quarantine, remake) -> set[int]:
-    """Takes out of ``manifest`` and ``lines`` what cannot be vouched for; returns those seeds.
+    """Takes out of ``manifest`` and ``lines`` what cannot be vouched for; returns seeds to rerun.
+
+    Those are the declared seeds among them (one beyond the declared is set aside alone).
 
     Malformed records, seeds whose rows or file do not check out, and the seeds in ``remake``
     lose their records, their rows and (set aside) their seed files; rows and seed files that no
@@ -449,9 +451,13 @@ def _repair(experiment, folder, manifest, lines, junk, quarantine, remake) -> se
         why = "remade on request" if problem is None else f"damaged ({problem})"
         if path.exists():
             quarantine.keep(path, f"seed {seed}: {why}")
-        if problem is not None:
+        if problem is not None and 0 <= seed < experiment.seeds:
             damaged.add(seed)
             _say(f"seed {seed} of {experiment.name} is damaged ({problem}): running it again")
+        elif problem is not None:
+            _say(f"seed {seed} of {experiment.name} is damaged ({problem}): set aside, and not "
+                 f"run again, as it lies beyond the declared 0-{experiment.seeds - 1} (`--seeds "
+                 f"{seed} --beyond-declared` runs it)")
     vouched = {int(k) for k in manifest["seeds"]}
     for seed in sorted(set(lines) - vouched):
         _say(f"{runs_path}: the rows of seed {seed}, which the manifest does not vouch for, are "
@@ -702,9 +708,7 @@ class _Writer:
 
     def table_text(self) -> str:
         """runs.csv as it should read: the header and every kept seed's rows, by seed."""
-        if not self.lines:
-            return ""
-        return self.header + "".join(line for s in sorted(self.lines) for line in self.lines[s])
+        return store.table_text(self.header, self.lines)
 
     def write_table(self) -> None:
         self._check_folder()
@@ -715,14 +719,8 @@ class _Writer:
         """Writes the tables derived from the finished seeds' files (subgoals.csv)."""
         self._check_folder()
         seeds = [int(s) for s in self.manifest["seeds"]]
-        for name, text in store.derived_tables(self.folder, seeds).items():
-            path = self.folder / name
-            try:
-                same = path.exists() and store.read_text(path) == text
-            except (OSError, UnicodeDecodeError, store.CacheError):  # derived: made again
-                same = False
-            if not same:
-                store.atomic_write(path, lambda p, text=text: p.write_text(text))
+        for name, text in store.derived_to_write(self.folder, seeds).items():
+            store.atomic_write(self.folder / name, lambda p, text=text: p.write_text(text))
 
     def write_manifest(self) -> None:
         """Writes the manifest, unless it would say what the file says (``updated`` aside)."""

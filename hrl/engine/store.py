@@ -19,6 +19,7 @@ The loaders the chapters call check all of it (:func:`verify`) and refuse what d
 from __future__ import annotations
 
 import contextlib
+import csv
 import errno
 import fcntl
 import functools
@@ -103,7 +104,12 @@ def atomic_write(path: Path, write) -> None:
 
 def write_json(path: Path, obj) -> None:
     """Writes ``obj`` as indented JSON, atomically."""
-    atomic_write(path, lambda p: p.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"))
+    try:  # what parse_json refuses is never written: no NaN, no Infinity
+        text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    except ValueError as err:
+        raise ValueError(f"{path}: {err} (a value of not-a-number or infinity); JSON has none, "
+                         "so give a finite number") from None
+    atomic_write(path, lambda p: p.write_text(text))
 
 
 def write_npz(path: Path, **arrays) -> None:
@@ -479,6 +485,11 @@ def entry_kind(path: Path) -> str | None:
     return "folder" if stat.S_ISDIR(mode) else _kind(mode)
 
 
+def shown(path) -> str:
+    """A path as a message can print it: a name that is no UTF-8 shows its bytes escaped."""
+    return os.fsencode(path).decode("utf-8", "backslashreplace")
+
+
 def said(kind: str) -> str:
     """An :func:`entry_kind` for a sentence: "a folder", "a regular file", or as it is."""
     return {"folder": "a folder", "file": "a regular file"}.get(kind, kind)
@@ -520,11 +531,16 @@ def strange_entries(folder: Path) -> dict[Path, str]:
     return found
 
 
+def _unmovable(folder: Path) -> tuple[Path, Path, Path]:
+    """What a runner cannot set aside, as it needs them: the folder, its lock, its quarantine."""
+    return Path(folder), Path(folder) / LOCK, Path(folder) / QUARANTINE
+
+
 def _strange(folder: Path, path: Path, kind: str, rerun: str) -> str:
     """The problem of one strange entry, with its fix: the runner's, or the user's own."""
     want = ("folder" if path == Path(folder) or path.name in (SEEDS, QUARANTINE)
             and path.parent == Path(folder) else "regular file")
-    unmovable = path in (Path(folder), Path(folder) / LOCK, Path(folder) / QUARANTINE)
+    unmovable = path in _unmovable(folder)
     fix = (f"move it away yourself (the runner needs it as a real {want}) and run again"
            if unmovable else f"the runner sets it aside, unopened: `{rerun}`")
     return (f"{path} is {said(kind)}, not a {want}: the store never follows a link out of an "
@@ -544,7 +560,7 @@ def unmovable_problem(folder: Path) -> str | None:
     """
     folder = Path(folder)
     for path, kind in strange_entries(folder).items():
-        if path in (folder, folder / LOCK, folder / QUARANTINE):
+        if path in _unmovable(folder):
             return _strange(folder, path, kind, "")
     return None
 
@@ -570,7 +586,8 @@ def split_rows(text: str) -> tuple[str, dict[int, list[str]], int]:
     """
     if not text.strip():
         return "", {}, 0
-    header = text.splitlines(keepends=True)[0]
+    text = text.replace("\r\n", "\n")  # a checkout that turned line ends into CRLF: the values
+    header = text.splitlines(keepends=True)[0]  # are the same (verify says it is rewritten)
     bad: list = []
     cut = not text.endswith("\n")
     try:
@@ -594,6 +611,13 @@ def split_rows(text: str) -> tuple[str, dict[int, list[str]], int]:
         for seed, line in zip(frame.iloc[:, 0].astype(int), lines, strict=True):
             rows.setdefault(int(seed), []).append(line)
     return header, rows, junk
+
+
+def table_text(header: str, rows: dict[int, list[str]]) -> str:
+    """runs.csv as the runner writes it: the header and every seed's rows, by seed."""
+    if not rows:
+        return ""
+    return header + "".join(line for s in sorted(rows) for line in rows[s])
 
 
 def first_difference(cached: pd.DataFrame, rerun: pd.DataFrame) -> str | None:
@@ -635,7 +659,7 @@ MAX_DIGITS = 30
 
 
 class _BadJSON(ValueError):
-    """What the JSON parser's hooks refuse: a duplicated key, a number too long."""
+    """What the JSON parser's hooks refuse: a duplicated key, a number too long, NaN."""
 
 
 def _object(pairs: list[tuple[str, object]]) -> dict:
@@ -655,14 +679,19 @@ def _number(text: str, parse):
     return parse(text)
 
 
+def _constant(name: str):
+    raise _BadJSON(f"it holds {name}, which JSON does not have (the store never writes it)")
+
+
 def parse_json(text: str):
     """JSON text as Python, refusing what :func:`json.loads` would read silently or crash on.
 
     A key twice in one object (the last would win), a number of more than :data:`MAX_DIGITS`
-    digits, nesting deeper than the interpreter can follow: each a ``ValueError`` that says so.
+    digits, ``NaN`` or ``Infinity`` (Python's extensions to JSON), nesting deeper than the
+    interpreter can follow: each a ``ValueError`` that says so.
     """
     try:
-        return json.loads(text, object_pairs_hook=_object,
+        return json.loads(text, object_pairs_hook=_object, parse_constant=_constant,
                           parse_int=lambda t: _number(t, int),
                           parse_float=lambda t: _number(t, float))
     except RecursionError:
@@ -895,8 +924,8 @@ class Quarantine:
             os.replace(path, dest)
         else:
             shutil.copy2(path, dest)
-        with open(self.path / "WHY.txt", "a") as f:
-            f.write(f"{relative}: {why}\n")
+        with open(self.path / "WHY.txt", "a", errors="backslashreplace") as f:
+            f.write(f"{shown(relative)}: {why}\n")
         return dest
 
 
@@ -948,8 +977,8 @@ def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
     lines = lines or []
     if runs is None:
         runs = int(record.get("runs", -1))
-    runs_of = sorted(-1 if seed_key((line.split(",", 2) + [""])[1]) is None
-                     else seed_key(line.split(",", 2)[1]) for line in lines)
+    runs_of = sorted(-1 if run is None else run
+                     for run in (seed_key((line.split(",", 2) + [""])[1]) for line in lines))
     if len(lines) < runs:
         return f"{RUNS} holds {len(lines)} of its {runs} runs"
     if runs_of != list(range(runs)):
@@ -964,7 +993,7 @@ def seed_file_problem(folder: Path, seed: int, record: dict) -> str | None:
 
     It must be a regular file (never followed if a link, never opened if anything else), of the
     record's size where the record gives it (``npz_bytes``), with the record's checksum, and hold
-    no object array (which loading would unpickle).
+    plain arrays alone (:func:`arrays_problem`), its derived tables as they must be.
     """
     for part in (Path(folder), Path(folder) / SEEDS):
         kind = entry_kind(part)
@@ -982,42 +1011,131 @@ def seed_file_problem(folder: Path, seed: int, record: dict) -> str | None:
         return f"{SEEDS}/{path.name} cannot be read ({err})"
     if digest != record.get("npz_sha256"):
         return f"{SEEDS}/{path.name} is damaged (its checksum differs from the manifest's)"
-    objects = object_arrays(path)
-    if objects:
-        return (f"{SEEDS}/{path.name} holds {objects}, which loading would unpickle and the "
-                "store never loads")
+    problem = arrays_problem(path, record.get("npz_bytes") or MAX_FILE_BYTES)
+    if problem:
+        return f"{SEEDS}/{path.name} {problem}"
+    for key in DERIVED.values():
+        try:
+            _derived_rows(path, seed, key)
+        except _NotTable as err:
+            return f"{SEEDS}/{path.name} {err}"
+        except CacheError as err:
+            return str(err)
     return None
 
 
-def object_arrays(path: Path) -> str | None:
-    """What of a seed file is not plain arrays (object arrays, a member that is no array), or None.
+#: The most a seed file's arrays may hold unpacked (ours hold at most 8 MiB): an archive whose
+#: members say they unpack to more is refused before any is read (a zip bomb).
+MAX_ARRAY_BYTES = 2**30
 
-    Read from the members' ``.npy`` headers alone, so nothing is unpickled.
+
+def _members(archive):
+    """Each member of a seed file's archive as (key, zip entry, shape, dtype), from headers alone.
+
+    A ``CacheError`` (a phrase to follow the file's name) says what is not plain arrays: a
+    member that is no ``.npy`` (or of a format this reader does not know), an object array
+    (which loading would unpickle), members that unpack to more than :data:`MAX_ARRAY_BYTES`, a
+    header promising more data than its member holds.
     """
-    import zipfile
+    import math
 
     readers = {(1, 0): np.lib.format.read_array_header_1_0,
                (2, 0): np.lib.format.read_array_header_2_0}
+    infos = archive.infolist()
+    total = sum(info.file_size for info in infos)
+    if total > MAX_ARRAY_BYTES:
+        raise CacheError(f"would unpack to {total} bytes, more than "
+                         f"the {MAX_ARRAY_BYTES} a seed file may hold")
     found = []
+    for info in infos:
+        name = info.filename
+        if not name.endswith(".npy"):
+            raise CacheError(f"holds {name!r}, which is no array (.npy)")
+        with archive.open(info) as member:
+            version = np.lib.format.read_magic(member)
+            if version not in readers:
+                raise CacheError(f"holds {name} (an .npy format "
+                                 f"{version[0]}.{version[1]}, which the store does not read)")
+            shape, _, dtype = readers[version](member)
+            if dtype.hasobject:
+                raise CacheError(f"holds an object array ({name}), which loading "
+                                 "would unpickle and the store never loads")
+            if math.prod(shape) * dtype.itemsize > info.file_size:
+                raise CacheError(f"holds {name}, whose header promises an array of shape "
+                                 f"{shape}, more than its {info.file_size} bytes")
+        found.append((name[:-4], info, shape, dtype))
+    return found
+
+
+def arrays_problem(path: Path, limit: int = MAX_FILE_BYTES) -> str | None:
+    """What keeps a seed file from being read as plain arrays (:func:`_members`), or None."""
+    import zipfile
+
     try:
-        with open_regular(path) as f, zipfile.ZipFile(f) as archive:
-            for name in archive.namelist():
-                with archive.open(name) as member:
-                    version = np.lib.format.read_magic(member)
-                    if version not in readers:
-                        found.append(f"{name} (an .npy format {version[0]}.{version[1]})")
-                        continue
-                    if readers[version](member)[2].hasobject:
-                        found.append(f"an object array ({name})")
+        with open_regular(path, limit) as f, zipfile.ZipFile(f) as archive:
+            _members(archive)
+    except CacheError as err:
+        return str(err)
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
-        return f"no archive of arrays ({err})"
-    return ", ".join(found) or None
+        return f"is no archive of arrays ({err})"
+    return None
+
+
+def read_arrays(path: Path, limit: int = MAX_FILE_BYTES, keys=None) -> dict[str, np.ndarray]:
+    """The arrays of a seed file (those of ``keys`` alone if given), read without unpickling.
+
+    A regular file (:func:`open_regular`) of plain arrays within bounds (:func:`_members`); a
+    ``CacheError`` names what is wrong.
+    """
+    import zipfile
+
+    try:
+        with open_regular(path, limit) as f, zipfile.ZipFile(f) as archive:
+            out = {}
+            for key, info, _, _ in _members(archive):
+                if keys is not None and key not in keys:
+                    continue
+                with archive.open(info) as member:
+                    out[key] = np.lib.format.read_array(member, allow_pickle=False)
+            return out
+    except FileNotFoundError:
+        raise
+    except CacheError as err:
+        raise CacheError(f"{shown(path)} {err}") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
+        raise CacheError(f"{shown(path)} cannot be read as arrays ({type(err).__name__}: "
+                         f"{err})") from None
 
 
 #: Tables derived from the seed files, for reading: file name → the array key; the array's
 #: columns after ``run`` are named in the array ``KEY_columns``. ``subgoals.csv``: every
 #: sub-goal discovery made (chapters 4), by seed and run, and where it is.
 DERIVED = {"subgoals.csv": "subgoals"}
+
+
+class _NotTable(CacheError):
+    """A seed file's derived table that is not one (said without the file's name)."""
+
+
+def _derived_rows(path: Path, seed: int, key: str) -> tuple[tuple[str, ...], list[str]] | None:
+    """A seed file's rows of the derived table ``key`` and its columns; None if it has none.
+
+    The table must be a 2-D array of finite numbers, a run and one value for each of the names
+    in ``KEY_columns`` (an array of text); anything else is a ``_NotTable``.
+    """
+    arrays = read_arrays(path, keys=(key, f"{key}_columns"))
+    if key not in arrays:
+        return None
+    table, names = arrays[key], arrays.get(f"{key}_columns")
+    numbers = table.ndim == 2 and table.dtype.kind in "iuf" and np.isfinite(table).all()
+    named = names is not None and names.ndim == 1 and names.dtype.kind == "U"
+    if not (numbers and named and table.shape[1] == len(names) + 1):
+        raise _NotTable(f"holds a {key!r} that is no table of finite numbers, a run and one "
+                        f"value for each name of {key}_columns")
+    columns = ("run", *(str(c) for c in names))
+    rows = [",".join([str(seed), str(int(row[0])), *(repr(float(v)) for v in row[1:])]) + "\n"
+            for row in table]
+    return columns, rows
 
 
 def derived_tables(folder: Path, seeds) -> dict[str, str]:
@@ -1032,16 +1150,30 @@ def derived_tables(folder: Path, seeds) -> dict[str, str]:
             path = seed_path(folder, seed)
             if not path.exists():
                 continue
-            with np.load(path) as f:
-                if key not in f:
-                    continue
+            try:
+                made = _derived_rows(path, seed, key)
+            except _NotTable as err:
+                raise CacheError(f"{shown(path)} {err}") from None
+            if made is not None:
                 found = True
-                columns = ("run", *(str(c) for c in f[f"{key}_columns"]))
-                for row in f[key]:
-                    rows.append(",".join([str(seed), str(int(row[0])),
-                                          *(repr(float(v)) for v in row[1:])]) + "\n")
+                columns, more = made
+                rows.extend(more)
         if found:
             out[name] = ",".join(("seed", *columns)) + "\n" + "".join(rows)
+    return out
+
+
+def derived_to_write(folder: Path, seeds) -> dict[str, str]:
+    """The derived tables (:func:`derived_tables`) whose files do not hold their text yet."""
+    out = {}
+    for name, text in derived_tables(folder, seeds).items():
+        path = Path(folder) / name
+        try:
+            same = path.exists() and read_text(path) == text
+        except (OSError, UnicodeDecodeError, CacheError):  # derived: made again
+            same = False
+        if not same:
+            out[name] = text
     return out
 
 
@@ -1140,18 +1272,16 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
         problem = seed_problem(folder, seed, manifest["seeds"][str(seed)], rows.get(seed),
                                experiment.runs)
         if problem:
-            problems.append(f"{folder}: seed {seed}: {problem}; the runner runs it again: "
-                            f"`{rerun}`")
+            fix = "runs it again" if seed in declared else "sets it aside"
+            problems.append(f"{folder}: seed {seed}: {problem}; the runner {fix}: `{rerun}`")
+    if not problems and text != table_text(",".join(manifest.get("columns", [])) + "\n", rows):
+        problems.append(f"{folder / RUNS} holds the rows the manifest vouches for, but not as "
+                        "the runner writes them (line ends, quotes or the order of its seeds "
+                        f"differ); the runner rewrites it, its values unchanged: `{rerun}`")
     if not problems:
-        for name, text in derived_tables(folder, listed).items():
-            path = folder / name
-            try:
-                same = path.exists() and read_text(path) == text
-            except (OSError, UnicodeDecodeError, CacheError):
-                same = False
-            if not same:
-                problems.append(f"{path} differs from the seed files it is made from; the "
-                                f"runner rewrites it: `{rerun}`")
+        for name in derived_to_write(folder, listed):
+            problems.append(f"{folder / name} differs from the seed files it is made from; "
+                            f"the runner rewrites it: `{rerun}`")
     return problems
 
 
@@ -1163,8 +1293,8 @@ def columns_mismatch(folder: Path, manifest: dict, header: str) -> str | None:
     """
     columns = manifest.get("columns")
     found = header.rstrip("\n")
-    if columns is None or not found or found == ",".join(columns):
-        return None
+    if columns is None or not found or next(csv.reader([found])) == columns:
+        return None  # read as CSV: quoted names are the same columns (verify says the form)
     shown = found.replace(",", ", ")
     if not found.isprintable():  # a byte-order mark, say: two lists that would print alike
         shown = f"{ascii(found)}, which holds characters that do not print"
@@ -1325,10 +1455,8 @@ def load_seed(name, seed: int, data_dir: Path | None = None) -> dict[str, np.nda
         if data_dir is None:
             _LOADED[experiment.name] = None
     try:
-        with np.load(path) as f:
-            return dict(f)
+        return read_arrays(path)
     except FileNotFoundError:
         raise CacheError(f"no cached arrays at {path}") from None
-    except Exception as err:  # a damaged zip or pickle: name the file
-        raise CacheError(f"{path} cannot be read ({type(err).__name__}: {err}); the runner "
-                         f"repairs it: `{rerun}`") from None
+    except CacheError as err:
+        raise CacheError(f"{err}; the runner repairs it: `{rerun}`") from None

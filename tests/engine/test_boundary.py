@@ -9,6 +9,7 @@ nothing but a regular file is opened.
 
 import dataclasses
 import os
+import re
 import signal
 from pathlib import Path
 
@@ -166,20 +167,81 @@ def test_a_seed_file_past_its_recorded_size_is_refused_unread(cache):
     assert "more than the" in problem and f"{record['npz_bytes']} a cached file" in problem
 
 
-def test_an_object_array_is_named_and_the_seed_run_again_though_its_checksum_holds(cache):
+def _zip(path: Path, members: dict[str, bytes], method=None) -> None:
+    import zipfile
+    with zipfile.ZipFile(path, "w", method or zipfile.ZIP_STORED) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+
+
+def _npy_header(shape) -> bytes:
+    import io
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False,
+                                               "shape": shape})
+    return buf.getvalue()
+
+
+def _object_array(path):
+    with open(path, "wb") as f:
+        np.savez(f, trap=np.array([{"a": 1}], dtype=object))
+
+
+def _zip_bomb(path):   # 2 GiB of zeros in about 2 MB
+    import zipfile
+    _zip(path, {"huge.npy": b"\0" * 2**31}, zipfile.ZIP_DEFLATED)
+
+
+def _lying_header(path):   # a header that promises 800 GB in a member of a few bytes
+    _zip(path, {"big.npy": _npy_header((10**11,)) + b"\0" * 80})
+
+
+def _not_an_array(path):
+    _zip(path, {"notes.txt": b"hello"})
+
+
+def _forged_subgoals(path):   # text where the derived table wants numbers
+    with open(path, "wb") as f:
+        np.savez(f, subgoals=np.array([["a", "b"]]), subgoals_columns=np.array(["x"]))
+
+
+@pytest.mark.parametrize("make, said", [
+    (_object_array, "seeds/001.npz holds an object array (trap.npy), which loading would "
+                    "unpickle"),
+    (_zip_bomb, "seeds/001.npz would unpack to 2147483648 bytes, more than the 1073741824"),
+    (_lying_header, "seeds/001.npz holds big.npy, whose header promises an array of shape "
+                    "(100000000000,), more than its 208 bytes"),
+    (_not_an_array, "seeds/001.npz holds 'notes.txt', which is no array (.npy)"),
+    (_forged_subgoals, "seeds/001.npz holds a 'subgoals' that is no table of finite numbers"),
+])
+def test_a_seed_file_that_is_not_plain_bounded_arrays_is_named_and_run_again(cache, make, said):
+    """Its checksum holds (the manifest was forged too): its contents are refused unread."""
     out, _ = cache
     base = out / SMALL.name
     path = store.seed_path(base, 1)
-    with open(path, "wb") as f:
-        np.savez(f, trap=np.array([{"a": 1}], dtype=object))
+    make(path)
     manifest = store.load_manifest(SMALL.name, out)
     manifest["seeds"]["1"].update(npz_sha256=store.sha256_file(path),
                                   npz_bytes=path.stat().st_size)
     store.write_json(base / "manifest.json", manifest)
     problems = store.verify(SMALL, out)
-    assert any("seeds/001.npz holds an object array (trap.npy)" in p for p in problems)
-    with pytest.raises(store.CacheError, match="object array"):
+    assert len(problems) == 1 and said in problems[0], problems
+    with pytest.raises(store.CacheError, match=re.escape(said)):
         store.load_seed(SMALL, 1, out)
     run(SMALL, [0, 1, 2], out=out, progress=False)
     assert store.verify(SMALL, out) == []
-    assert "trap" not in store.load_seed(SMALL, 1, out)
+    assert set(store.load_seed(SMALL, 1, out)) == set(store.load_seed(SMALL, 0, out))
+    assert list((base / "quarantine").glob("*/seeds/001.npz"))     # set aside, not deleted
+
+
+def test_a_seed_file_name_that_is_no_utf8_is_set_aside_and_said(cache, capsys):
+    out, _ = cache
+    base = out / SMALL.name
+    odd = base / "seeds" / os.fsdecode(b"\xff\xfe.npz")
+    odd.write_bytes(b"someone's file")
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    kept = [p for p in (base / "quarantine").glob("*/seeds/*") if p.name == odd.name]
+    assert len(kept) == 1 and kept[0].read_bytes() == b"someone's file"
+    why = next((base / "quarantine").glob("*/WHY.txt")).read_text()
+    assert "seeds/\\xff\\xfe.npz: no record of the manifest vouches for it" in why
+    assert store.verify(SMALL, out) == []

@@ -353,6 +353,8 @@ def test_sigterm_ends_a_run_promptly_after_a_worker_was_killed(tmp_path):
     ('{"seeds": {}, "seeds": {}, "config": {}}', "the key 'seeds' appears twice in one object"),
     ('{"seeds": {}, "config": {"n": 1' + "0" * 5000 + '}}', "a number of 5001 characters"),
     ("[" * 100_000 + "]" * 100_000, "nested deeper than it can be read"),
+    ('{"seeds": {}, "config": {"h": NaN}}', "it holds NaN, which JSON does not have"),
+    ('{"seeds": {}, "config": {"h": -Infinity}}', "it holds -Infinity, which JSON does not"),
 ])
 def test_json_that_would_be_read_silently_or_crash_is_refused_by_name(cache, capsys, text, said):
     before = snapshot(cache)
@@ -519,3 +521,47 @@ def test_fields_read_elsewhere_are_in_the_schema_too(cache, edit, said):
     assert len(problems) == 1 and said in problems[0]
     run(SMALL, [0, 1, 2], out=cache, progress=False)    # repaired, no traceback
     assert store.verify(SMALL, cache) == []
+
+
+def test_the_store_never_writes_json_it_would_refuse(tmp_path):
+    with pytest.raises(ValueError, match="not-a-number or infinity"):
+        store.write_json(tmp_path / "m.json", {"h": float("inf")})
+    assert not (tmp_path / "m.json").exists()
+
+
+@pytest.mark.parametrize("form", ["CRLF line ends", "every field quoted", "seeds reordered"])
+def test_rows_in_another_form_are_said_and_rewritten_with_their_values(cache, form):
+    """A checkout that changed line ends, a tool that quoted every field: same values, so no seed
+    is run again, but verify does not call the file as the runner wrote it, and the runner
+    writes it back so (the file as it was kept)."""
+    path = folder(cache) / "runs.csv"
+    written = path.read_text()
+    header, *rows = written.splitlines(keepends=True)
+    if form == "CRLF line ends":
+        text = written.replace("\n", "\r\n")
+    elif form == "every field quoted":
+        text = "".join(",".join(f'"{f}"' for f in line.rstrip("\n").split(",")) + "\n"
+                       for line in [header, *rows])
+    else:
+        text = header + "".join(sorted(rows, key=lambda line: -int(line.split(",")[0])))
+    path.write_bytes(text.encode())
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and "not as the runner writes them" in problems[0], problems
+    seeds = {s: r["finished"] for s, r in store.load_manifest(SMALL.name, cache)["seeds"].items()}
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert path.read_text() == written and store.verify(SMALL, cache) == []
+    assert {s: r["finished"] for s, r in
+            store.load_manifest(SMALL.name, cache)["seeds"].items()} == seeds   # none rerun
+    assert [p.read_bytes() for p in folder(cache).glob("quarantine/*/runs.csv")] == [
+        text.encode()]
+
+
+def test_a_damaged_seed_beyond_the_declared_ones_is_set_aside_not_run(cache, capsys):
+    _edit_manifest(cache, lambda m: m["seeds"].update({"7": dict(m["seeds"]["0"])}))
+    problems = store.verify(SMALL, cache)
+    assert any("seed 7: runs.csv holds 0 of its 3 runs; the runner sets it aside" in p
+               for p in problems), problems
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert "not run again, as it lies beyond the declared 0-2" in capsys.readouterr().err
+    assert store.verify(SMALL, cache) == []
+    assert not store.seed_path(folder(cache), 7).exists()

@@ -231,3 +231,15 @@ def test_verify_notes_other_packages_in_one_line_and_passes(tmp_path, monkeypatc
                     "has numpy 9.9.9: a rerun here may differ in the last digits; rerunning a "
                     "seed (`hrl run small --seeds 0 --out /tmp/check`) and comparing its rows "
                     "with the cache's is the test (README, \"Which machines replay the cache\")")
+
+
+def test_git_never_rewrites_the_caches_line_ends():
+    """A checkout with core.autocrlf (Windows' default) would turn runs.csv's line ends into CRLF
+    and the manifests' with them; .gitattributes marks data/ as not text, so git leaves it as
+    committed, with or without it."""
+    import subprocess
+    said = subprocess.run(["git", "check-attr", "text", "--", "data/2d-flat-wa/runs.csv",
+                           "data/2d-flat-wa/manifest.json"], cwd=store.PACKAGE_DIR.parent,
+                          capture_output=True, text=True, check=True).stdout.splitlines()
+    assert said == ["data/2d-flat-wa/runs.csv: text: unset",
+                    "data/2d-flat-wa/manifest.json: text: unset"]
