@@ -214,6 +214,15 @@ SWEEPS = {s.name: s for s in (
     Sweep("2d-flat-wa", (("hedger.k_max", (5, 10, 20)), ("hedger.d_max", (15.0, 30.0, 60.0)),
                          ("hedger.h", (5.0, 10.0, 20.0))),
           description="Flat HEDGER over its neighbourhood and bandwidth"),
+    # The readings of the learning loop that the thesis leaves open, searched for its baseline
+    # (the ledger's "Can any reading give the thesis's baseline?"): exploration around Table
+    # 2.1's ε = 0.1 up to the higher rate §2.5 proposes, when the experience stack is replayed,
+    # and the value of an unknown prediction (pessimistic, the ledger's 0, optimistic at the
+    # goal's reward), all together.
+    Sweep("2d-flat-wa", (("agent.epsilon", (0.05, 0.1, 0.2, 0.3)),
+                         ("agent.replay", ("reward", "episode_end", "online")),
+                         ("hedger.q_default", (-1000.0, 0.0, 1000.0))),
+          description="Flat HEDGER over the learning loop's open readings"),
     # The thesis's own proposal (§6): sub-goals in field position and heading. The 2D world's
     # discovery kernel, h = 10 m across its 105 m, scaled to the humanoid's 5 m field is
     # h = 0.48 m; the sweep brackets it (the ledger's "Discovery in field position and heading").

@@ -65,7 +65,8 @@ def test_the_books_sweeps_have_the_thesis_values_at_their_centre():
         assert all(p.seeds == sweeps.POINT_SEEDS.get(p.name, sweep.seeds)
                    for p in points if p is not base)
         assert all(sweeps.sweep_of(p.name) == sweep.name for p in points if p is not base)
-    assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2") is None
+    assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2") == "2d-flat-wa:epsilon,replay,q_default"
+    assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2+k_max=20") is None   # across two sweeps
     assert [p.name for p in sweeps.SWEEPS["3d-discovery-pose:h"].points(get)] == [
         "3d-discovery-pose+discovery.h=0.25", "3d-discovery-pose+discovery.h=0.5",
         "3d-discovery-pose+discovery.h=1.0"]
