@@ -15,6 +15,8 @@ parts:
     chapters:
       - file: book/ch1_environments
       - file: book/ch2_rl
+        sections:
+          - file: book/baseline
       - file: book/ch3_options
       - file: book/ch4_discovery
   - caption: Beyond the thesis

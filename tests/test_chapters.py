@@ -13,16 +13,16 @@ import pytest
 from nbclient import NotebookClient
 
 BOOK = Path(__file__).resolve().parents[1] / "book"
-#: The chapters with code cells: the numbered chapters, the appendices, and the introduction if
-#: it gets code.
-CHAPTERS = sorted(p for p in [*BOOK.glob("ch*.md"), *BOOK.glob("appendix_*.md"), BOOK / "intro.md"]
-                  if "```{code-cell}" in p.read_text(encoding="utf-8"))
+#: Every page with code cells: the chapters, their sections, the appendices and the pages
+#: around them (the scorecard, the sensitivity page, the reproduction index).
+CHAPTERS = sorted(p for p in BOOK.glob("*.md") if "```{code-cell}" in p.read_text(encoding="utf-8"))
 #: The build's limit per cell (_config.yml, execute.timeout).
 TIMEOUT = 600
 
 
 def test_chapters_found():
     assert [p.name for p in CHAPTERS if p.name.startswith("ch")], "no chapter with code found"
+    assert {"scorecard.md", "sensitivity.md", "baseline.md"} <= {p.name for p in CHAPTERS}
 
 
 @pytest.mark.chapters

@@ -120,13 +120,9 @@ def learned_after(runs: pd.DataFrame, threshold: float = 100.0, window: int = 10
     when the mean of that curve over runs r … r + window − 1 is at most ``threshold`` for r and
     for every later r whose window lies inside the runs. None if there is no such run ("never").
     """
-    curve = runs.groupby("run").steps.mean().sort_index().to_numpy(dtype=float)
-    if len(curve) < window:
-        raise ValueError(f"need at least {window} runs, got {len(curve)}")
-    means = np.convolve(curve, np.ones(window) / window, mode="valid")  # window starting at r
-    bad = np.flatnonzero(means > threshold)
-    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
-    return first if first < len(means) else None
+    from hrl.analysis.baseline import settled_run
+
+    return settled_run(runs.groupby("run").steps.mean().sort_index(), threshold, window)
 
 
 def standard_error(values) -> float:

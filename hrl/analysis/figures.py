@@ -105,7 +105,8 @@ def world_figure(config: TwoRoomConfig):
 
 def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
                     floor_label: str = "floor", refs: dict | None = None, ax=None,
-                    logy: bool = False, bands: bool = True, smooth: int = 1):
+                    logy: bool = False, bands: bool = True, smooth: int = 1,
+                    first_marker: int = 0):
     """Mean-per-run curves with their 95% bands (Figs. 2.3–2.5).
 
     Args:
@@ -120,6 +121,8 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         logy: a logarithmic vertical axis.
         bands: whether to draw the 95% bands.
         smooth: draw the centred rolling mean over this many runs (1: the curves as they are).
+        first_marker: the index in :data:`REF_MARKERS` of the first mark's marker (so that the
+            marks of two panels that share a legend differ).
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(6.0, 3.6))
@@ -138,7 +141,8 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
     for x, _ in refs.values():
         at_run[x] = at_run.get(x, 0) + 1
     seen = {}
-    for (label, (x, y)), marker in zip(refs.items(), itertools.cycle(REF_MARKERS)):
+    markers = itertools.islice(itertools.cycle(REF_MARKERS), first_marker, None)
+    for (label, (x, y)), marker in zip(refs.items(), markers):
         k = seen[x] = seen.get(x, -1) + 1
         shift = (k - (at_run[x] - 1) / 2) * 9.0  # points sideways, the marks side by side
         where = offset_copy(ax.transData, fig=ax.figure, x=shift, y=0, units="points")
@@ -148,6 +152,11 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         ax.set_yscale("log")
     else:
         ax.set_ylim(bottom=0)
+    if refs:  # every mark inside the axes, above the curves if need be
+        low, high = ax.get_ylim()
+        top = max(y for _, y in refs.values())
+        if top >= high:
+            ax.set_ylim(low, top * (1.5 if logy else 1.1))
     ax.set_xlabel("run")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)

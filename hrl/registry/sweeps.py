@@ -235,9 +235,14 @@ SWEEPS = {s.name: s for s in (
 #: "Discovery in field position and heading"), chosen before any of its seeds ran.
 FIELD_POSE = "3d-discovery-pose+discovery.h=0.5"
 
+#: The learner of the search for the thesis's baseline that came nearest on its 10 experiments
+#: (ε = 0.3, the stack replayed on reward, unknown values 0), chosen after they were seen and run
+#: to 30 (the ledger's "The search for the thesis's baseline").
+NEAREST_BASELINE = "2d-flat-wa+epsilon=0.3"
+
 #: Points of a sweep that the book runs further than the sweep's seeds, as conditions of their
 #: own.
-POINT_SEEDS = {FIELD_POSE: 30}
+POINT_SEEDS = {FIELD_POSE: 30, NEAREST_BASELINE: 30}
 
 
 def sweep_of(name: str) -> str | None:

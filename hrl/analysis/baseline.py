@@ -1,0 +1,373 @@
+"""The search for the thesis's baseline: can any reading give its flat learner's numbers?
+
+The thesis reports its flat 2D learner by four numbers: run 0 under 200 steps and run 1 about
+600 (§2.5), settled after about 20 runs (§2.5, Fig. 2.3), and 4160 cumulative steps after 100
+runs (Table 2.3a). Three kinds of reading are left open by its text, and each is searched here:
+
+* how its statistic is computed from the runs (:data:`STATISTICS`), from the cache alone;
+* its world: the goal's radius and whether a move into a wall counts a step; the radius is
+  solved exactly for run 0 (:func:`goal_radius_for_run0`), the steps from the cache;
+* its learner: the sweep ``2d-flat-wa:epsilon,replay,q_default`` of the registry.
+
+Every reading is measured by its distance to the thesis (:func:`distance`): the largest factor,
+over the four numbers, by which ours differs from the thesis's. A reading *comes within 25%*
+(:func:`within`) when every one of our four numbers lies within 25% of the thesis's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from hrl.analysis import thesis
+
+#: The four numbers, as :func:`summary` gives them, and the thesis's value of each.
+THESIS = {"run0": thesis.RUN0_UNDER, "run1": thesis.RUN1_ABOUT,
+          "settled": float(thesis.LEARNED_AFTER_RUNS),
+          "cumulative": thesis.TABLE_2_3["steps"]["wa"][0]}
+NUMBERS = tuple(THESIS)
+
+#: The numbers but run 0, which is one random walk for every learner that does not learn during
+#: it (its unknown predictions all tie), and so sets most readings at one distance.
+LEARNABLE = NUMBERS[1:]
+
+#: How near a reading must come on every number to count as giving the thesis's baseline.
+WITHIN = 0.25
+
+#: The settling rule of the book (:func:`hrl.analysis.common.learned_after`): the first run from
+#: which every 10-run mean of the curve is at most 100 steps.
+SETTLED_BELOW, SETTLED_WINDOW = 100.0, 10
+
+#: The readings of the thesis's "average steps to the goal area" and of its cumulative curve,
+#: each with what it computes (a reader's description).
+STATISTICS = {
+    "every run": "every run counts, a run cut at 1000 steps as 1000 (ours)",
+    "runs that reached": "each run's mean over the experiments whose run reached the goal; "
+                         "the cumulative sums those means",
+    "cut runs left out": "as the last for each run, but the cumulative is each experiment's "
+                         "sum over its runs that reached the goal",
+    "medians": "the median over the experiments instead of the mean, for each run and for "
+               "the cumulative",
+    "moves only": "every run counts, but only the steps that moved the agent (a move into a "
+                  "wall or obstacle is not counted)",
+}
+
+
+def steps_matrix(runs: pd.DataFrame, column: str = "steps") -> np.ndarray:
+    """``column`` as an (experiments, runs) array, experiments by seed and runs by number.
+
+    Raises a ``ValueError`` unless every experiment has every run once.
+    """
+    table = runs.pivot(index="seed", columns="run", values=column).sort_index()
+    if table.isna().any().any():
+        raise ValueError("every experiment must have every run once to be read as a matrix")
+    return table.sort_index(axis=1).to_numpy(dtype=float)
+
+
+def settled_run(curve, below: float = SETTLED_BELOW, window: int = SETTLED_WINDOW) -> int | None:
+    """The first run from which every ``window``-run mean of ``curve`` is at most ``below``.
+
+    None if there is none (the curve never settles). The rule of
+    :func:`hrl.analysis.common.learned_after`, on a curve given as numbers.
+    """
+    curve = np.asarray(curve, dtype=float)
+    if curve.ndim != 1 or len(curve) < window:
+        raise ValueError(f"need a curve of at least {window} runs, got shape {curve.shape}")
+    means = np.convolve(curve, np.ones(window) / window, mode="valid")
+    bad = np.flatnonzero(~(means <= below))       # a NaN mean (no run reached) is not settled
+    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
+    return first if first < len(means) else None
+
+
+def reading_curve(steps: np.ndarray, reached: np.ndarray, statistic: str,
+                  moved: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """The per-run curve and the cumulative after the last run under one reading.
+
+    Args:
+        steps: (experiments, runs) steps to goal, a cut run counting the cap.
+        reached: (experiments, runs) whether the run reached the goal.
+        statistic: a key of :data:`STATISTICS`.
+        moved: (experiments, runs) steps that moved the agent; needed for "moves only".
+
+    Returns:
+        ``(curve, cumulative)``; a run that no experiment reached is NaN in the curve of the
+        readings that leave cut runs out, and adds nothing to their cumulative.
+    """
+    steps, reached = np.asarray(steps, dtype=float), np.asarray(reached, dtype=bool)
+    if steps.shape != reached.shape or steps.ndim != 2:
+        raise ValueError(f"steps {steps.shape} and reached {reached.shape} must be one "
+                         "(experiments, runs) shape")
+    if statistic == "every run":
+        return steps.mean(axis=0), float(steps.sum(axis=1).mean())
+    if statistic in ("runs that reached", "cut runs left out"):
+        kept = np.where(reached, steps, 0.0)
+        count = reached.sum(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            curve = np.where(count > 0, kept.sum(axis=0) / np.maximum(count, 1), np.nan)
+        if statistic == "runs that reached":
+            return curve, float(np.nansum(curve))
+        return curve, float(kept.sum(axis=1).mean())
+    if statistic == "medians":
+        return np.median(steps, axis=0), float(np.median(steps.sum(axis=1)))
+    if statistic == "moves only":
+        if moved is None:
+            raise ValueError("the reading 'moves only' needs the steps that moved the agent")
+        moved = np.asarray(moved, dtype=float)
+        return moved.mean(axis=0), float(moved.sum(axis=1).mean())
+    raise ValueError(f"statistic {statistic!r} is none of {', '.join(map(repr, STATISTICS))}")
+
+
+def _arrays(runs: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    steps = steps_matrix(runs)
+    reached = steps_matrix(runs, "reached_goal").astype(bool)
+    moved = steps - steps_matrix(runs, "unmoved_steps")
+    return steps, reached, moved
+
+
+def _summary(curve: np.ndarray, cumulative: float) -> dict:
+    return {"run0": float(curve[0]), "run1": float(curve[1]), "settled": settled_run(curve),
+            "cumulative": cumulative}
+
+
+def summary(runs: pd.DataFrame, statistic: str = "every run") -> dict:
+    """Run 0, run 1, the settling run (None: never) and the cumulative under one reading."""
+    steps, reached, moved = _arrays(runs)
+    return _summary(*reading_curve(steps, reached, statistic, moved))
+
+
+def ratios(numbers: dict) -> dict:
+    """Each of the four numbers over the thesis's; a curve that never settles is infinite."""
+    return {k: math.inf if numbers[k] is None else numbers[k] / THESIS[k] for k in NUMBERS}
+
+
+def distance(ratio: dict, numbers=NUMBERS) -> float:
+    """The largest factor by which a number differs from the thesis's: max |log r|, as a factor.
+
+    1 is the thesis's numbers exactly; 2 is, at worst, twice or half of one of them. A ratio
+    of 0 or infinity is infinitely far. ``numbers``: those to take the largest over (all four
+    by default; :data:`LEARNABLE` leaves run 0 out).
+    """
+    worst = 0.0
+    for k in numbers:
+        r = ratio[k]
+        worst = max(worst, math.inf if r <= 0 or math.isinf(r) else abs(math.log(r)))
+    return math.exp(worst)
+
+
+def within(ratio: dict, share: float = WITHIN) -> bool:
+    """Whether every number lies within ``share`` of the thesis's (|r − 1| <= share)."""
+    return all(abs(ratio[k] - 1.0) <= share for k in NUMBERS)
+
+
+def bootstrap_ratios(runs: pd.DataFrame, statistic: str = "every run", n: int = 2000,
+                     seed: int = 0, confidence: float = 0.95) -> dict:
+    """Percentile intervals of the four ratios, resampling the experiments with replacement.
+
+    Returns number → (low, high); a settling run that the resample never reaches counts as
+    infinite, so an interval can be open at the top; a resample in which no experiment
+    reached the run is left out of that number's interval (the readings that leave cut runs
+    out have no value there). The resamples are drawn from
+    ``numpy.random.default_rng(seed)``, so the intervals are the same on every call.
+    """
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must lie in (0, 1), got {confidence!r}")
+    steps, reached, moved = _arrays(runs)
+    rng = np.random.default_rng(seed)
+    draws = {k: [] for k in NUMBERS}
+    for _ in range(n):
+        pick = rng.integers(len(steps), size=len(steps))
+        one = ratios(_summary(*reading_curve(steps[pick], reached[pick], statistic,
+                                             moved[pick])))
+        for k in NUMBERS:
+            draws[k].append(one[k])
+    tail = (1 - confidence) / 2  # quantiles that are drawn values: an infinite one stays so
+    return {k: tuple(float(v) for v in np.nanquantile(np.array(draws[k]), [tail, 1 - tail],
+                                                      method="inverted_cdf"))
+            for k in NUMBERS}  # NaN: no resampled experiment reached that run, left out
+
+
+def goal_radius_for_run0(target: float = thesis.RUN0_UNDER, config=None, low: float = 5.0,
+                         high: float = 105.0, tolerance: float = 0.5, grid: int = 20) -> float:
+    """The goal radius at which run 0, a uniform random walk, averages ``target`` steps.
+
+    Solved exactly on the lattice (:func:`hrl.analysis.lattice.random_walk_stats`), by bisection
+    to within ``tolerance`` metres; the walk's mean falls as the radius grows. Returns the
+    smallest radius found whose capped mean is at most ``target``.
+    """
+    import dataclasses
+
+    from hrl.analysis import lattice
+    from hrl.envs.two_room import TwoRoomConfig
+
+    config = config if config is not None else TwoRoomConfig()
+
+    def walk(radius: float) -> float:
+        return lattice.random_walk_stats(dataclasses.replace(config, goal_radius=radius),
+                                         grid=grid).capped_mean
+
+    if walk(high) > target:
+        raise ValueError(f"no goal radius up to {high} m gives a run 0 of {target} steps")
+    if walk(low) <= target:
+        return low
+    while high - low > tolerance:
+        middle = (low + high) / 2
+        low, high = (low, middle) if walk(middle) <= target else (middle, high)
+    return high
+
+
+#: The registry's sweep of the learner's readings.
+SWEEP = "2d-flat-wa:epsilon,replay,q_default"
+#: The seeds every point of the search is read on (the sweep's; the base has more).
+SEEDS = 10
+#: How each reading of when the stack is replayed is said in a table.
+REPLAYS = {"reward": "replay on reward", "episode_end": "replay after every run",
+           "online": "training at every step"}
+
+
+def learner_label(experiment) -> str:
+    """A point of the search as a reader's label: "ε 0.1 · replay on reward · unknown 0"."""
+    a, h = experiment.agent, experiment.hedger
+    return f"ε {a.epsilon:g} · {REPLAYS[a.replay]} · unknown {h.q_default:g}".replace("-", "−")
+
+
+def search_runs() -> dict:
+    """The cached runs of every learner of the search, by :func:`learner_label`.
+
+    Each on its first :data:`SEEDS` seeds, checked by the store's loader.
+    """
+    from hrl.engine import store
+    from hrl.registry import get, sweeps
+
+    return {learner_label(p): first_seeds(store.load_runs(p))
+            for p in sweeps.SWEEPS[SWEEP].points(get)}
+
+
+def first_seeds(runs: pd.DataFrame, seeds: int = SEEDS) -> pd.DataFrame:
+    """The runs of the first ``seeds`` seeds (the base point has 30; the others 10)."""
+    return runs[runs.seed.isin(sorted(runs.seed.unique())[:seeds])]
+
+
+def search_values(runs_of: dict) -> pd.DataFrame:
+    """Every learner reading under every reading of the statistic, nearest first.
+
+    Args:
+        runs_of: label → runs table of one learner reading.
+
+    Returns:
+        One row per (learner, statistic): ``learner``, ``statistic``, the four numbers, their
+        ratios to the thesis's (``r_run0`` ...), ``distance``, ``rest`` (the distance over
+        :data:`LEARNABLE`) and ``within``; sorted by distance, then by ``rest`` (further ties
+        in the order given).
+    """
+    rows = []
+    for learner, runs in runs_of.items():
+        steps, reached, moved = _arrays(runs)
+        for statistic in STATISTICS:
+            numbers = _summary(*reading_curve(steps, reached, statistic, moved))
+            ratio = ratios(numbers)
+            rows.append({"learner": learner, "statistic": statistic, **numbers,
+                         **{f"r_{k}": v for k, v in ratio.items()},
+                         "distance": distance(ratio), "rest": distance(ratio, LEARNABLE),
+                         "within": within(ratio)})
+    return (pd.DataFrame(rows).sort_values(["distance", "rest"], kind="stable")
+            .reset_index(drop=True))
+
+
+def _ratio_text(ratio: float, interval: tuple[float, float] | None) -> str:
+    def one(x):
+        return "∞" if math.isinf(x) else f"{x:.2f}"
+    if interval is None:
+        return one(ratio)
+    return f"{one(ratio)} ({one(interval[0])}–{one(interval[1])})"
+
+
+def search_table(values: pd.DataFrame, intervals: dict | None = None) -> pd.DataFrame:
+    """:func:`search_values` for reading: each number as our ratio to the thesis's.
+
+    The columns Run 0, Run 1, Settled and Cumulative, each divided by :data:`THESIS`'s value,
+    with its bootstrap interval where ``intervals`` gives one ((learner, statistic) → the
+    intervals of :func:`bootstrap_ratios`).
+    """
+    intervals = intervals or {}
+    heads = {"run0": "Run 0", "run1": "Run 1", "settled": "Settled", "cumulative": "Cumulative"}
+    out = pd.DataFrame({"Learner": values.learner, "Statistic": values.statistic})
+    for k, head in heads.items():
+        out[head] = [_ratio_text(r, intervals.get((le, st), {}).get(k)) for r, le, st in
+                     zip(values[f"r_{k}"], values.learner, values.statistic, strict=True)]
+
+    def factor(d):
+        return "∞" if math.isinf(d) else f"{d:.2f}"
+    out["Distance (without run 0)"] = [f"{factor(d)} ({factor(r)})"
+                                       for d, r in zip(values.distance, values.rest, strict=True)]
+    return out
+
+
+def curve_frames(runs: pd.DataFrame, statistic: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The per-run and the cumulative curve of one reading, as frames with a ``mean`` column.
+
+    What :func:`hrl.analysis.figures.learning_curves` draws.
+    """
+    steps, reached, moved = _arrays(runs)
+    curve, _ = reading_curve(steps, reached, statistic, moved)
+    if statistic == "cut runs left out":
+        per_experiment = np.where(reached, steps, 0.0)
+        running = np.cumsum(per_experiment, axis=1).mean(axis=0)
+    elif statistic == "medians":
+        running = np.median(np.cumsum(steps, axis=1), axis=0)
+    elif statistic == "moves only":
+        running = np.cumsum(moved, axis=1).mean(axis=0)
+    else:
+        running = np.nancumsum(curve)
+    index = pd.RangeIndex(len(curve), name="run")
+    return pd.DataFrame({"mean": curve}, index=index), pd.DataFrame({"mean": running},
+                                                                    index=index)
+
+
+def left_per_run(runs: int = 100, settling: bool = False) -> float:
+    """The steps a run that the thesis's numbers leave for its other runs.
+
+    Its cumulative after ``runs`` runs, less its run 0 (at the bound, 200) and run 1 (600), over
+    the other ``runs - 2``. With ``settling``, less also the least that the 10 runs before it
+    settles must take by the settling rule (their mean is above 100, so more than 1000 steps),
+    over the other ``runs - 12``.
+    """
+    left = THESIS["cumulative"] - THESIS["run0"] - THESIS["run1"]
+    if not settling:
+        return left / (runs - 2)
+    return (left - SETTLED_BELOW * SETTLED_WINDOW) / (runs - 2 - SETTLED_WINDOW)
+
+
+def verdict(values: pd.DataFrame) -> str:
+    """What the search found: which readings come within 25%, or how near the nearest comes.
+
+    ``values`` as :func:`search_values` gives it, nearest first; where none qualifies, the
+    sentence names the number on which the nearest falls farthest short.
+    """
+    qualified = values[values.within]
+    if len(qualified):
+        best = qualified.iloc[0]
+        return (f"{len(qualified)} of the readings come within {WITHIN:.0%} of the thesis on "
+                f"all four numbers; the nearest is {best.learner} under “{best.statistic}”, "
+                f"{best.distance:.2f} times away.")
+    best = values.iloc[0]
+    rest = values.sort_values("rest", kind="stable").iloc[0]
+    return (f"No reading comes within {WITHIN:.0%} of the thesis on all four numbers. The "
+            f"nearest, {best.learner} under “{best.statistic}”, lies {best.distance:.2f} times "
+            f"away, farthest on {_NAMES[_worst(best, NUMBERS)]}. Leaving out run 0, where most "
+            f"readings share the random walk's value, the nearest is {rest.learner} under "
+            f"“{rest.statistic}”, "
+            f"{rest.rest:.2f} times away, farthest on {_NAMES[_worst(rest, LEARNABLE)]}.")
+
+
+_NAMES = {"run0": "run 0", "run1": "run 1", "settled": "the settling run",
+          "cumulative": "the cumulative steps"}
+
+
+def _worst(row, numbers) -> str:
+    """The number of ``row`` farthest from the thesis's (the first, on a tie)."""
+    def far(k):
+        r = row[f"r_{k}"]
+        return abs(math.log(r)) if 0 < r < math.inf else math.inf
+    return max(numbers, key=far)
