@@ -142,7 +142,7 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
         at_run[x] = at_run.get(x, 0) + 1
     seen = {}
     markers = itertools.islice(itertools.cycle(REF_MARKERS), first_marker, None)
-    for (label, (x, y)), marker in zip(refs.items(), markers):
+    for (label, (x, y)), marker in zip(refs.items(), markers, strict=False):
         k = seen[x] = seen.get(x, -1) + 1
         shift = (k - (at_run[x] - 1) / 2) * 9.0  # points sideways, the marks side by side
         where = offset_copy(ax.transData, fig=ax.figure, x=shift, y=0, units="points")
