@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from hrl.analysis import thesis
+from hrl.analysis.common import SETTLED_BELOW, SETTLED_WINDOW, settled_run
 
 #: The four numbers, as :func:`summary` gives them, and the thesis's value of each.
 THESIS = {"run0": thesis.RUN0_UNDER, "run1": thesis.RUN1_ABOUT,
@@ -31,14 +32,10 @@ NUMBERS = tuple(THESIS)
 
 #: The numbers but run 0, which is one random walk for every learner that does not learn during
 #: it (its unknown predictions all tie), and so sets most readings at one distance.
-LEARNABLE = NUMBERS[1:]
+AFTER_RUN0 = NUMBERS[1:]
 
 #: How near a reading must come on every number to count as giving the thesis's baseline.
 WITHIN = 0.25
-
-#: The settling rule of the book (:func:`hrl.analysis.common.learned_after`): the first run from
-#: which every 10-run mean of the curve is at most 100 steps.
-SETTLED_BELOW, SETTLED_WINDOW = 100.0, 10
 
 #: The readings of the thesis's "average steps to the goal area" and of its cumulative curve,
 #: each with what it computes (a reader's description).
@@ -64,21 +61,6 @@ def steps_matrix(runs: pd.DataFrame, column: str = "steps") -> np.ndarray:
     if table.isna().any().any():
         raise ValueError("every experiment must have every run once to be read as a matrix")
     return table.sort_index(axis=1).to_numpy(dtype=float)
-
-
-def settled_run(curve, below: float = SETTLED_BELOW, window: int = SETTLED_WINDOW) -> int | None:
-    """The first run from which every ``window``-run mean of ``curve`` is at most ``below``.
-
-    None if there is none (the curve never settles). The rule of
-    :func:`hrl.analysis.common.learned_after`, on a curve given as numbers.
-    """
-    curve = np.asarray(curve, dtype=float)
-    if curve.ndim != 1 or len(curve) < window:
-        raise ValueError(f"need a curve of at least {window} runs, got shape {curve.shape}")
-    means = np.convolve(curve, np.ones(window) / window, mode="valid")
-    bad = np.flatnonzero(~(means <= below))       # a NaN mean (no run reached) is not settled
-    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
-    return first if first < len(means) else None
 
 
 def reading_curve(steps: np.ndarray, reached: np.ndarray, statistic: str,
@@ -147,7 +129,7 @@ def distance(ratio: dict, numbers=NUMBERS) -> float:
 
     1 is the thesis's numbers exactly; 2 is, at worst, twice or half of one of them. A ratio
     of 0 or infinity is infinitely far. ``numbers``: those to take the largest over (all four
-    by default; :data:`LEARNABLE` leaves run 0 out).
+    by default; :data:`AFTER_RUN0` leaves run 0 out).
     """
     worst = 0.0
     for k in numbers:
@@ -258,7 +240,7 @@ def search_values(runs_of: dict) -> pd.DataFrame:
     Returns:
         One row per (learner, statistic): ``learner``, ``statistic``, the four numbers, their
         ratios to the thesis's (``r_run0`` ...), ``distance``, ``rest`` (the distance over
-        :data:`LEARNABLE`) and ``within``; sorted by distance, then by ``rest`` (further ties
+        :data:`AFTER_RUN0`) and ``within``; sorted by distance, then by ``rest`` (further ties
         in the order given).
     """
     rows = []
@@ -269,7 +251,7 @@ def search_values(runs_of: dict) -> pd.DataFrame:
             ratio = ratios(numbers)
             rows.append({"learner": learner, "statistic": statistic, **numbers,
                          **{f"r_{k}": v for k, v in ratio.items()},
-                         "distance": distance(ratio), "rest": distance(ratio, LEARNABLE),
+                         "distance": distance(ratio), "rest": distance(ratio, AFTER_RUN0),
                          "within": within(ratio)})
     return (pd.DataFrame(rows).sort_values(["distance", "rest"], kind="stable")
             .reset_index(drop=True))
@@ -358,7 +340,7 @@ def verdict(values: pd.DataFrame) -> str:
             f"away, farthest on {_NAMES[_worst(best, NUMBERS)]}. Leaving out run 0, where most "
             f"readings share the random walk's value, the nearest is {rest.learner} under "
             f"“{rest.statistic}”, "
-            f"{rest.rest:.2f} times away, farthest on {_NAMES[_worst(rest, LEARNABLE)]}.")
+            f"{rest.rest:.2f} times away, farthest on {_NAMES[_worst(rest, AFTER_RUN0)]}.")
 
 
 _NAMES = {"run0": "run 0", "run1": "run 1", "settled": "the settling run",

@@ -113,15 +113,34 @@ def cut_share_per_run(runs: pd.DataFrame) -> pd.Series:
     return 100.0 * (1.0 - runs.groupby("run").reached_goal.mean())
 
 
-def learned_after(runs: pd.DataFrame, threshold: float = 100.0, window: int = 10) -> int | None:
+#: The book's settling rule (:func:`learned_after`): the first run from which every 10-run mean
+#: of the learning curve is at most 100 steps.
+SETTLED_BELOW, SETTLED_WINDOW = 100.0, 10
+
+
+def settled_run(curve, below: float = SETTLED_BELOW, window: int = SETTLED_WINDOW) -> int | None:
+    """The first run from which every ``window``-run mean of ``curve`` is at most ``below``.
+
+    None if there is none (the curve never settles). :func:`learned_after`'s rule, on a curve
+    given as numbers.
+    """
+    curve = np.asarray(curve, dtype=float)
+    if curve.ndim != 1 or len(curve) < window:
+        raise ValueError(f"need a curve of at least {window} runs, got shape {curve.shape}")
+    means = np.convolve(curve, np.ones(window) / window, mode="valid")
+    bad = np.flatnonzero(~(means <= below))       # a NaN mean (no run reached) is not settled
+    first = 0 if len(bad) == 0 else int(bad[-1]) + 1
+    return first if first < len(means) else None
+
+
+def learned_after(runs: pd.DataFrame, threshold: float = SETTLED_BELOW,
+                  window: int = SETTLED_WINDOW) -> int | None:
     """The first run from which the learning curve stays at or below ``threshold`` steps.
 
     The curve is the mean steps per run over the experiments; a run r counts as learned from
     when the mean of that curve over runs r … r + window − 1 is at most ``threshold`` for r and
     for every later r whose window lies inside the runs. None if there is no such run ("never").
     """
-    from hrl.analysis.baseline import settled_run
-
     return settled_run(runs.groupby("run").steps.mean().sort_index(), threshold, window)
 
 

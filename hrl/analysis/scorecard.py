@@ -57,7 +57,7 @@ MARGIN = 0.10
 ALPHA = 0.05
 
 #: Runs whose mean steps at most this count as learned (the book's Table 2.E, "learned after").
-LEARNED_STEPS = 100.0
+LEARNED_STEPS = common.SETTLED_BELOW
 
 #: The share of the 2D world's free field near the doorway (within chapter 4's
 #: :data:`hrl.analysis.ch4.NEAR_DOORWAY`): what a uniform spread of sub-goals would put there.

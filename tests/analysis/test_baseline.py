@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hrl.analysis import baseline, lattice
+from hrl.analysis import baseline, common, lattice
 from hrl.envs.two_room import TwoRoomConfig
 
 
@@ -49,7 +49,7 @@ def test_a_run_that_no_experiment_reached_is_unknown_and_adds_nothing():
     steps = np.array([[100, 1000, 20], [300, 1000, 30]])
     curve, cumulative = baseline.reading_curve(steps, steps < 1000, "runs that reached")
     assert math.isnan(curve[1]) and cumulative == 200 + 25
-    assert baseline.settled_run([50, math.nan, 50], window=1) == 2   # NaN is not settled
+    assert common.settled_run([50, math.nan, 50], window=1) == 2   # NaN is not settled
 
 
 def test_summary_reads_the_runs_table():
@@ -108,7 +108,7 @@ def test_the_verdict_names_the_nearest_and_whether_any_qualifies():
     for row in rows:
         ratio = {k: row[f"r_{k}"] for k in baseline.NUMBERS}
         row.update(distance=baseline.distance(ratio), within=baseline.within(ratio),
-                   rest=baseline.distance(ratio, baseline.LEARNABLE))
+                   rest=baseline.distance(ratio, baseline.AFTER_RUN0))
     table = pd.DataFrame(rows).sort_values("distance").reset_index(drop=True)
     assert baseline.verdict(table).startswith("1 of the readings come within 25%")
     assert "B under “medians”, 1.05 times away" in baseline.verdict(table)
