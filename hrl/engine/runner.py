@@ -283,6 +283,8 @@ def _read_manifest(folder: Path, quarantine: store.Quarantine) -> dict | None:
         return None
     try:
         return store.read_manifest(path)
+    except store.Unreadable:  # its permissions, not damage: nothing is set aside
+        raise
     except store.CacheError as err:
         committed = store.committed_manifest(path)
         kept = quarantine.keep(path, f"damaged: {err}", move=committed is None)
@@ -343,6 +345,8 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
                                + (" (without --seeds, to remake them all)" if fresh else ""))
     try:
         text = store.read_text(runs_path) if runs_path.exists() else ""
+    except store.Unreadable:
+        raise
     except (OSError, UnicodeDecodeError, store.CacheError) as err:
         kept = quarantine.keep(runs_path, f"unreadable ({err})")
         _say(f"{runs_path} cannot be read ({err}): set aside as {kept}, its seeds run again")

@@ -400,6 +400,10 @@ class CacheError(ValueError):
     """A cached result that cannot be used, with the file, what is wrong and the fix."""
 
 
+class Unreadable(CacheError):
+    """A cached file that its permissions keep from being read: not damage, so never set aside."""
+
+
 def seed_path(folder: Path, seed: int) -> Path:
     """The seed file of ``seed`` in an experiment's folder."""
     return Path(folder) / SEEDS / f"{seed:03d}.npz"
@@ -413,16 +417,27 @@ MAX_FILE_BYTES = 256 * 2**20
 def open_regular(path: Path, limit: int = MAX_FILE_BYTES):
     """``path`` opened for reading in binary, if it is a regular file of at most ``limit`` bytes.
 
-    Never follows a symbolic link at the last step and never waits on a named pipe (the type is
-    read from the opened file before a byte of it); a ``CacheError`` names the file and what it
-    is otherwise (:func:`entry_kind`). A missing file raises ``FileNotFoundError``.
+    Never follows a symbolic link at the last step and never opens a named pipe or a device (the
+    type is read with ``lstat`` before opening, and again from the opened file before a byte of
+    it); a ``CacheError`` names the file and what it is otherwise (:func:`entry_kind`). A
+    missing file raises ``FileNotFoundError``; one that cannot be read for its permissions,
+    :class:`Unreadable`.
     """
     path = Path(path)
+    kind = entry_kind(path)  # before opening: a pipe or a device is never opened at all
+    if kind is None:
+        raise FileNotFoundError(errno.ENOENT, "no such file", str(path))
+    if kind != "file":
+        raise CacheError(f"{path} is {said(kind)}; cached files are regular files")
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
     except OSError as err:
         if err.errno == errno.ENOENT:
             raise
+        if err.errno in (errno.EACCES, errno.EPERM):
+            raise Unreadable(f"{path} cannot be read ({err.strerror}): nothing is wrong with it "
+                             "that a rerun would mend; give yourself read access to it and to "
+                             "its folder (chmod u+r) and run again") from None
         kind = entry_kind(path)
         raise CacheError(f"{path} is {kind if kind != 'file' else 'unreadable'} "
                          f"({err.strerror}); cached files are regular files") from None
@@ -524,7 +539,11 @@ def strange_entries(folder: Path) -> dict[Path, str]:
         if got not in (None, want):
             found[folder / name] = got
     if kind and entry_kind(folder / SEEDS) == "folder":
-        for path in sorted((folder / SEEDS).iterdir()):
+        try:
+            inside = sorted((folder / SEEDS).iterdir())
+        except OSError as err:
+            return {**found, folder / SEEDS: f"unreadable ({err.strerror})"}
+        for path in inside:
             got = entry_kind(path)
             if got != "file":
                 found[path] = got
@@ -605,6 +624,9 @@ def split_rows(text: str) -> tuple[str, dict[int, list[str]], int]:
              & plain)
     junk = len(bad) + int(cut) + int((~whole).sum())
     frame = frame[whole]
+    physical = sum(1 for line in text.split("\n")[1:] if line.strip())
+    junk = max(junk, physical - len(frame))  # lines the parser dropped unsaid (a huge field,
+    # a quote never closed) are not whole rows either
     rows: dict[int, list[str]] = {}
     if len(frame):
         _, lines = csv_lines(frame)
@@ -883,14 +905,14 @@ def committed_manifest(path: Path) -> dict | None:
     path = Path(path)
     try:
         got = subprocess.run(["git", "show", f"HEAD:./{path.name}"], cwd=path.parent,
-                             capture_output=True, text=True, check=False, timeout=60)
+                             capture_output=True, check=False, timeout=60)
     except (OSError, subprocess.SubprocessError):
         return None
-    if got.returncode != 0:
+    if got.returncode != 0 or len(got.stdout) > MAX_FILE_BYTES:
         return None
-    try:
-        manifest = json.loads(got.stdout)
-    except json.JSONDecodeError:
+    try:  # read as the working copy's is (parse_json): a damaged commit is no better
+        manifest = parse_json(got.stdout.decode())
+    except (UnicodeDecodeError, ValueError):
         return None
     return None if manifest_problem(manifest, path) else manifest
 
@@ -914,7 +936,7 @@ class Quarantine:
             stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%S")
             base = self.folder / QUARANTINE / stamp
             self.path, n = base, 1
-            while self.path.exists():
+            while os.path.lexists(self.path):
                 self.path, n = base.with_name(f"{stamp}-{n}"), n + 1
             self.path.mkdir(parents=True)
         relative = Path(path).relative_to(self.folder)
@@ -1005,8 +1027,12 @@ def seed_file_problem(folder: Path, seed: int, record: dict) -> str | None:
         return f"{SEEDS}/{path.name} is missing"
     if kind != "file":
         return f"{SEEDS}/{path.name} is {said(kind)}, not a regular file"
+    size = record.get("npz_bytes")
     try:
-        digest = sha256_file(path, record.get("npz_bytes") or MAX_FILE_BYTES)
+        if size is not None and os.lstat(path).st_size != size:
+            return (f"{SEEDS}/{path.name} is damaged ({os.lstat(path).st_size} bytes, not the "
+                    f"{size} the manifest records; it was not read)")
+        digest = sha256_file(path, size or MAX_FILE_BYTES)
     except (OSError, CacheError) as err:
         return f"{SEEDS}/{path.name} cannot be read ({err})"
     if digest != record.get("npz_sha256"):
@@ -1041,16 +1067,26 @@ def _members(archive):
 
     readers = {(1, 0): np.lib.format.read_array_header_1_0,
                (2, 0): np.lib.format.read_array_header_2_0}
+    import zipfile
+
     infos = archive.infolist()
+    names = [info.filename for info in infos]
+    if len(set(names)) < len(names):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        raise CacheError(f"holds {_cut(', '.join(twice))} twice (which one holds cannot be told)")
     total = sum(info.file_size for info in infos)
     if total > MAX_ARRAY_BYTES:
         raise CacheError(f"would unpack to {total} bytes, more than "
                          f"the {MAX_ARRAY_BYTES} a seed file may hold")
     found = []
     for info in infos:
-        name = info.filename
+        name = _cut(info.filename)
         if not name.endswith(".npy"):
             raise CacheError(f"holds {name!r}, which is no array (.npy)")
+        if info.flag_bits & 1 or info.compress_type not in (zipfile.ZIP_STORED,
+                                                            zipfile.ZIP_DEFLATED):
+            raise CacheError(f"holds {name} encrypted or compressed otherwise than the store "
+                             "writes (stored or deflated)")
         with archive.open(info) as member:
             version = np.lib.format.read_magic(member)
             if version not in readers:
@@ -1060,11 +1096,19 @@ def _members(archive):
             if dtype.hasobject:
                 raise CacheError(f"holds an object array ({name}), which loading "
                                  "would unpickle and the store never loads")
-            if math.prod(shape) * dtype.itemsize > info.file_size:
+            elements = math.prod(shape)
+            if (any(d < 0 for d in shape) or elements * max(dtype.itemsize, 1)
+                    > max(info.file_size, 1)):  # an item of 0 bytes still counts one
                 raise CacheError(f"holds {name}, whose header promises an array of shape "
-                                 f"{shape}, more than its {info.file_size} bytes")
+                                 f"{_cut(str(shape))}, not what its {info.file_size} bytes "
+                                 "can hold")
         found.append((name[:-4], info, shape, dtype))
     return found
+
+
+def _cut(text: str, most: int = 80) -> str:
+    """``text`` for a message: at most ``most`` characters (a forged name or shape can be MBs)."""
+    return text if len(text) <= most else text[:most] + f"... ({len(text)} characters)"
 
 
 def arrays_problem(path: Path, limit: int = MAX_FILE_BYTES) -> str | None:
@@ -1076,8 +1120,9 @@ def arrays_problem(path: Path, limit: int = MAX_FILE_BYTES) -> str | None:
             _members(archive)
     except CacheError as err:
         return str(err)
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
-        return f"is no archive of arrays ({err})"
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, RuntimeError,
+            NotImplementedError) as err:
+        return f"is no archive of arrays ({_cut(str(err), 200)})"
     return None
 
 
@@ -1102,9 +1147,10 @@ def read_arrays(path: Path, limit: int = MAX_FILE_BYTES, keys=None) -> dict[str,
         raise
     except CacheError as err:
         raise CacheError(f"{shown(path)} {err}") from None
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, RuntimeError,
+            NotImplementedError) as err:
         raise CacheError(f"{shown(path)} cannot be read as arrays ({type(err).__name__}: "
-                         f"{err})") from None
+                         f"{_cut(str(err), 200)})") from None
 
 
 #: Tables derived from the seed files, for reading: file name → the array key; the array's
@@ -1213,6 +1259,8 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
         return [f"{folder}: no cached results; make them with `{rerun}`"]
     try:
         manifest = read_manifest(folder / MANIFEST)
+    except Unreadable as err:
+        return [str(err)]
     except CacheError as err:
         return [f"{err}; the runner rebuilds it from what checks out and sets the rest aside: "
                 f"`{rerun}`"]
@@ -1254,6 +1302,8 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
                                f"it (`git checkout -- {shlex.quote(str(folder / RUNS))}`), or "
                                f"the runner runs them again: `{rerun}`"]
         text = ""
+    except Unreadable as err:
+        return [*problems, str(err)]
     except (OSError, UnicodeDecodeError, CacheError) as err:
         return [*problems, f"{folder / RUNS} cannot be read ({err}); the runner repairs it: "
                            f"`{rerun}`"]

@@ -164,7 +164,8 @@ def test_a_seed_file_past_its_recorded_size_is_refused_unread(cache):
     with open(path, "ab") as f:
         f.truncate(path.stat().st_size + 2**30)           # a sparse gigabyte more
     problem = store.seed_file_problem(out / SMALL.name, 0, record)
-    assert "more than the" in problem and f"{record['npz_bytes']} a cached file" in problem
+    assert problem == (f"seeds/000.npz is damaged ({record['npz_bytes'] + 2**30} bytes, not the "
+                       f"{record['npz_bytes']} the manifest records; it was not read)")
 
 
 def _zip(path: Path, members: dict[str, bytes], method=None) -> None:
@@ -205,12 +206,65 @@ def _forged_subgoals(path):   # text where the derived table wants numbers
         np.savez(f, subgoals=np.array([["a", "b"]]), subgoals_columns=np.array(["x"]))
 
 
+def _patched(path, local_at: int, central_at: int, value: bytes):
+    """A stored archive of one array with bytes of its local and central headers replaced."""
+    import io
+    buf = io.BytesIO()
+    np.save(buf, np.zeros(3))
+    _zip(path, {"a.npy": buf.getvalue()})
+    data = bytearray(path.read_bytes())
+    for start, at in ((data.find(b"PK\x03\x04"), local_at), (data.find(b"PK\x01\x02"), central_at)):
+        data[start + at:start + at + len(value)] = value
+    path.write_bytes(bytes(data))
+
+
+def _encrypted(path):          # the flag that says "encrypted", which zipfile refuses to read
+    _patched(path, 6, 8, b"\x01\x00")
+
+
+def _other_compression(path):  # compression method 6 (implode), which zipfile cannot read
+    _patched(path, 8, 10, b"\x06\x00")
+
+
+def _negative_shape(path):
+    _zip(path, {"z.npy": _npy_header((-1, 8)) + b"\0" * 64})
+
+
+def _items_of_no_bytes(path):  # a trillion items of 0 bytes each fit in no bytes at all
+    import io
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "|V0", "fortran_order": False,
+                                               "shape": (2**40,)})
+    _zip(path, {"v.npy": buf.getvalue()})
+
+
+def _twice(path):
+    import io
+    buf = io.BytesIO()
+    np.save(buf, np.zeros(3))
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")       # zipfile warns of the duplicate name
+        _zip(path, {"a.npy": buf.getvalue()})
+        import zipfile
+        with zipfile.ZipFile(path, "a") as z:
+            z.writestr("a.npy", buf.getvalue())
+
+
 @pytest.mark.parametrize("make, said", [
+    (_encrypted, "seeds/001.npz holds a.npy encrypted or compressed otherwise than the store "
+                 "writes"),
+    (_other_compression, "seeds/001.npz holds a.npy encrypted or compressed otherwise"),
+    (_negative_shape, "seeds/001.npz holds z.npy, whose header promises an array of shape "
+                      "(-1, 8), not what its"),
+    (_items_of_no_bytes, "seeds/001.npz holds v.npy, whose header promises an array of shape "
+                         "(1099511627776,), not what its"),
+    (_twice, "seeds/001.npz holds a.npy twice"),
     (_object_array, "seeds/001.npz holds an object array (trap.npy), which loading would "
                     "unpickle"),
     (_zip_bomb, "seeds/001.npz would unpack to 2147483648 bytes, more than the 1073741824"),
     (_lying_header, "seeds/001.npz holds big.npy, whose header promises an array of shape "
-                    "(100000000000,), more than its 208 bytes"),
+                    "(100000000000,), not what its 208 bytes can hold"),
     (_not_an_array, "seeds/001.npz holds 'notes.txt', which is no array (.npy)"),
     (_forged_subgoals, "seeds/001.npz holds a 'subgoals' that is no table of finite numbers"),
 ])
@@ -245,3 +299,95 @@ def test_a_seed_file_name_that_is_no_utf8_is_set_aside_and_said(cache, capsys):
     why = next((base / "quarantine").glob("*/WHY.txt")).read_text()
     assert "seeds/\\xff\\xfe.npz: no record of the manifest vouches for it" in why
     assert store.verify(SMALL, out) == []
+
+
+def test_a_named_pipe_is_never_opened(cache):
+    """A writer blocked on a pipe is released when anything opens it for reading: it must stay
+    blocked while the store reads the pipe's name."""
+    import threading
+    out, _ = cache
+    pipe = out / SMALL.name / "manifest.json"
+    pipe.unlink()
+    os.mkfifo(pipe)
+    writer = threading.Thread(target=lambda: open(pipe, "w").close(), daemon=True)
+    writer.start()
+    with pytest.raises(store.CacheError, match="is a named pipe"):
+        store.read_text(pipe)
+    assert any("is a named pipe" in p for p in store.verify(SMALL, out))
+    writer.join(0.5)
+    assert writer.is_alive()                  # never opened
+    open(pipe).close()                   # release it
+    writer.join(5)
+
+
+def test_a_dangling_link_in_the_quarantine_does_not_block_a_repair(cache, monkeypatch):
+    out, canary = cache
+    base = out / SMALL.name
+    stamp = "20300101T000000"
+    (base / "quarantine").mkdir(exist_ok=True)
+    os.symlink(canary / "missing", base / "quarantine" / stamp)
+    import datetime as dt
+    real = dt.datetime
+
+    class Frozen(real):
+        @classmethod
+        def now(cls, tz=None):
+            return real(2030, 1, 1, tzinfo=tz)
+    monkeypatch.setattr(store, "datetime", Frozen)
+    store.seed_path(base, 2).write_bytes(b"damaged")
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert store.verify(SMALL, out) == []
+    assert os.path.islink(base / "quarantine" / stamp) and not (canary / "missing").exists()
+    assert (base / "quarantine" / f"{stamp}-1" / "seeds" / "002.npz").read_bytes() == b"damaged"
+
+
+def test_permissions_are_said_as_such_and_nothing_is_set_aside(cache, monkeypatch):
+    out, _ = cache
+    base = out / SMALL.name
+    real_open = os.open
+
+    def refuse(path, *args, **kwargs):
+        if str(path) == str(base / "manifest.json"):
+            raise PermissionError(13, "Permission denied")
+        return real_open(path, *args, **kwargs)
+    monkeypatch.setattr(store.os, "open", refuse)
+    problems = store.verify(SMALL, out)
+    assert len(problems) == 1 and "give yourself read access" in problems[0], problems
+    with pytest.raises(store.Unreadable, match="give yourself read access"):
+        run(SMALL, [0, 1, 2], out=out, progress=False)
+    assert not (base / "quarantine").exists()
+
+
+def test_an_unreadable_seeds_folder_is_named_not_a_stop(cache, monkeypatch):
+    out, _ = cache
+    seeds = out / SMALL.name / "seeds"
+    real = Path.iterdir
+
+    def refuse(self):
+        if self == seeds:
+            raise PermissionError(13, "Permission denied")
+        return real(self)
+    monkeypatch.setattr(Path, "iterdir", refuse)
+    assert store.strange_entries(out / SMALL.name) == {seeds: "unreadable (Permission denied)"}
+
+
+def test_the_committed_manifest_is_read_as_strictly_as_the_working_one(tmp_path):
+    import subprocess
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    path = tmp_path / "manifest.json"
+    for text in ("[" * 100_000 + "]" * 100_000, '{"seeds": {}, "n": 1' + "0" * 5000 + "}",
+                 '{"seeds": {"0": {"wall_seconds": NaN}}}', '{"seeds": {}, "seeds": {}}'):
+        path.write_text(text)
+        subprocess.run(["git", "-C", str(tmp_path), "add", "manifest.json"], check=True)
+        subprocess.run(["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t",
+                        "commit", "-qm", "m"], check=True)
+        assert store.committed_manifest(path) is None, text[:30]
+
+
+@pytest.mark.parametrize("line", ['0,1,' + "9" * 200_000 + "\n", '"\n'])
+def test_a_line_the_parser_drops_is_counted_not_hidden(cache, line):
+    out, _ = cache
+    path = out / SMALL.name / "runs.csv"
+    path.write_text(path.read_text() + line)
+    problems = store.verify(SMALL, out)
+    assert any("lines are not whole rows" in p for p in problems), problems
