@@ -313,6 +313,35 @@ def test_figures_are_drawn_for_the_column(base_url, browser):
         f"{figures.COLUMN_PX}")
 
 
+#: How far down the scorecard's page every conclusion's verdict must be: two screens of 900 px.
+FIRST_SCREENS_PX = 1800
+
+
+def test_every_verdict_is_on_the_scorecards_first_two_screens(base_url, browser):
+    """At 1280 × 900 every conclusion's badge lies within FIRST_SCREENS_PX of the page's top."""
+    from hrl.analysis import scorecard
+
+    context = browser.new_context(viewport=VIEWPORT)
+    tab = context.new_page()
+    try:
+        tab.goto(base_url + "book/scorecard.html", wait_until="load", timeout=60_000)
+        badges = tab.evaluate("""() => Array.from(document.querySelectorAll(
+            ".hrl-grid tr[data-claim]")).map((row) => {
+              const badge = row.querySelector(".hrl-verdict");
+              const box = badge.getBoundingClientRect();
+              return {claim: row.dataset.claim, bottom: box.bottom + window.scrollY,
+                      word: badge.textContent, shown: box.width > 0 && box.height > 0};
+            })""")
+    finally:
+        context.close()
+    expected = {c.key for c in scorecard.CLAIMS if c.kind == scorecard.CONCLUSION}
+    assert {b["claim"] for b in badges} == expected
+    late = [(b["claim"], round(b["bottom"])) for b in badges
+            if not b["shown"] or b["bottom"] > FIRST_SCREENS_PX]
+    assert not late, f"badges below {FIRST_SCREENS_PX} px or hidden: {late}"
+    assert all(b["word"] for b in badges)
+
+
 def test_math_is_served_from_the_build():
     ledger = (HTML / "book" / "deviations.html").read_text(encoding="utf-8")
     scripts = re.findall(r'<script[^>]*\bsrc="([^"]*mathjax[^"]*)"', ledger, flags=re.I)

@@ -64,8 +64,8 @@ def steps_matrix(runs: pd.DataFrame, column: str = "steps") -> np.ndarray:
 
 
 def reading_curve(steps: np.ndarray, reached: np.ndarray, statistic: str,
-                  moved: np.ndarray | None = None) -> tuple[np.ndarray, float]:
-    """The per-run curve and the cumulative after the last run under one reading.
+                  moved: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The per-run curve and the running cumulative under one reading.
 
     Args:
         steps: (experiments, runs) steps to goal, a cut run counting the cap.
@@ -74,30 +74,34 @@ def reading_curve(steps: np.ndarray, reached: np.ndarray, statistic: str,
         moved: (experiments, runs) steps that moved the agent; needed for "moves only".
 
     Returns:
-        ``(curve, cumulative)``; a run that no experiment reached is NaN in the curve of the
-        readings that leave cut runs out, and adds nothing to their cumulative.
+        ``(curve, running)``: ``running[r]`` is the cumulative after runs 0 … r, so
+        ``running[-1]`` is the cumulative after the last run. A run that no experiment reached
+        is NaN in the curve of the readings that leave cut runs out, and adds nothing to their
+        cumulative. The cumulative of each experiment's own runs is averaged ("every run",
+        "cut runs left out", "moves only") or its median taken ("medians"); "runs that
+        reached" sums its curve.
     """
     steps, reached = np.asarray(steps, dtype=float), np.asarray(reached, dtype=bool)
     if steps.shape != reached.shape or steps.ndim != 2:
         raise ValueError(f"steps {steps.shape} and reached {reached.shape} must be one "
                          "(experiments, runs) shape")
     if statistic == "every run":
-        return steps.mean(axis=0), float(steps.sum(axis=1).mean())
+        return steps.mean(axis=0), np.cumsum(steps, axis=1).mean(axis=0)
     if statistic in ("runs that reached", "cut runs left out"):
         kept = np.where(reached, steps, 0.0)
         count = reached.sum(axis=0)
         with np.errstate(invalid="ignore", divide="ignore"):
             curve = np.where(count > 0, kept.sum(axis=0) / np.maximum(count, 1), np.nan)
         if statistic == "runs that reached":
-            return curve, float(np.nansum(curve))
-        return curve, float(kept.sum(axis=1).mean())
+            return curve, np.nancumsum(curve)
+        return curve, np.cumsum(kept, axis=1).mean(axis=0)
     if statistic == "medians":
-        return np.median(steps, axis=0), float(np.median(steps.sum(axis=1)))
+        return np.median(steps, axis=0), np.median(np.cumsum(steps, axis=1), axis=0)
     if statistic == "moves only":
         if moved is None:
             raise ValueError("the reading 'moves only' needs the steps that moved the agent")
         moved = np.asarray(moved, dtype=float)
-        return moved.mean(axis=0), float(moved.sum(axis=1).mean())
+        return moved.mean(axis=0), np.cumsum(moved, axis=1).mean(axis=0)
     raise ValueError(f"statistic {statistic!r} is none of {', '.join(map(repr, STATISTICS))}")
 
 
@@ -108,9 +112,9 @@ def _arrays(runs: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return steps, reached, moved
 
 
-def _summary(curve: np.ndarray, cumulative: float) -> dict:
+def _summary(curve: np.ndarray, running: np.ndarray) -> dict:
     return {"run0": float(curve[0]), "run1": float(curve[1]), "settled": settled_run(curve),
-            "cumulative": cumulative}
+            "cumulative": float(running[-1])}
 
 
 def summary(runs: pd.DataFrame, statistic: str = "every run") -> dict:
@@ -143,31 +147,38 @@ def within(ratio: dict, share: float = WITHIN) -> bool:
     return all(abs(ratio[k] - 1.0) <= share for k in NUMBERS)
 
 
-def bootstrap_ratios(runs: pd.DataFrame, statistic: str = "every run", n: int = 2000,
+def bootstrap_ratios(runs: pd.DataFrame, statistics=("every run",), n: int = 2000,
                      seed: int = 0, confidence: float = 0.95) -> dict:
     """Percentile intervals of the four ratios, resampling the experiments with replacement.
 
-    Returns number → (low, high); a settling run that the resample never reaches counts as
-    infinite, so an interval can be open at the top; a resample in which no experiment
-    reached the run is left out of that number's interval (the readings that leave cut runs
-    out have no value there). The resamples are drawn from
-    ``numpy.random.default_rng(seed)``, so the intervals are the same on every call.
+    Returns statistic → number → (low, high), every statistic of ``statistics`` computed on
+    the same resamples; a settling run that the resample never reaches counts as infinite, so
+    an interval can be open at the top; a resample in which no experiment reached the run is
+    left out of that number's interval (the readings that leave cut runs out have no value
+    there). The resamples are drawn from ``numpy.random.default_rng(seed)``, so the intervals
+    are the same on every call, and a statistic's do not depend on which others are asked for.
     """
     if not 0 < confidence < 1:
         raise ValueError(f"confidence must lie in (0, 1), got {confidence!r}")
+    statistics = tuple(statistics)
+    for statistic in statistics:
+        if statistic not in STATISTICS:
+            raise ValueError(f"statistic {statistic!r} is none of "
+                             f"{', '.join(map(repr, STATISTICS))}")
     steps, reached, moved = _arrays(runs)
     rng = np.random.default_rng(seed)
-    draws = {k: [] for k in NUMBERS}
+    draws = {st: {k: [] for k in NUMBERS} for st in statistics}
     for _ in range(n):
         pick = rng.integers(len(steps), size=len(steps))
-        one = ratios(_summary(*reading_curve(steps[pick], reached[pick], statistic,
-                                             moved[pick])))
-        for k in NUMBERS:
-            draws[k].append(one[k])
+        for statistic in statistics:
+            one = ratios(_summary(*reading_curve(steps[pick], reached[pick], statistic,
+                                                 moved[pick])))
+            for k in NUMBERS:
+                draws[statistic][k].append(one[k])
     tail = (1 - confidence) / 2  # quantiles that are drawn values: an infinite one stays so
-    return {k: tuple(float(v) for v in np.nanquantile(np.array(draws[k]), [tail, 1 - tail],
-                                                      method="inverted_cdf"))
-            for k in NUMBERS}  # NaN: no resampled experiment reached that run, left out
+    return {st: {k: tuple(float(v) for v in np.nanquantile(
+        np.array(draws[st][k]), [tail, 1 - tail], method="inverted_cdf"))
+        for k in NUMBERS} for st in statistics}  # NaN: no resample reached that run, left out
 
 
 def goal_radius_for_run0(target: float = thesis.RUN0_UNDER, config=None, low: float = 5.0,
@@ -292,16 +303,7 @@ def curve_frames(runs: pd.DataFrame, statistic: str) -> tuple[pd.DataFrame, pd.D
     What :func:`hrl.analysis.figures.learning_curves` draws.
     """
     steps, reached, moved = _arrays(runs)
-    curve, _ = reading_curve(steps, reached, statistic, moved)
-    if statistic == "cut runs left out":
-        per_experiment = np.where(reached, steps, 0.0)
-        running = np.cumsum(per_experiment, axis=1).mean(axis=0)
-    elif statistic == "medians":
-        running = np.median(np.cumsum(steps, axis=1), axis=0)
-    elif statistic == "moves only":
-        running = np.cumsum(moved, axis=1).mean(axis=0)
-    else:
-        running = np.nancumsum(curve)
+    curve, running = reading_curve(steps, reached, statistic, moved)
     index = pd.RangeIndex(len(curve), name="run")
     return pd.DataFrame({"mean": curve}, index=index), pd.DataFrame({"mean": running},
                                                                     index=index)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import html
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -63,6 +64,11 @@ LEARNED_STEPS = common.SETTLED_BELOW
 #: :data:`hrl.analysis.ch4.NEAR_DOORWAY`): what a uniform spread of sub-goals would put there.
 _WORLD = TwoRoomConfig()
 UNIFORM_NEAR = ch4.uniform_share(_WORLD, _WORLD.doorway, ch4.NEAR_DOORWAY)
+
+#: The kinds of claim (:attr:`Claim.kind`): the thesis's conclusions, which the headline counts;
+#: numbers it prints that we checked; and properties of our own apparatus that it states of its
+#: own (our simulator's speed, our robot's stride), which say nothing of its conclusions.
+CONCLUSION, ERRATUM, APPARATUS = "conclusion", "erratum", "apparatus"
 
 #: Of the verdicts, the weakest first: for a claim that must hold in every case.
 _ORDER = (stats.NOT_TESTABLE, stats.CONTRADICTED, stats.NOT_REPRODUCED, stats.SAME_DIRECTION,
@@ -167,7 +173,9 @@ CUM_SECONDS = Stat("cumulative", "cumulative run time after 100 runs (s, wall cl
                    "seconds")
 SECONDS_PER_STEP = Stat("ratio", "run time per primitive step (µs, wall clock)", "seconds",
                         "steps", scale=1e6)
-REAL_TIME = Stat("ratio", "simulated seconds per computing second", "sim_seconds", "seconds")
+REAL_TIME = Stat("ratio", "simulated seconds per computing second (the mean of each "
+                 "experiment's own ratio; Table 2.G's is the ratio of the totals)", "sim_seconds",
+                 "seconds")
 
 
 def window(start: int, stop: int | None, column: str = "steps", unit: str = "primitive steps"
@@ -201,6 +209,15 @@ class Claim:
 
     ``direction``: +1 claims a > b (or a > value), −1 a < b, 0 no difference; ``one_sided``
     for a claim of no difference only one way (a not above b by more than the margin).
+
+    ``kind``: :data:`CONCLUSION` (a conclusion of the thesis, counted in the headline),
+    :data:`ERRATUM` (a number the thesis prints, checked) or :data:`APPARATUS` (a property of
+    our own apparatus that the thesis states of its own).
+
+    A claim of a size (``test`` ``"ratio"``, or ``"one"`` with a ``band``): ``value`` is the
+    thesis's number, ``band`` the values it stands for (those that round to it, said in
+    ``band_why``; for a ratio without one, ``value`` ± :data:`MARGIN`), ``null`` the value of
+    no effect (1 for a ratio), judged by :func:`hrl.analysis.stats.size_verdict`.
     """
 
     key: str
@@ -222,6 +239,10 @@ class Claim:
     parts: tuple = ()
     sample: str = "experiments"
     compute: Callable | None = field(default=None, compare=False)
+    kind: str = "conclusion"
+    band: tuple[float, float] | None = None
+    band_why: str = ""
+    null: float | None = None
 
 
 def _eq_a6(source: Source):
@@ -307,7 +328,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("run1-level", "§2.5", "Run 1 takes about 600 steps on average",
           f"about {whole(thesis.RUN1_ABOUT)} (Fig. 2.3); no test", "one", "fig-2-3", "2",
           a="2d-flat-wa", stat=window(1, 2), direction=0, value=thesis.RUN1_ABOUT,
-          unit="primitive steps"),
+          unit="primitive steps", band=(thesis.RUN1_ABOUT - 50, thesis.RUN1_ABOUT + 50),
+          band_why="550 to 650, the means that round to 600", null=thesis.RUN0_UNDER),
     Claim("run1-stuck", "§2.5", "Run 1 fails in many experiments: the policy learned from "
           "run 0 leads the agent astray (Fig. 2.8)", "Fig. 2.8, one example; no count",
           "within", "fig-2-8", "2", a="2d-flat-wa", stat=cut(1, 2), stat_b=cut(0, 1),
@@ -335,7 +357,7 @@ CLAIMS: tuple[Claim, ...] = (
           value=float(np.sqrt(thesis.TABLE_2_3["seconds_per_step"]["wa"][1])
                       / thesis.TABLE_2_3["seconds_per_step"]["wa"][0]),
           unit="standard deviation / mean", why_unit="machine-independent: our machine and "
-          "implementation differ from the thesis's"),
+          "implementation differ from the thesis's", kind=ERRATUM),
     Claim("learned-3d", "§2.5", "On the humanoid, too, the time to the goal falls clearly "
           "over the 100 runs", "Fig. 2.7, 'a clear downwards trend'; no test", "within",
           "fig-2-7", "2", a="3d-flat", stat=window(90, None, "sim_seconds", "simulated seconds"),
@@ -357,7 +379,8 @@ CLAIMS: tuple[Claim, ...] = (
           "40% fewer steps", f"about {whole(100 * thesis.FIRST_RUNS_FEWER)}% fewer (Fig. 3.2);"
           " no test", "ratio", "fig-3-2", "3", a="2d-option-init", b="2d-flat-wa",
           stat=window(0, 5), value=1 - thesis.FIRST_RUNS_FEWER, unit="primitive steps",
-          why_unit=_STEPS_WHY),
+          why_unit=_STEPS_WHY, band=(0.55, 0.65), null=1.0,
+          band_why="35% to 45% fewer, the shares that round to 40%"),
     Claim("init-learned", "§3.5", "With the pre-initialised option a good policy is learned "
           "after about 10 runs", f"about {thesis.INIT_LEARNED_AFTER_RUNS} runs (Fig. 3.2); no "
           "test", "one", "fig-3-2", "3", a="2d-option-init", stat=window(10, None),
@@ -378,7 +401,9 @@ CLAIMS: tuple[Claim, ...] = (
           "about 3 h of about 18 h; no test", "ratio", "tab-3-b", "3", a="3d-option-uninit",
           b="3d-flat", stat=CUM_HOURS, value=1 - thesis.SAVED_3D_SHARE_ABOUT,
           unit="simulated hours", why_unit=_TIME_WHY + "; a share, since our gait's shorter "
-          "steps lengthen every run"),
+          "steps lengthen every run", band=(1 - 1 / 5.5, 1 - 1 / 6.5), null=1.0,
+          band_why="a saving between 1/6.5 and 1/5.5, nearer one sixth than one fifth or "
+          "one seventh"),
     # §4.5
     Claim("doorway", "§4.5", "The sub-goals that discovery finds (with the filter) lie "
           "close to the doorway, the to-door option's goal", "Fig. 4.5; no count", "one",
@@ -467,7 +492,7 @@ CLAIMS: tuple[Claim, ...] = (
           why_unit="above 1: faster than real time, physics and learning together",
           parts=tuple(Claim(f"real-time-{n}", "ch. 5", common.label(n), "", "one", "", "",
                             a=n, stat=REAL_TIME, direction=+1, value=1.0)
-                      for n in _LEARNERS_3D)),
+                      for n in _LEARNERS_3D), kind=APPARATUS),
     # §1.3.4 and §2.3.2, Appendix A
     Claim("step-length", "§1.3.4, §2.3.2", "One primitive option (2 s of a gait) moves the "
           "robot about half a metre", f"about {thesis.OPTION_DISTANCE_ABOUT:g} m; not "
@@ -475,10 +500,11 @@ CLAIMS: tuple[Claim, ...] = (
           stat=Stat("cumulative", "distance one option carries the robot along its gait"),
           sample="options",
           value=thesis.OPTION_DISTANCE_ABOUT, unit="m per option",
-          why_unit="options on open ground that did not fall", compute=_step_length),
+          why_unit="options on open ground that did not fall", compute=_step_length,
+          kind=APPARATUS),
     Claim("eq-a-6", "App. A", "Two sines of one period add up to a sine of amplitude "
           "2√(A₁² + A₂²)·cos((φ₁ − φ₂)/2) (eq. A.6)", "Fig. A.2 'shows' it", "exact",
-          "tab-a-a", "A", direction=0, unit="amplitude", compute=_eq_a6),
+          "tab-a-a", "A", direction=0, unit="amplitude", compute=_eq_a6, kind=ERRATUM),
 )
 
 
@@ -492,6 +518,14 @@ class Result:
     ``low``/``high`` its 95% interval; ``p`` the two-sided p-value of a difference, ``tost_p``
     the equivalence (or non-inferiority) p-value, ``paired`` the paired test where valid, and
     ``seeds`` how many experiments stand behind each side.
+
+    A size claim's ``p`` tests no effect (None without a null), ``p_beyond`` our value lying
+    outside the claim's band, and ``size`` says what the interval shows
+    (:func:`hrl.analysis.stats.size_verdict`). In a scorecard (:func:`scorecard`) ``p_holm``,
+    ``tost_holm`` and ``beyond_holm`` are those p-values adjusted by Holm's rule over every
+    conclusion's tests (:func:`adjust`), ``verdict`` follows from the adjusted ones and
+    ``raw_verdict`` from the unadjusted; outside a scorecard they are None and ``verdict``
+    is the unadjusted one.
     """
 
     claim: Claim
@@ -506,6 +540,12 @@ class Result:
     seeds: str = ""
     margin: float | None = None
     parts: tuple = ()
+    p_beyond: float | None = None
+    size: str = ""
+    p_holm: float | None = None
+    tost_holm: float | None = None
+    beyond_holm: float | None = None
+    raw_verdict: str = ""
 
 
 def shared_starts(a: str, b: str, seeds, source: Source) -> bool:
@@ -585,21 +625,56 @@ def _ratio_interval(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     return out[0], out[1]
 
 
-def _ratio(claim: Claim, a: pd.Series, b: pd.Series) -> Result:
-    seeds = stats.common_seeds(a, b)
-    x, y = a[seeds].to_numpy(), b[seeds].to_numpy()
-    rho = float(claim.value)
-    w = stats.welch_interval(x, rho * y)
-    margin = MARGIN * rho * float(y.mean())
-    eq = stats.tost_welch(x, rho * y, margin)
-    lo, hi = _ratio_interval(x, y)
-    ratio = float(x.mean() / y.mean())
-    ours = (f"ratio {sig(ratio)} (95%: {sig(lo)} to {sig(hi)}) against {sig(rho)}; Welch "
-            f"p = {p_value(w.p)}; equivalence within ±{whole(100 * MARGIN)}% of "
-            f"{sig(rho)}: p = {p_value(eq.p)}")
-    return Result(claim, stats.verdict(0, w.p, ratio - rho, eq.p, ALPHA), ours, w.p,
-                  ratio - rho, eq.p, lo - rho, hi - rho, seeds=_seed_text(len(x), a, b),
-                  margin=MARGIN * rho)
+def band(claim: Claim) -> tuple[float, float]:
+    """The values a size claim's number stands for: its ``band``, else ``value`` ± MARGIN."""
+    if claim.band is not None:
+        return claim.band
+    return (float(claim.value) * (1 - MARGIN), float(claim.value) * (1 + MARGIN))
+
+
+def _size(claim: Claim, x: np.ndarray, y: np.ndarray | None = None, seeds: str = "") -> Result:
+    """A claim of a size: our 95% interval against the band of the thesis's number.
+
+    With ``y``, the size is mean(x)/mean(y) with Fieller's interval, no effect is a ratio of 1
+    (Welch's test of x against y); without, it is mean(x) with the t interval, no effect is
+    ``claim.null`` (one-sample t-test).
+    """
+    low, high = band(claim)
+    u = claim.unit
+    if y is not None:
+        ours = float(x.mean() / y.mean())
+        lo, hi = _ratio_interval(x, y)
+        null = 1.0 if claim.null is None else float(claim.null)
+        # a claimed ratio of no effect (1) has no null of its own to exclude
+        p_null = None if null == float(claim.value) else stats.welch_interval(x, null * y).p
+        shown = (f"ratio {sig(ours)} (95%: {sig(lo)} to {sig(hi)}) against {sig(claim.value)}"
+                 f" ({sig(low)} to {sig(high)}: {claim.band_why or 'within the margin'})")
+        null_text = f"a ratio of {sig(null)}, no effect"
+    else:
+        n = len(x)
+        ours, se = float(x.mean()), float(x.std(ddof=1) / np.sqrt(n))
+        q = float(sps.t.ppf(0.975, n - 1))
+        lo, hi = ours - q * se, ours + q * se
+        p_null = (None if claim.null is None else
+                  float(sps.ttest_1samp(x, float(claim.null)).pvalue))
+        shown = (f"{_num(ours, u)} (95%: {_interval(lo, hi, u)}) against {_num(claim.value, u)}"
+                 f" ({claim.band_why or 'within the margin'})")
+        null_text = "" if claim.null is None else f"{_num(claim.null, u)}"
+        seeds = f"{n}"
+    p_beyond = stats.beyond_band(x, low, high, y)
+    verdict, size = stats.size_verdict(p_null, p_beyond, ALPHA)
+    ours_text = (f"{shown}; the interval "
+                 + ("lies wholly beyond those values" if size == stats.BEYOND else
+                    "reaches those values" + ("" if p_null is None else
+                                              " and " + ("excludes" if size == stats.CONSISTENT
+                                                         else "also holds") + f" {null_text}")))
+    tests = [f"beyond them: p = {p_value(p_beyond)}"]
+    if p_null is not None:
+        tests.append(f"against {null_text}: p = {p_value(p_null)}")
+    ours_text += f" ({'; '.join(tests)})"
+    value = float(claim.value)
+    return Result(claim, verdict, ours_text, p_null, ours - value, None, lo - value, hi - value,
+                  seeds=seeds, p_beyond=p_beyond, size=size)
 
 
 def _seed_text(n: int, a: pd.Series, b: pd.Series) -> str:
@@ -714,13 +789,16 @@ def _evaluate(claim: Claim, source: Source) -> Result:
     if claim.test == "one":
         x = (claim.compute(source) if claim.compute is not None
              else per_seed(claim.stat, claim.a, source))
+        if claim.band is not None:
+            return _size(claim, np.asarray(x, dtype=float))
         return _one(claim, np.asarray(x, dtype=float), float(claim.value))
     if claim.test == "two":
         return _two_result(claim, per_seed(claim.stat, claim.a, source),
                            per_seed(claim.stat, claim.b, source), source)
     if claim.test == "ratio":
-        return _ratio(claim, per_seed(claim.stat, claim.a, source),
-                      per_seed(claim.stat, claim.b, source))
+        a, b = per_seed(claim.stat, claim.a, source), per_seed(claim.stat, claim.b, source)
+        seeds = stats.common_seeds(a, b)
+        return _size(claim, a[seeds].to_numpy(), b[seeds].to_numpy(), _seed_text(len(seeds), a, b))
     if claim.test == "all":
         parts = tuple(evaluate(part, source) for part in claim.parts)
         weakest = _pick(parts)
@@ -729,21 +807,125 @@ def _evaluate(claim: Claim, source: Source) -> Result:
 
 
 def scorecard(source: Source | None = None, claims=CLAIMS) -> list[Result]:
-    """Every claim's row, computed from the cached results."""
+    """Every claim's row, computed from the cached results, the conclusions' adjusted by Holm."""
     source = Source() if source is None else source
-    return [evaluate(c, source) for c in claims]
+    return adjust([evaluate(c, source) for c in claims])
+
+
+# --- Many claims at once: Holm's rule --------------------------------------------------------
+
+def _leaves(results):
+    """The conclusions' results that carry tests: a claim's parts where it has them."""
+    for r in results:
+        if r.claim.kind == CONCLUSION:
+            yield from (r.parts or (r,))
+
+
+def _tests(r: Result) -> list[tuple[str, float]]:
+    """The p-values a result's verdict rests on, each with the field its adjusted value fills."""
+    if r.verdict == stats.NOT_TESTABLE:
+        return []
+    return [(name, p) for name, p in (("p_holm", r.p), ("tost_holm", r.tost_p),
+                                      ("beyond_holm", r.p_beyond)) if p is not None]
+
+
+def _decided(r: Result) -> Result:
+    """``r`` with its verdict (and a size's word) from its adjusted p-values."""
+    if r.p_beyond is not None:
+        verdict, size = stats.size_verdict(r.p_holm, r.beyond_holm, ALPHA)
+        return dataclasses.replace(r, verdict=verdict, size=size)
+    return dataclasses.replace(r, verdict=stats.verdict(r.claim.direction, r.p_holm, r.diff,
+                                                        r.tost_holm, ALPHA))
+
+
+def family(results) -> int:
+    """How many tests Holm's rule adjusts for: every p-value a conclusion's verdict rests on."""
+    return sum(len(_tests(r)) for r in _leaves(results))
+
+
+def adjust(results) -> list[Result]:
+    """The results with every conclusion's p-values adjusted together by Holm's rule.
+
+    The family is every test a conclusion's verdict rests on (:func:`family`): the difference's
+    p, the equivalence p and a size's p of lying beyond its band, and for a claim that must
+    hold in several cases, each case's. Errata and apparatus rows are left out and keep their
+    p-values. Each verdict is decided again on the adjusted p-values; ``raw_verdict`` keeps
+    the unadjusted one.
+    """
+    results = list(results)
+    leaves = list(_leaves(results))
+    slots = [(i, name, p) for i, r in enumerate(leaves) for name, p in _tests(r)]
+    adjusted = stats.holm([p for _, _, p in slots]) if slots else []
+    fields: dict[int, dict] = {}
+    for (i, name, _), q in zip(slots, adjusted, strict=True):
+        fields.setdefault(i, {})[name] = float(q)
+    done = {}
+    for i, r in enumerate(leaves):
+        new = dataclasses.replace(r, raw_verdict=r.verdict, **fields.get(i, {}))
+        done[id(r)] = _decided(new) if i in fields else new
+    out = []
+    for r in results:
+        if r.claim.kind != CONCLUSION:
+            out.append(dataclasses.replace(r, raw_verdict=r.verdict))
+        elif r.parts:
+            parts = tuple(done[id(part)] for part in r.parts)
+            out.append(dataclasses.replace(_pick(parts), claim=r.claim, parts=parts,
+                                           raw_verdict=r.verdict))
+        else:
+            out.append(done[id(r)])
+    return out
+
+
+def _changed(r: Result) -> bool:
+    return bool(r.raw_verdict) and r.raw_verdict != r.verdict
+
+
+def holm_changes(results) -> list[Result]:
+    """The conclusions whose verdict Holm's rule changes."""
+    return [r for r in results if r.claim.kind == CONCLUSION and _changed(r)]
+
+
+def holm_note(results) -> str:
+    """In a sentence, which verdicts Holm's rule changes (:func:`holm_changes`)."""
+    changes = holm_changes(results)
+    if not changes:
+        return "Holm's rule changes none of the verdicts."
+    said = [f"that {inline(r.claim.text)} ({r.claim.where}; p = {p_value(_deciding(r)[0])}, "
+            f"adjusted {p_value(_deciding(r)[1])}: {r.raw_verdict} before, {r.verdict} after)"
+            for r in changes]
+    listed = said[0] if len(said) == 1 else "; ".join(said[:-1]) + "; and " + said[-1]
+    n = len(changes)
+    return (f"Holm's rule changes {n} verdict{'s' if n > 1 else ''}: the claim"
+            f"{'s' if n > 1 else ''} {listed}.")
+
+
+def _deciding(r: Result) -> tuple[float | None, float | None]:
+    """The p-value (raw, adjusted) that decided ``r``'s verdict, or the one nearest to."""
+    if r.parts:
+        r = _pick(r.parts)
+    if r.p_beyond is not None and (r.verdict == stats.CONTRADICTED
+                                   or r.raw_verdict == stats.CONTRADICTED):
+        return r.p_beyond, r.beyond_holm
+    if r.tost_p is not None and stats.REPRODUCED in (r.verdict, r.raw_verdict):
+        return r.tost_p, r.tost_holm
+    return r.p, r.p_holm
 
 
 @functools.cache
+def _card() -> dict[str, Result]:
+    return {r.claim.key: r for r in scorecard()}
+
+
 def result(key: str) -> Result:
     """Claim ``key``'s row from the cached results: what a chapter says of the claim's test.
 
-    Computed once per process, so a chapter and the scorecard page give the same verdict.
+    Taken from the whole scorecard, computed once per process, so a chapter and the scorecard
+    page give the same verdict on the same (Holm-adjusted) p-values.
     """
     claims = {c.key: c for c in CLAIMS}
     if key not in claims:
         raise ValueError(f"no claim {key!r} on the scorecard; its claims are {sorted(claims)}")
-    return evaluate(claims[key])
+    return _card()[key]
 
 
 def said(r: Result) -> str:
@@ -752,8 +934,13 @@ def said(r: Result) -> str:
     For example "is reproduced (two-sided p = 0.012)".
     """
     words = _phrase(r.verdict, 1)
+    if _changed(r):
+        words += f" after Holm's correction ({r.raw_verdict} before it)"
     tests = ([] if r.p is None else [f"two-sided p = {p_value(r.p)}"]) + (
         [] if r.tost_p is None else [f"equivalence p = {p_value(r.tost_p)}"])
+    adjusted = _deciding(r)[1]
+    if adjusted is not None:
+        tests.append(f"Holm-adjusted p = {p_value(adjusted)}")
     if not tests:
         return words
     if words.endswith(")"):
@@ -761,27 +948,29 @@ def said(r: Result) -> str:
     return f"{words} ({'; '.join(tests)})"
 
 
-def _flat(results):
-    """The results and the parts of results that hold several cases, one level deep."""
-    for r in results:
-        yield r
-        yield from r.parts
+def comparisons(results) -> list[Result]:
+    """The conclusions that compare two learners (cases of a claim of several not counted)."""
+    return [r for r in conclusions(results) if r.claim.test == "two"]
 
 
 def paired_checks(results) -> tuple[int, int]:
     """Of the comparisons of two learners, how many could be paired (same starts), of all."""
-    two = [r for r in _flat(results) if r.claim.test == "two"]
+    two = comparisons(results)
     return sum(r.paired is not None for r in two), len(two)
 
 
 def paired_would_change(results) -> list[tuple[Result, str]]:
-    """The comparisons whose verdict the paired test (where valid) would change, and to what."""
+    """The comparisons whose verdict the paired test (where valid) would change, and to what.
+
+    Both tests are taken unadjusted: the verdict before Holm's correction against the paired
+    test's at the same level.
+    """
     out = []
-    for r in _flat(results):
-        if r.claim.test != "two" or r.paired is None or r.claim.direction == 0:
+    for r in comparisons(results):
+        if r.paired is None or r.claim.direction == 0:
             continue
         other = stats.verdict(r.claim.direction, r.paired.p, r.paired.diff, None, ALPHA)
-        if other != r.verdict:
+        if other != (r.raw_verdict or r.verdict):
             out.append((r, other))
     return out
 
@@ -797,14 +986,14 @@ def paired_note(results) -> str:
     """In a sentence, which verdicts the paired test would change (:func:`paired_would_change`)."""
     changes = paired_would_change(results)
     if not changes:
-        return "The paired test would change none of the verdicts."
+        return "Before Holm's correction, the paired test would change none of the verdicts."
     said = [f"that {inline(r.claim.text)} ({r.claim.where}; p = {p_value(r.paired.p)} on "
-            f"{r.paired.n} experiments, {r.verdict} unpaired, {other} paired)"
+            f"{r.paired.n} experiments, {r.raw_verdict or r.verdict} unpaired, {other} paired)"
             for r, other in changes]
     listed = said[0] if len(said) == 1 else "; ".join(said[:-1]) + "; and " + said[-1]
     n = len(changes)
-    return (f"The paired test would change {n} verdict{'s' if n > 1 else ''}: the claim"
-            f"{'s' if n > 1 else ''} {listed}.")
+    return (f"Before Holm's correction, the paired test would change {n} verdict"
+            f"{'s' if n > 1 else ''}: the claim{'s' if n > 1 else ''} {listed}.")
 
 
 def identical_condition(a: str = "3d-discovery-pose", b: str = "3d-flat",
@@ -816,7 +1005,11 @@ def identical_condition(a: str = "3d-discovery-pose", b: str = "3d-flat",
 
 
 def counts(results) -> dict[str, int]:
-    """How many claims got each verdict, in the order of :data:`stats.VERDICTS`."""
+    """How many conclusions got each verdict, in the order of :data:`stats.VERDICTS`.
+
+    Errata and apparatus rows are not counted.
+    """
+    results = [r for r in results if r.claim.kind == CONCLUSION]
     return {v: sum(r.verdict == v for r in results) for v in stats.VERDICTS}
 
 
@@ -849,7 +1042,8 @@ def _ours(r: Result) -> str:
         weakest = _pick(r.parts)
         held = sum(p.verdict == stats.REPRODUCED for p in r.parts)
         what = describe(weakest.claim)
-        return (f"{held} of {len(r.parts)} cases hold. The weakest, "
+        return (f"{held} of {len(r.parts)} cases hold. The least certain (the worst "
+                f"verdict, then the largest p), "
                 f"{weakest.claim.text}: {what + ', ' if what else ''}{weakest.ours}.")
     what = describe(r.claim)
     text = f"{what}: {r.ours}" if what else r.ours
@@ -880,7 +1074,24 @@ def summary(tally: dict[str, int]) -> str:
     if not parts:
         return "There are no claims."
     listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
-    return f"Of the {total} claims, {listed}."
+    return f"Of the {total} conclusions, {listed}."
+
+
+def verdict_text(r: Result) -> str:
+    """The verdict as the tables give it: the word, a size's reading, a change by Holm's rule."""
+    text = r.verdict + (f" ({r.size})" if r.size else "")
+    if _changed(r):
+        text += f"; {r.raw_verdict} before Holm's correction"
+    return text
+
+
+def _holm_text(r: Result) -> str:
+    """The adjusted p-values of a row, for its "ours" cell."""
+    leaf = _pick(r.parts) if r.parts else r
+    said = [f"{what}{p_value(q)}" for what, q in (
+        ("p = ", leaf.p_holm), ("equivalence p = ", leaf.tost_holm),
+        ("beyond p = ", leaf.beyond_holm)) if q is not None]
+    return f" Holm-adjusted: {', '.join(said)}." if said else ""
 
 
 def table(results) -> pd.DataFrame:
@@ -892,9 +1103,125 @@ def table(results) -> pd.DataFrame:
         unit = (f" Unit: {c.unit}" + (f" ({c.why_unit})." if c.why_unit else ".")
                 if c.unit else "")
         rows.append({"Claim": f"{c.text} ({c.where})", "Thesis": c.thesis,
-                     "Ours (95% interval)": f"{_ours(r)}{seeds}{unit}", "Verdict": r.verdict,
+                     "Ours (95% interval)": f"{_ours(r)}{_holm_text(r)}{seeds}{unit}",
+                     "Verdict": verdict_text(r),
                      "Shown in": f"{{ref}}`{_SECTION.get(c.section, c.section)} <{c.ref}>`"})
     return pd.DataFrame(rows)
+
+
+def conclusions(results) -> list[Result]:
+    """The rows of the thesis's conclusions (Table V.A)."""
+    return [r for r in results if r.claim.kind == CONCLUSION]
+
+
+def errata(results) -> list[Result]:
+    """The rows of numbers the thesis prints and of our apparatus (Table V.B)."""
+    return [r for r in results if r.claim.kind != CONCLUSION]
+
+
+# --- The first screen: every conclusion's verdict at a glance --------------------------------
+
+#: Each conclusion's name in the grid.
+SHORT = {
+    "learned-2d": "Learned after about 20 runs", "run0": "Run 0 under 200 steps",
+    "run1-rise": "Run 1 rises steeply", "run1-level": "Run 1 about 600 steps",
+    "run1-stuck": "Run 1 often stuck", "online": "Learning during the run escapes the trap",
+    "wa-lwr-steps": "WA and LWR equally fast", "wa-lwr-time": "WA's run time shorter",
+    "wa-lwr-step-time": "WA cheaper per step", "learned-3d": "Humanoid's time falls",
+    "flat-init": "Pre-initialised option beats flat",
+    "flat-uninit": "Uninitialised option beats flat",
+    "init-uninit": "Pre-initialised beats uninitialised",
+    "init-early": "First runs about 40% fewer steps",
+    "init-learned": "Learned after about 10 runs", "init-stuck": "Hardly stuck after that",
+    "door-used": "The gain is to-door's", "3d-option": "Humanoid: option beats flat",
+    "3d-option-size": "Humanoid: about one sixth saved",
+    "doorway": "Sub-goals near the doorway", "filter-closer": "Filter: sub-goals closer",
+    "nofilter-flat": "No filter: slower than flat",
+    "filter-nofilter": "Filter faster than no filter",
+    "filter-flat": "Filter seems faster than flat",
+    "3d-level": "Humanoid: level until run 50", "3d-later": "Humanoid: worse after run 50",
+    "3d-discovery": "Humanoid: no difference at 100 runs",
+    "3d-headings": "Humanoid: headings are why", "3d-pose": "Humanoid: field pose would help",
+    "all-learn": "Every learner learns", "3d-day": "Humanoid: learned within a day",
+    "knowledge": "More knowledge, fewer trials",
+    "discovery-not-slower": "Discovery not slower",
+    "table-2-3c": "Table 2.3c's variances", "real-time": "Runs in real time",
+    "step-length": "Half a metre per option", "eq-a-6": "Eq. A.6",
+}
+
+#: The grid's groups: the thesis's chapter of a claim's first section, and its heading.
+_GROUPS = {"§2.5": "Chapter 2: learning without options", "§3.5": "Chapter 3: options",
+           "§4.5": "Chapter 4: discovering sub-goals", "ch. 5": "Chapter 5: conclusions"}
+
+#: Short units for the grid's one number.
+_SHORT_UNIT = {"primitive steps": "steps", "simulated hours": "h", "simulated seconds": "s",
+               "seconds": "s", "µs per primitive step": "µs/step", "% of runs cut": "points",
+               "% of sub-goals": "points"}
+
+
+def groups(results) -> list[tuple[str, list[Result]]]:
+    """The conclusions grouped by the thesis's chapter (of the first section each names)."""
+    out: dict[str, list[Result]] = {}
+    for r in conclusions(results):
+        first = r.claim.where.split(",")[0].strip()
+        if first not in _GROUPS:
+            raise ValueError(f"claim {r.claim.key!r}: no group for section {first!r}; the "
+                             f"groups are {sorted(_GROUPS)}")
+        out.setdefault(_GROUPS[first], []).append(r)
+    return [(g, out[g]) for g in _GROUPS.values() if g in out]
+
+
+def headline(r: Result) -> str:
+    """A row's one number for the grid: our difference, level, ratio or count of cases."""
+    c = r.claim
+    if r.parts:
+        held = sum(p.verdict == stats.REPRODUCED for p in r.parts)
+        return f"{held} of {len(r.parts)} cases"
+    if r.diff is None:
+        return "—"
+    unit = _SHORT_UNIT.get(c.unit, c.unit)
+    if c.test == "ratio":
+        return f"ratio {sig(r.diff + float(c.value))}"
+    if c.test == "one":
+        level = _num(r.diff + float(c.value), c.unit)
+        return f"{level}%" if c.unit.startswith("%") else f"{level} {unit}".strip()
+    number = _num(r.diff, c.unit)
+    sign = "+" if r.diff > 0 else ""
+    return f"{sign}{number} {unit}".strip()
+
+
+def badge(verdict: str) -> str:
+    """A verdict as a badge: its word, coloured by the CSS class ``hrl-verdict-<word>``."""
+    cls = "hrl-verdict-" + verdict.split(",")[0].replace(" ", "-")
+    return f'<span class="hrl-verdict {cls}">{html.escape(verdict)}</span>'
+
+
+def grid(results) -> str:
+    """Every conclusion's verdict at a glance, grouped by chapter, as HTML for the page's top.
+
+    A dagger marks a verdict that Holm's rule changed (:func:`holm_note` says which and how).
+    """
+    missing = [r.claim.key for r in conclusions(results) if r.claim.key not in SHORT]
+    if missing:
+        raise ValueError(f"claims without a short name in SHORT: {missing}")
+    parts = ['<div class="hrl-grid">']
+    for heading, rows in groups(results):
+        parts.append(f'<table class="hrl-grid-table"><caption>{html.escape(heading)}</caption>'
+                     "<thead><tr><th>Claim</th><th>Thesis</th><th>Verdict</th><th>Ours</th>"
+                     "<th>p, Holm</th></tr></thead><tbody>")
+        for r in rows:
+            p = _deciding(r)[1]
+            changed = (f' <span class="hrl-changed" title="{html.escape(r.raw_verdict)} before '
+                       'Holm\'s correction">†</span>' if _changed(r) else "")
+            parts.append(
+                f'<tr data-claim="{html.escape(r.claim.key)}">'
+                f"<td>{html.escape(SHORT[r.claim.key])}</td>"
+                f"<td>{html.escape(r.claim.where)}</td><td>{badge(r.verdict)}{changed}</td>"
+                f"<td>{html.escape(headline(r))}</td>"
+                f"<td>{'—' if p is None else html.escape(p_value(p))}</td></tr>")
+        parts.append("</tbody></table>")
+    parts.append("</div>")
+    return "".join(parts)
 
 
 _SECTION = {"2": "chapter 2", "3": "chapter 3", "4": "chapter 4", "A": "Appendix A",

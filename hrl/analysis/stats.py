@@ -481,3 +481,75 @@ def verdict(claim: int, p: float | None, diff: float | None, tost_p: float | Non
     if p < alpha:
         return REPRODUCED if same else CONTRADICTED
     return SAME_DIRECTION if same else NOT_REPRODUCED
+
+
+def holm(p_values) -> np.ndarray:
+    """Holm's step-down adjustment of ``p_values`` for their number (family-wise error).
+
+    The i-th smallest of m p-values is multiplied by m − i + 1 (i from 1), each adjusted value is
+    at least the one before it in that order, and none exceeds 1; a hypothesis is rejected at
+    level α when its adjusted p is below α. Holm's rule controls the chance of any false
+    rejection among the m at α, whatever their dependence, and rejects everything Bonferroni's
+    does. The adjusted values come back in the order given.
+    """
+    p = np.asarray(p_values, dtype=float)
+    if p.ndim != 1:
+        raise ValueError(f"p_values must be one-dimensional, got shape {p.shape}")
+    for i, x in enumerate(p):
+        _check_p(float(x), f"p_values[{i}]")
+    m = len(p)
+    order = np.argsort(p, kind="stable")
+    scaled = p[order] * (m - np.arange(m))
+    adjusted = np.empty(m)
+    adjusted[order] = np.minimum(1.0, np.maximum.accumulate(scaled))
+    return adjusted
+
+
+#: What a size claim's interval says (:func:`size_verdict`): it reaches the values the thesis's
+#: number stands for and excludes no effect; it reaches them but holds no effect too; or it
+#: lies wholly beyond them.
+CONSISTENT = "consistent"
+TOO_WIDE = "too wide to tell"
+BEYOND = "beyond the thesis's number"
+
+
+def size_verdict(p_null: float | None, p_beyond: float, alpha: float = 0.05) -> tuple[str, str]:
+    """A claim of a size ("about 40% fewer", "about 600"): our interval against its number.
+
+    ``p_beyond`` is the two-sided p-value of our value lying outside the band of values the
+    thesis's number stands for (those that round to it), small when our interval lies wholly
+    beyond the band; ``p_null`` the two-sided p-value of no effect (None for a claim without
+    one). Returns the scorecard's verdict and what the interval says:
+
+    * the interval lies wholly beyond the band (p_beyond < α): **contradicted**, ``BEYOND``;
+    * it reaches the band and excludes no effect (p_null < α, or no null): **reproduced**,
+      ``CONSISTENT``;
+    * it reaches the band and holds no effect too: **not reproduced**, ``TOO_WIDE``.
+    """
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha must be in (0, 1), got {alpha!r}")
+    if _check_p(p_beyond, "p_beyond") < alpha:
+        return CONTRADICTED, BEYOND
+    if p_null is None or _check_p(p_null, "p_null") < alpha:
+        return REPRODUCED, CONSISTENT
+    return NOT_REPRODUCED, TOO_WIDE
+
+
+def beyond_band(a, low: float, high: float, b=None) -> float:
+    """The two-sided p-value of mean(a) (or mean(a)/mean(b)) lying outside [low, high].
+
+    Twice the smaller of the two one-sided p-values, H1 "below ``low``" and H1 "above
+    ``high``", capped at 1: below α exactly when the (1 − α) interval lies wholly outside the
+    band (for a ratio, Fieller's interval on Welch's test of a − ρb, ρ = low or high). Without
+    ``b``, one-sample t-tests of mean(a); with it, Welch's tests of a against ρ·b.
+    """
+    if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+        raise ValueError(f"the band must be finite with low <= high, got [{low!r}, {high!r}]")
+    x = _sample(a, "a")
+    if b is None:
+        below = float(stats.ttest_1samp(x, low, alternative="less").pvalue)
+        above = float(stats.ttest_1samp(x, high, alternative="greater").pvalue)
+    else:
+        y = _sample(b, "b")
+        below, above = welch(x, low * y, "less"), welch(x, high * y, "greater")
+    return float(min(1.0, 2.0 * min(below, above)))

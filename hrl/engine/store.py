@@ -1029,8 +1029,9 @@ def seed_file_problem(folder: Path, seed: int, record: dict) -> str | None:
         return f"{SEEDS}/{path.name} is {said(kind)}, not a regular file"
     size = record.get("npz_bytes")
     try:
-        if size is not None and os.lstat(path).st_size != size:
-            return (f"{SEEDS}/{path.name} is damaged ({os.lstat(path).st_size} bytes, not the "
+        found = os.lstat(path).st_size
+        if size is not None and found != size:
+            return (f"{SEEDS}/{path.name} is damaged ({found} bytes, not the "
                     f"{size} the manifest records; it was not read)")
         digest = sha256_file(path, size or MAX_FILE_BYTES)
     except (OSError, CacheError) as err:

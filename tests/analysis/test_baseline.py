@@ -32,23 +32,25 @@ STEPS = [[100, 40, 20], [300, 1000, 30]]
     ("moves only", [190, 515, 25], (150 + 1310) / 2),
 ])
 def test_each_reading_of_the_statistic_by_hand(statistic, curve, cumulative):
-    got_curve, got_cumulative = baseline.reading_curve(
+    got_curve, running = baseline.reading_curve(
         np.array(STEPS), np.array(STEPS) < 1000, statistic,
         moved=np.array(STEPS) - np.array([[10, 0, 0], [10, 10, 0]]))
-    assert got_curve.tolist() == pytest.approx(curve) and got_cumulative == pytest.approx(
+    assert got_curve.tolist() == pytest.approx(curve) and running[-1] == pytest.approx(
         cumulative)
+    assert running[0] == pytest.approx(curve[0])          # after run 0: run 0's own
+    assert np.all(np.diff(running) >= 0)                  # steps only add up
 
 
 def test_medians_differ_from_means_with_three_experiments():
     steps = np.array([[10, 10], [20, 10], [90, 10]])
-    curve, cumulative = baseline.reading_curve(steps, steps < 1000, "medians")
-    assert curve.tolist() == [20, 10] and cumulative == 30
+    curve, running = baseline.reading_curve(steps, steps < 1000, "medians")
+    assert curve.tolist() == [20, 10] and running.tolist() == [20, 30]
 
 
 def test_a_run_that_no_experiment_reached_is_unknown_and_adds_nothing():
     steps = np.array([[100, 1000, 20], [300, 1000, 30]])
-    curve, cumulative = baseline.reading_curve(steps, steps < 1000, "runs that reached")
-    assert math.isnan(curve[1]) and cumulative == 200 + 25
+    curve, running = baseline.reading_curve(steps, steps < 1000, "runs that reached")
+    assert math.isnan(curve[1]) and running.tolist() == [200, 200, 200 + 25]
     assert common.settled_run([50, math.nan, 50], window=1) == 2   # NaN is not settled
 
 
@@ -75,13 +77,20 @@ def test_ratios_distance_and_within_by_hand():
 
 def test_the_bootstrap_is_repeatable_and_collapses_on_identical_experiments():
     same = runs_of_table([[400, 1200 // 2] + [20] * 18] * 4)
-    intervals = baseline.bootstrap_ratios(same, n=50)
+    intervals = baseline.bootstrap_ratios(same, n=50)["every run"]
     assert intervals["run0"] == (2.0, 2.0) and intervals["run1"] == (1.0, 1.0)
     varied = runs_of_table(np.random.default_rng(3).integers(10, 900, size=(6, 12)))
     assert baseline.bootstrap_ratios(varied, n=200) == baseline.bootstrap_ratios(varied, n=200)
-    lo, hi = baseline.bootstrap_ratios(varied, n=200)["run0"]
+    lo, hi = baseline.bootstrap_ratios(varied, n=200)["every run"]["run0"]
     point = baseline.ratios(baseline.summary(varied))["run0"]
     assert lo < point < hi
+    # asked together, each statistic gets the intervals it gets alone: the same resamples
+    together = baseline.bootstrap_ratios(varied, ("medians", "every run"), n=200)
+    for statistic in ("medians", "every run"):
+        assert together[statistic] == baseline.bootstrap_ratios(varied, (statistic,), n=200)[
+            statistic]
+    with pytest.raises(ValueError, match="'mean' is none of"):
+        baseline.bootstrap_ratios(varied, ("mean",))
 
 
 def test_the_goal_radius_found_gives_run0_at_the_target_and_no_smaller_one_does():

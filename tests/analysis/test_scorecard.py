@@ -105,7 +105,7 @@ def test_one_sample_ratio_and_several_cases():
 def test_summary_says_every_verdict():
     text = sc.summary({stats.REPRODUCED: 1, stats.SAME_DIRECTION: 2, stats.NOT_REPRODUCED: 0,
                        stats.CONTRADICTED: 3, stats.NOT_TESTABLE: 1})
-    assert text == ("Of the 7 claims, 1 is reproduced, 2 go the thesis's way without being "
+    assert text == ("Of the 7 conclusions, 1 is reproduced, 2 go the thesis's way without being "
                     "significant, 3 are contradicted and 1 is not testable here.")
 
 
@@ -145,10 +145,12 @@ def test_every_claim_computes_from_the_cache():
         if r.verdict != stats.NOT_TESTABLE:
             assert r.p is not None and 0 <= r.p <= 1, r.claim.key
     table = sc.table(results)
-    assert list(table.Verdict) == [r.verdict for r in results]
+    assert list(table.Verdict) == [sc.verdict_text(r) for r in results]
+    assert all(t.startswith(r.verdict) for t, r in zip(table.Verdict, results, strict=True))
     text = markdown(table)
     assert "3d-" not in text and "2d-" not in text  # no experiment's identifier on the page
-    assert sum(sc.counts(results).values()) == len(results)
+    assert sum(sc.counts(results).values()) == len(sc.conclusions(results))
+    assert {r.claim.kind for r in sc.errata(results)} == {sc.ERRATUM, sc.APPARATUS}
 
 
 def test_the_claims_cover_the_thesis_s_conclusions():
@@ -203,3 +205,76 @@ def test_a_claim_that_cannot_be_computed_is_named():
     both = sc.Claim("both", "§9", "all", "", "all", "x", "2", parts=(same,))
     with pytest.raises(ValueError, match=r"^claim 'same' \(§9\)"):
         sc.evaluate(both, fake(0.0, 0.0))
+
+
+def test_holm_adjusts_the_conclusions_together_and_leaves_the_errata_out():
+    # three claims of a > b with raw p about 0.01, 0.03 and 0.2, and an erratum
+    shifts = {"a1": 0.9, "a2": 0.7, "a3": 0.4, "e": 0.7}
+    source = Fake({**{n: {s: 1000 + shift + NOISE[s] for s in range(30)}
+                      for n, shift in shifts.items()},
+                   "b": {s: 1000 + NOISE2[s] for s in range(30)}})
+    claims = [dataclasses.replace(two(+1), key=n, a=n, b="b") for n in ("a1", "a2", "a3")]
+    claims.append(dataclasses.replace(two(+1), key="e", a="e", b="b", kind=sc.ERRATUM))
+    raw = [sc.evaluate(c, source) for c in claims]
+    card = sc.scorecard(source, claims)
+    expected = stats.holm([r.p for r in raw[:3]])
+    assert [r.p_holm for r in card[:3]] == pytest.approx(expected)
+    assert sc.family(card) == 3
+    for r, q in zip(card[:3], expected, strict=True):
+        assert r.verdict == (stats.REPRODUCED if q < sc.ALPHA else stats.SAME_DIRECTION)
+    assert card[3].p_holm is None and card[3].verdict == raw[3].verdict  # the erratum: as it was
+    changed = sc.holm_changes(card)
+    assert [r.claim.key for r in changed] == [r.claim.key for r, q in zip(
+        raw[:3], expected, strict=True) if (r.p < sc.ALPHA) != (q < sc.ALPHA)]
+    assert sum(sc.counts(card).values()) == 3  # the headline counts conclusions only
+
+
+def test_a_size_claim_is_consistent_too_wide_or_beyond():
+    # a's mean is 0.6 of b's: a claimed 0.6 is consistent, 0.9 lies beyond; with a huge spread
+    # the interval also holds a ratio of 1
+    def ratio(value, sd=1.0):
+        a = {s: 600 + sd * NOISE[s] for s in range(30)}
+        b = {s: 1000 + sd * NOISE2[s] for s in range(30)}
+        claim = sc.Claim("r", "§0", "about x", "", "ratio", "x", "2", a="a", b="b",
+                         stat=sc.CUM_STEPS, value=value, band=(value - 0.05, value + 0.05),
+                         null=1.0, unit="primitive steps")
+        return sc.evaluate(claim, Fake({"a": a, "b": b}))
+    assert (ratio(0.6).verdict, ratio(0.6).size) == (stats.REPRODUCED, stats.CONSISTENT)
+    assert (ratio(0.9).verdict, ratio(0.9).size) == (stats.CONTRADICTED, stats.BEYOND)
+    wide = ratio(0.6, sd=3000.0)
+    assert (wide.verdict, wide.size) == (stats.NOT_REPRODUCED, stats.TOO_WIDE)
+
+
+def _luminance(hex_colour):
+    rgb = [int(hex_colour[i:i + 2], 16) / 255 for i in (1, 3, 5)]
+    lin = [c / 12.92 if c <= 0.03928 else ((c + 0.055) / 1.055) ** 2.4 for c in rgb]
+    return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
+
+
+def test_every_verdict_has_a_badge_whose_colours_pass_wcag_aa():
+    import re
+    from pathlib import Path
+    css = (Path(__file__).resolve().parents[2] / "book" / "_static" / "hrl.css").read_text()
+    for verdict in stats.VERDICTS:
+        cls = re.search(r'class="hrl-verdict ([\w-]+)"', sc.badge(verdict)).group(1)
+        rule = re.search(rf"\.{cls} \{{([^}}]*)\}}", css)
+        assert rule, f"no CSS rule for .{cls}"
+        bg = re.search(r"background-color: (#[0-9a-f]{6})", rule.group(1)).group(1)
+        fg = re.search(r"(?<!-)color: (#[0-9a-f]{6})", rule.group(1)).group(1)
+        light, dark = sorted((_luminance(bg), _luminance(fg)), reverse=True)
+        assert (light + 0.05) / (dark + 0.05) >= 4.5, (verdict, bg, fg)
+        assert verdict in sc.badge(verdict)  # the word is always written
+    assert _luminance("#ffffff") == pytest.approx(1.0) and _luminance("#000000") == 0.0
+
+
+def test_the_grid_holds_every_conclusion_once_grouped_by_chapter():
+    results = sc.scorecard()
+    html = sc.grid(results)
+    keys = [c.key for c in sc.CLAIMS if c.kind == sc.CONCLUSION]
+    for key in keys:
+        assert html.count(f'data-claim="{key}"') == 1, key
+    for c in sc.CLAIMS:
+        if c.kind != sc.CONCLUSION:
+            assert f'data-claim="{c.key}"' not in html
+    assert [g for g, _ in sc.groups(results)] == list(sc._GROUPS.values())
+    assert set(sc.SHORT) == {c.key for c in sc.CLAIMS}

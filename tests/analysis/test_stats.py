@@ -3,6 +3,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
+from hrl.analysis import stats as _st
 from hrl.analysis.stats import (
     CONTRADICTED,
     NOT_REPRODUCED,
@@ -443,3 +444,56 @@ def test_section_2_5_recomputed_from_table_2_3_as_printed():
     t100, r100, p100 = ch2.printed_welch("seconds_per_step", 1e-2)
     assert t100 == pytest.approx(10 * t) and r100 == pytest.approx(r)     # se shrinks tenfold
     assert 1e-12 < p100 < 1e-10                                            # §2.5's 2.2·10⁻¹¹
+
+
+# --- Holm's rule and sizes -------------------------------------------------------------------
+
+
+def test_holm_by_hand():
+    # sorted 0.005, 0.01, 0.03, 0.04 times 4, 3, 2, 1: 0.02, 0.03, 0.06, 0.04 -> 0.04 raised to 0.06
+    assert _st.holm([0.01, 0.04, 0.03, 0.005]) == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    assert _st.holm([0.5, 0.9]) == pytest.approx([1.0, 1.0])  # capped at 1
+    assert _st.holm([0.02]) == pytest.approx([0.02])            # one test: unchanged
+    assert len(_st.holm([])) == 0
+    with pytest.raises(ValueError, match=r"p_values\[1\] must be in \[0, 1\], got 1.5"):
+        _st.holm([0.1, 1.5])
+
+
+def test_holm_rejects_what_the_step_down_procedure_rejects():
+    # the oracle: reject the smallest p while p_(i) < alpha / (m - i + 1), stop at the first not
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        m = int(rng.integers(1, 12))
+        p = rng.uniform(0, 0.1, m) ** rng.uniform(0.5, 2)
+        alpha = 0.05
+        rejected = set()
+        for i, k in enumerate(np.argsort(p, kind="stable")):
+            if p[k] < alpha / (m - i):
+                rejected.add(int(k))
+            else:
+                break
+        assert {int(k) for k in np.flatnonzero(_st.holm(p) < alpha)} == rejected
+
+
+def test_size_verdict_says_what_the_interval_shows():
+    assert _st.size_verdict(0.001, 0.8) == (_st.REPRODUCED, _st.CONSISTENT)
+    assert _st.size_verdict(0.3, 0.8) == (_st.NOT_REPRODUCED, _st.TOO_WIDE)
+    assert _st.size_verdict(0.001, 0.01) == (_st.CONTRADICTED, _st.BEYOND)
+    assert _st.size_verdict(None, 0.8) == (_st.REPRODUCED, _st.CONSISTENT)
+
+
+def test_beyond_band_is_below_alpha_exactly_when_the_interval_misses_the_band():
+    rng = np.random.default_rng(4)
+    for shift in np.linspace(-3, 3, 25):
+        x = rng.normal(10 + shift, 2, 20)
+        low, high = 9.5, 10.5
+        ci = sps.ttest_1samp(x, 0).confidence_interval(0.95)
+        missed = ci.high < low or ci.low > high
+        assert (_st.beyond_band(x, low, high) < 0.05) == missed
+    # a ratio: Welch's test of a against rho * b at the band's nearer edge
+    a, b = rng.normal(6, 1, 30), rng.normal(10, 1, 30)
+    expected = 2 * sps.ttest_ind(a, 0.55 * b, equal_var=False, alternative="greater").pvalue
+    assert _st.beyond_band(a, 0.5, 0.55, b) == pytest.approx(expected)
+    assert _st.beyond_band(a, 0.55, 0.65, b) == 1.0  # the ratio lies inside the band
+    with pytest.raises(ValueError, match="low <= high"):
+        _st.beyond_band(a, 0.7, 0.6)
