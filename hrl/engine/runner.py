@@ -467,10 +467,8 @@ def _repair(experiment, folder, manifest, lines, junk, quarantine, remake) -> se
         _say(f"{runs_path}: the rows of seed {seed}, which the manifest does not vouch for, are "
              "set aside")
         del lines[seed]
-    files = {store.seed_path(folder, seed) for seed in vouched}
-    for path in sorted((folder / store.SEEDS).glob("*.npz")):
-        if path not in files:
-            quarantine.keep(path, "no record of the manifest vouches for it")
+    for path in store.stray_seed_files(folder, {store.seed_path(folder, s) for s in vouched}):
+        quarantine.keep(path, "no record of the manifest vouches for it")
     return damaged
 
 

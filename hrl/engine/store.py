@@ -999,6 +999,9 @@ def seed_problem(folder: Path, seed: int, record: dict, lines: list[str] | None,
     lines = lines or []
     if runs is None:
         runs = int(record.get("runs", -1))
+    elif record.get("runs") is not None and int(record["runs"]) != runs:
+        return (f"{MANIFEST} records {record['runs']} runs for it, not the {runs} each seed of "
+                "the experiment has")
     runs_of = sorted(-1 if run is None else run
                      for run in (seed_key((line.split(",", 2) + [""])[1]) for line in lines))
     if len(lines) < runs:
@@ -1325,6 +1328,10 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
         if problem:
             fix = "runs it again" if seed in declared else "sets it aside"
             problems.append(f"{folder}: seed {seed}: {problem}; the runner {fix}: `{rerun}`")
+    vouched = {seed_path(folder, seed) for seed in listed}
+    for path in stray_seed_files(folder, vouched):
+        problems.append(f"{shown(path)}: no record of {MANIFEST} vouches for it; the runner sets "
+                        f"it aside: `{rerun}`")
     if not problems and text != table_text(",".join(manifest.get("columns", [])) + "\n", rows):
         problems.append(f"{folder / RUNS} holds the rows the manifest vouches for, but not as "
                         "the runner writes them (line ends, quotes or the order of its seeds "
@@ -1334,6 +1341,17 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
             problems.append(f"{folder / name} differs from the seed files it is made from; "
                             f"the runner rewrites it: `{rerun}`")
     return problems
+
+
+def stray_seed_files(folder: Path, vouched) -> list[Path]:
+    """The seed files (``seeds/*.npz``) in ``folder`` that are not among ``vouched``.
+
+    What the runner sets aside as no record of the manifest vouches for them.
+    """
+    if entry_kind(Path(folder) / SEEDS) != "folder":
+        return []
+    vouched = set(vouched)
+    return [p for p in sorted((Path(folder) / SEEDS).glob("*.npz")) if p not in vouched]
 
 
 def columns_mismatch(folder: Path, manifest: dict, header: str) -> str | None:

@@ -565,3 +565,25 @@ def test_a_damaged_seed_beyond_the_declared_ones_is_set_aside_not_run(cache, cap
     assert "not run again, as it lies beyond the declared 0-2" in capsys.readouterr().err
     assert store.verify(SMALL, cache) == []
     assert not store.seed_path(folder(cache), 7).exists()
+
+
+def test_a_stray_seed_file_is_named_by_verify_and_set_aside_by_the_runner(cache):
+    stray = folder(cache) / "seeds" / "007.npz"
+    stray.write_bytes((folder(cache) / "seeds" / "001.npz").read_bytes())
+    problems = store.verify(SMALL, cache)
+    assert len(problems) == 1 and problems[0].startswith(f"{stray}: no record of manifest.json "
+                                                         "vouches for it; the runner sets it aside")
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert not stray.exists() and store.verify(SMALL, cache) == []
+    assert any(p.name.startswith("007") for p in (folder(cache) / "quarantine").rglob("*.npz"))
+
+
+def test_a_record_whose_count_of_runs_is_not_the_experiments_is_run_again(cache, capsys):
+    _edit_manifest(cache, lambda m: m["seeds"]["1"].update(runs=2))
+    problems = store.verify(SMALL, cache)
+    assert problems == [f"{folder(cache)}: seed 1: manifest.json records 2 runs for it, not the 3 "
+                        "each seed of the experiment has; the runner runs it again: "
+                        f"`hrl run small --out {cache}`"]
+    run(SMALL, [0, 1, 2], out=cache, progress=False)
+    assert store.verify(SMALL, cache) == []
+    assert "seed 1 of small is damaged (manifest.json records 2 runs" in capsys.readouterr().err
