@@ -126,11 +126,16 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(6.0, 3.6))
+    # more than two filled bands hide one another: beyond two, a band is drawn as its edges
+    edges = len(curves) > 2
     for label, c in curves.items():
         if smooth > 1:
             c = c.rolling(smooth, center=True, min_periods=1).mean()
         line, = ax.plot(c.index, c["mean"], label=label, lw=1.6)
-        if bands:
+        if bands and edges:
+            for bound in ("lo", "hi"):
+                ax.plot(c.index, c[bound], color=line.get_color(), lw=0.7, ls=":", alpha=0.9)
+        elif bands:
             ax.fill_between(c.index, c["lo"], c["hi"], color=line.get_color(), alpha=0.2, lw=0)
     if floor is not None:
         ax.axhline(floor, color="black", ls="--", lw=1, label=floor_label)
@@ -160,7 +165,8 @@ def learning_curves(curves: dict, ylabel: str, floor: float | None = None,
     ax.set_xlabel("run")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend()
+    # below the axes, where it can cover no curve, band or mark
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     return ax.figure
 
 
@@ -357,15 +363,16 @@ def field_subgoal_map(field, panels: dict, arrow: float = 0.35):
         panels: title → sub-goals (columns x, y, heading_deg: 0 facing +y, counter-clockwise).
         arrow: the length (m) of the arrow drawn from each sub-goal along its heading.
     """
-    fig, axes = plt.subplots(1, len(panels), figsize=(COLUMN_INCHES - 0.1, 3.4), squeeze=False)
-    for ax, (title, points) in zip(axes[0], panels.items(), strict=True):
+    # one panel above the other, each the column's width, so that neighbouring arrows stay apart
+    fig, axes = plt.subplots(len(panels), 1, figsize=(COLUMN_INCHES - 0.1, 3.9 * len(panels)),
+                             squeeze=False)
+    for ax, (title, points) in zip(axes[:, 0], panels.items(), strict=True):
         draw_field(ax, field)
         theta = np.radians(points.heading_deg.to_numpy(float))
         ax.quiver(points.x, points.y, -np.sin(theta) * arrow, np.cos(theta) * arrow,
                   angles="xy", scale_units="xy", scale=1, width=0.004, color="#4477aa")
         ax.plot(points.x, points.y, "o", ms=3, color="#4477aa")
-        # a panel is half the column wide: its title wraps to fit it
-        ax.set_title("\n".join(textwrap.fill(line, 34) for line in title.split("\n")))
+        ax.set_title("\n".join(textwrap.fill(line, 70) for line in title.split("\n")))
     fig.tight_layout()
     return fig
 

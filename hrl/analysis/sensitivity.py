@@ -28,6 +28,13 @@ SYMBOLS = {f"{part}.{key}": common.PARAMETERS[key if part != "discovery" or key 
                              ("hedger", "d_max"), ("hedger", "h"), ("discovery", "h"))}
 
 
+#: The swept parameters as the figures write them (matplotlib's mathtext), by dotted name.
+AXES = {"discovery.lam": r"$\lambda$", "discovery.theta_rho": r"$\theta_\rho$",
+        "discovery.theta_zeta": r"$\theta_\zeta$", "hedger.k_max": r"$k_\mathrm{max}$",
+        "hedger.d_max": r"$d_\mathrm{max}$ (m)", "hedger.h": r"$h$ (m)",
+        "discovery.h": r"kernel $h$ (m)"}
+
+
 def _first(frame: pd.DataFrame, seeds: int) -> pd.DataFrame:
     """The rows of seeds 0..seeds-1 (a sweep's base, with more cached seeds, gives its first)."""
     return frame[frame.seed < seeds]
@@ -39,7 +46,8 @@ def per_point(sweep: sweeps.Sweep) -> pd.DataFrame:
     Columns: each swept parameter; ``name``; ``n`` (experiments); ``steps`` and ``steps_se``
     (mean cumulative steps after all runs and its standard error); against the flat learner on
     the common seeds, ``diff``, ``low``, ``high``, ``p`` (Welch's) and ``p_paired``, and
-    ``identical`` (every experiment the flat learner's own, run for run); for
+    ``identical`` (every experiment the flat learner's own, run for run; such a point is the
+    flat learner, and :func:`adjusted` leaves it out of the comparisons); for
     discovery ``subgoals`` (per experiment) and ``near`` (their share within
     :data:`hrl.analysis.ch4.NEAR_DOORWAY` m of the doorway); ``core_seconds`` (the
     experiments' summed wall time, as the manifest records).
@@ -93,20 +101,58 @@ def ceiling(lam: float) -> float:
     return 1.0 / (1.0 - lam)
 
 
+def adjusted(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with Welch's and the paired p of each point adjusted by Holm over the sweep.
+
+    The family is the points compared with the flat learner: a point whose every experiment is
+    the flat learner's own, run for run (``identical``), is that learner, not compared, and
+    gets adjusted p-values of 1. A paired test that cannot be run counts as p = 1. Adds
+    ``p_holm`` and ``p_paired_holm``.
+    """
+    out = table.copy()
+    compared = ~out.identical.astype(bool)
+    for raw, name in (("p", "p_holm"), ("p_paired", "p_paired_holm")):
+        out[name] = 1.0
+        if compared.any():
+            out.loc[compared, name] = stats.holm(out.loc[compared, raw].fillna(1.0).to_numpy())
+    return out
+
+
+def speed(table: pd.DataFrame) -> dict:
+    """How many of a sweep's compared points learn significantly slower or faster than flat.
+
+    By Welch's and by the paired test, each adjusted by Holm over the compared points
+    (:func:`adjusted`): ``{"compared": n, "slower": {"Welch": k, "paired": k}, "faster": …}``.
+    """
+    t = adjusted(table)
+    compared = ~t.identical.astype(bool)
+    out = {"compared": int(compared.sum())}
+    for word, sign in (("slower", 1), ("faster", -1)):
+        out[word] = {test: int(((t[column] < ALPHA) & (np.sign(t["diff"]) == sign)
+                                & compared).sum())
+                     for test, column in (("Welch", "p_holm"), ("paired", "p_paired_holm"))}
+    return out
+
+
 def conclusions(table: pd.DataFrame, uniform: float) -> pd.DataFrame:
     """At how many points of a discovery sweep each of chapter 4's conclusions holds.
 
     Conclusions: discovery with the filter makes sub-goals; more of them lie near the doorway
     than ``uniform`` (the share a uniform spread over the free field would put there,
     :func:`hrl.analysis.ch4.uniform_share`); it is not significantly slower than the flat
-    learner (Welch, two-sided, :data:`ALPHA`); it is significantly faster. Where a conclusion
-    fails at a few points, they are named; otherwise counted.
+    learner; it is significantly faster. The two on speed are judged by Welch's test
+    (``holds at``) and by the paired test (``holds at, paired``), two-sided at :data:`ALPHA`,
+    each adjusted by Holm over the sweep's compared points (:func:`adjusted`). Where a
+    conclusion fails at a few points (by Welch's test), they are named; otherwise counted.
     """
     keys = [c for c in table.columns if c in SYMBOLS]
-    made = table.subgoals > 0
-    gathered = table.near > uniform
-    slower = (table.p < ALPHA) & (table["diff"] > 0)
-    faster = (table.p < ALPHA) & (table["diff"] < 0)
+    t = adjusted(table)
+    made = t.subgoals > 0
+    gathered = t.near > uniform
+    slower = (t.p_holm < ALPHA) & (t["diff"] > 0)
+    faster = (t.p_holm < ALPHA) & (t["diff"] < 0)
+    slower_paired = (t.p_paired_holm < ALPHA) & (t["diff"] > 0)
+    faster_paired = (t.p_paired_holm < ALPHA) & (t["diff"] < 0)
 
     def where(mask):
         if not mask.any():
@@ -117,14 +163,15 @@ def conclusions(table: pd.DataFrame, uniform: float) -> pd.DataFrame:
                          for _, row in table[mask].iterrows())
 
     return pd.DataFrame([
-        {"conclusion": "makes sub-goals", "holds at": int(made.sum()), "fails at": where(~made)},
+        {"conclusion": "makes sub-goals", "holds at": int(made.sum()), "holds at, paired": None,
+         "fails at": where(~made)},
         {"conclusion": f"a larger share of sub-goals near the doorway than a uniform spread "
                        f"({uniform:.1%}; the mean share, untested)",
-         "holds at": int(gathered.sum()), "fails at": where(~gathered)},
+         "holds at": int(gathered.sum()), "holds at, paired": None, "fails at": where(~gathered)},
         {"conclusion": "not significantly slower than flat", "holds at": int((~slower).sum()),
-         "fails at": where(slower)},
+         "holds at, paired": int((~slower_paired).sum()), "fails at": where(slower)},
         {"conclusion": "significantly faster than flat", "holds at": int(faster.sum()),
-         "fails at": where(~faster)},
+         "holds at, paired": int(faster_paired.sum()), "fails at": where(~faster)},
     ])
 
 
@@ -160,10 +207,11 @@ def heatmaps(table: pd.DataFrame, row: str, col: str, panel: str, values: dict,
                         color="black" if np.isnan(v) or v >= (lo + hi) / 2 else "white")
             ax.set_xticks(range(len(sub.columns)), [f"{v:g}" for v in sub.columns])
             ax.set_yticks(range(len(sub.index)), [f"{v:g}" for v in sub.index])
-            ax.set_xlabel(SYMBOLS[col])
+            ax.set_xlabel(AXES[col])
             if j == 0:
-                ax.set_ylabel(f"{SYMBOLS[row]}")
-            ax.set_title(said(panel, p), fontsize=10)
+                ax.set_ylabel(AXES[row])
+            ax.set_title(f"{AXES[panel].removesuffix(' (m)')} = {p:g}"
+                         + (" m" if AXES[panel].endswith("(m)") else ""), fontsize=10)
         bar = fig.colorbar(image, ax=axes[i], label=label, shrink=0.9)
         if scale != 1.0:
             bar.formatter = plt.FuncFormatter(lambda v, _, scale=scale: f"{v / scale:g}")

@@ -148,3 +148,29 @@ def test_first_usable_experiment():
     assert ch4.first_usable_experiment(goals, (50, 25), 10, exclude=(2,)) == 3
     assert ch4.first_usable_experiment(goals, (50, 25), 10, exclude=(2, 3)) is None
     assert ch4.first_usable_experiment(goals, (0, 0), 1) is None
+
+
+def test_the_legend_of_learning_curves_covers_no_data():
+    fig = figures.learning_curves({"WA": _curve(), "LWR": _curve(seed=1)}, "steps",
+                                  refs={"thesis": (99, 4160.0)})
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    legend = ax.get_legend().get_window_extent()
+    axes = ax.get_window_extent()
+    assert legend.y1 <= axes.y0  # wholly below the axes, where no curve is drawn
+
+
+def test_beyond_two_curves_the_bands_are_drawn_as_edges():
+    two = figures.learning_curves({"a": _curve(), "b": _curve(seed=1)}, "steps")
+    four = figures.learning_curves({k: _curve(seed=i) for i, k in enumerate("abcd")}, "steps")
+    assert len(two.axes[0].collections) == 2           # two filled bands
+    assert len(four.axes[0].collections) == 0          # no fill hides another
+    assert len(four.axes[0].get_lines()) == 4 * 3      # each curve with its two band edges
+
+
+def test_the_field_sub_goal_panels_stand_one_above_the_other():
+    field = FieldConfig()
+    goals = pd.DataFrame({"x": [2.4], "y": [2.5], "heading_deg": [0.0]})
+    fig = figures.field_subgoal_map(field, {"a": goals, "b": goals})
+    top, bottom = (ax.get_position() for ax in fig.axes)
+    assert top.y0 > bottom.y1 and top.width == pytest.approx(bottom.width)

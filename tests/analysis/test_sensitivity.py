@@ -2,6 +2,7 @@
 
 import matplotlib
 import pandas as pd
+import pytest
 
 from hrl.analysis import ch4, sensitivity
 
@@ -16,7 +17,8 @@ def table():
         "diff": [900.0, -50.0, -1100.0], "low": [400.0, -600.0, -1500.0],
         "high": [1400.0, 500.0, -700.0], "p": [0.001, 0.8, 0.0004],
         "p_paired": [0.002, 0.7, 0.001], "subgoals": [1.0, 2.0, 3.0],
-        "near": [0.2, 0.9, 1.0], "core_seconds": [36.0, 36.0, 72.0]})
+        "near": [0.2, 0.9, 1.0], "core_seconds": [36.0, 36.0, 72.0],
+        "identical": [False, False, False]})
 
 
 def test_conclusions_count_the_points_where_each_holds_and_name_the_others():
@@ -31,6 +33,25 @@ def test_conclusions_count_the_points_where_each_holds_and_name_the_others():
     assert found.loc["not significantly slower than flat", "holds at"] == 2
     assert found.loc["not significantly slower than flat", "fails at"] == "λ = 0.5"
     assert found.loc["significantly faster than flat", "holds at"] == 1
+    assert found.loc["significantly faster than flat", "holds at, paired"] == 1
+
+
+def test_holm_over_the_compared_points_and_the_flat_learner_left_out():
+    # Welch p 0.001, 0.8, 0.0004 on three points: Holm gives 0.002, 0.8, 0.0012; a fourth point
+    # that is the flat learner itself is not compared and changes nothing
+    t = table()
+    t = pd.concat([t, t.iloc[[1]].assign(name="flat", p=float("nan"), p_paired=float("nan"),
+                                         identical=True)], ignore_index=True)
+    got = sensitivity.adjusted(t)
+    assert got.p_holm.tolist()[:3] == pytest.approx([0.002, 0.8, 0.0012])
+    assert got.p_paired_holm.tolist()[:3] == pytest.approx([0.004, 0.7, 0.003])
+    assert got.p_holm.iloc[3] == 1.0
+    assert sensitivity.speed(t) == {"compared": 3, "slower": {"Welch": 1, "paired": 1},
+                                    "faster": {"Welch": 1, "paired": 1}}
+    # at four compared points with p just under 0.05 each, Holm keeps none of them
+    close = table().assign(p=[0.03, 0.04, 0.045], p_paired=[0.03, 0.04, 0.045],
+                           diff=[1.0, 1.0, 1.0])
+    assert sensitivity.speed(close)["slower"] == {"Welch": 0, "paired": 0}
 
 
 def test_the_running_averages_ceiling_is_never_passed():
@@ -63,5 +84,15 @@ def test_heatmaps_draw_one_map_per_panel_and_measure():
                                "discovery.theta_zeta", {"steps": "steps", "near": "near"})
     maps = [ax for ax in fig.axes if ax.images]
     assert len(maps) == 4   # 2 measures x 2 values of the panel parameter
-    assert [ax.get_title() for ax in maps[:2]] == ["θ_ζ = 2", "θ_ζ = 4"]
+    assert [ax.get_title() for ax in maps[:2]] == [r"$\theta_\zeta$ = 2", r"$\theta_\zeta$ = 4"]
     assert maps[0].images[0].get_array().shape == (3, 2)   # lam x theta_rho
+
+
+def test_every_swept_parameter_has_a_typeset_axis_label():
+    from matplotlib import mathtext
+    parser = mathtext.MathTextParser("path")
+    assert set(sensitivity.AXES) == set(sensitivity.SYMBOLS)
+    for key, text in sensitivity.AXES.items():
+        assert "_" not in text.replace(r"_\rho", "").replace(r"_\zeta", "").replace(
+            r"_\mathrm", ""), key          # no raw subscript outside the maths
+        parser.parse(text)                 # matplotlib can typeset it
