@@ -8,13 +8,13 @@ Each page is opened in a fresh browser context (empty local storage), served fro
 the test fails on: a console error, an uncaught page error, a failed request or an HTTP error
 status, a request to anything but the local server, a broken image, a link to a missing local
 page or #anchor, a MathJax error, or TeX left in the visible text; and, for reading at normal
-size, on a table wider than its container (the reader would have to scroll it sideways) and on
-a figure with text (a plot or a diagram) shown below MIN_FIGURE_SCALE of its natural width. A
-picture without text, such as a render, is exempt when it, or the figure it is in, has a class
-whose name says ``render`` or ``photo`` (``:figclass: render`` on a ``{glue:figure}``). The
-figures are drawn for the content column that test_figures_are_drawn_for_the_column measures
-(hrl.analysis.figures.COLUMN_PX). A full-page screenshot of each page goes to
-_build/screenshots/.
+size, on a table or a code block wider than its container (the reader would have to scroll it
+sideways) and on a figure with text (a plot or a diagram) shown below MIN_FIGURE_SCALE of its
+natural width. A picture without text, such as a render, is exempt when it, or the figure it
+is in, has a class whose name says ``render`` or ``photo`` (``:figclass: render`` on a
+``{glue:figure}``). The figures are drawn for the content column that
+test_figures_are_drawn_for_the_column measures (hrl.analysis.figures.COLUMN_PX). A full-page
+screenshot of each page goes to _build/screenshots/.
 """
 
 from __future__ import annotations
@@ -187,6 +187,11 @@ async () => {
     return {name: name(table), width: Math.round(width), container: box.clientWidth,
             scrolls: box.scrollWidth > box.clientWidth + 1};
   }).filter((t) => t.scrolls || t.width > t.container + 1);
+  // a code block the reader would have to scroll sideways
+  const widePre = Array.from(article.querySelectorAll("pre"))
+    .filter((pre) => pre.scrollWidth > pre.clientWidth + 1)
+    .map((pre) => pre.textContent.split("\\n").reduce((a, b) => (b.length > a.length ? b : a), "")
+      .slice(0, 100));
   const smallFigures = images.filter((img) => article.contains(img) && img.naturalWidth > 0)
     .filter((img) => !img.closest("[class*=render], [class*=photo]"))
     .map((img) => ({name: name(img.closest("figure, .figure, div.cell_output, p") || img),
@@ -197,7 +202,7 @@ async () => {
     const style = getComputedStyle(figure);
     return figure.clientWidth - parseFloat(style.paddingLeft) - parseFloat(style.paddingRight);
   });
-  return {brokenImages, links, text: texts.join(" "), mathErrors, wideTables, smallFigures,
+  return {brokenImages, links, text: texts.join(" "), mathErrors, wideTables, widePre, smallFigures,
           figureWidth: figureBoxes.length ? Math.max(...figureBoxes) : null,
           typeset: document.querySelectorAll("mjx-container").length};
 }
@@ -260,6 +265,8 @@ def test_page(page, base_url, browser):
     problems += [f"broken image: {src}" for src in report["brokenImages"]]
     problems += [f"a table wider than its container ({t['width']} px in {t['container']} px): "
                  f"{t['name']}" for t in report["wideTables"]]
+    problems += [f"a code block wider than the column (its longest line: {line})"
+                 for line in report["widePre"]]
     problems += [f"a figure shown at {f['shown'] / f['natural']:.2f} of its natural width "
                  f"({f['shown']} of {f['natural']} px; at least {MIN_FIGURE_SCALE}, or a "
                  f"'render' class if it has no text): {f['name']}"
@@ -404,3 +411,78 @@ def test_videos_load_play_and_have_a_poster(page, base_url, browser):
         assert v["readyState"] == 4, f"not enough data to play through (readyState): {v}"
         assert v["time"] > 0 and v["width"] > 0, f"does not play: {v}"
         assert v["shown"] <= v["container"], f"wider than its column: {v}"
+
+
+# What a code name in the prose looks like: a dotted name of the library or of numpy or scipy,
+# an experiment's identifier, a path of the repository's code or caches, or a configuration
+# assignment. Commands a reader types stand in code blocks (<pre>), which are not prose.
+CODE_NAME = re.compile(
+    r"\b(?:hrl|numpy|scipy)\.\w"          # hrl.analysis.stats.welch, numpy.linalg.lstsq
+    r"|\b[23]d-[a-z]|\bfield3d-"          # 2d-flat-wa, 3d-discovery-pose, field3d-videos
+    r"|(?<![\w.-])(?:data|tests|hrl|benchmarks)/"  # data/2d-flat-wa, tests/analysis/...
+    r"|\w+=\"")                           # lwr_fit="minnorm"
+# Elements whose code is code, not prose: code blocks and a notebook cell's input and output.
+CODE_BLOCK_CLASSES = {"cell_input", "cell_output", "highlight"}
+# Elements without an end tag, which never enclose anything.
+VOID_ELEMENTS = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta",
+                 "param", "source", "track", "wbr"}
+
+
+class _InlineCode(HTMLParser):
+    """The texts of a page's <code> elements that stand in its prose (not in a code block)."""
+
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=True)
+        self.open: list[tuple[str, bool]] = []  # open elements: tag, whether it is a code block
+        self.codes: list[str] = []
+        self._text: list[str] | None = None
+        self._depth = 0
+
+    def _in_block(self) -> bool:
+        return any(block for _, block in self.open)
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        if tag in VOID_ELEMENTS:
+            return
+        classes = set((dict(attrs).get("class") or "").split())
+        block = tag == "pre" or (tag == "div" and bool(CODE_BLOCK_CLASSES & classes))
+        if tag == "code" and self._text is None and not self._in_block():
+            self._text, self._depth = [], len(self.open) + 1
+        self.open.append((tag, block))
+
+    def handle_startendtag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        pass
+
+    def handle_endtag(self, tag: str) -> None:
+        if tag in VOID_ELEMENTS or tag not in {t for t, _ in self.open}:
+            return
+        while self.open:
+            closed, _ = self.open.pop()
+            if self._text is not None and len(self.open) < self._depth:
+                self.codes.append(" ".join("".join(self._text).split()))
+                self._text = None
+            if closed == tag:
+                break
+
+    def handle_data(self, data: str) -> None:
+        if self._text is not None:
+            self._text.append(data)
+
+
+def test_no_code_names_in_the_prose():
+    """No page but the reproduction index names code in its prose, captions or tables.
+
+    The reader is a researcher reading the thesis: a function, an experiment's identifier, a
+    path or a configuration assignment is said in words there. Commands to type stand in code
+    blocks, which this test does not read; nor the notebook cells' input and output.
+    """
+    found = []
+    for page in PAGES:
+        if not page.startswith("book/") or page == "book/reproduction.html":
+            continue
+        parser = _InlineCode()
+        parser.feed((HTML / page).read_text(encoding="utf-8"))
+        parser.close()
+        found += [f"{page}: {text}" for text in parser.codes if CODE_NAME.search(text)]
+    assert not found, (f"{len(found)} code names in the prose (say them in words, or put a "
+                       "command in a code block):\n  " + "\n  ".join(found))
