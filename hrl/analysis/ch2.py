@@ -505,3 +505,59 @@ def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
         "Falls per 100 options": [sig(v) for v in values.falls_per_100],
         "Falls needing an assisted stand-up": [f"{sig(v)}%" for v in values.assisted_share],
     })
+
+
+# --- What §2.5's three tests say, in words (the chapter's verdicts on WA against LWR) --------
+
+_SHARED = "an LWR fit adds little to the search and the hull test that both methods share"
+
+
+def cost_verdict(p_cost: float, lwr_costlier: bool, p_two_sided: float,
+                 alpha: float = 0.05) -> str:
+    """What the test of the cost per step says of LWR's extra cost, in a sentence.
+
+    ``p_cost``: the thesis's one-sided Welch test (H₁: WA cheaper); ``lwr_costlier``: whether
+    LWR's mean is the higher; ``p_two_sided``: the scorecard's two-sided p, said where LWR
+    came out the cheaper.
+    """
+    if p_cost < alpha:
+        return ("LWR's extra cost is significant, as in the thesis, though in the compiled core "
+                f"{_SHARED}.")
+    if lwr_costlier:
+        return f"LWR's extra cost is not significant here: in the compiled core {_SHARED}."
+    return (f"unlike the thesis, LWR is the cheaper of the two here, if not significantly (p = "
+            f"{p_value(p_two_sided)} two-sided): in the compiled core {_SHARED}.")
+
+
+def preference_verdict(p_steps: float, p_cost: float, lwr_costlier: bool, alike_shown: bool,
+                       alpha: float = 0.05) -> str:
+    """Whether §2.5's preference for WA stands: alike in learning, cheaper per step.
+
+    ``alike_shown``: whether the scorecard shows the two learning alike within its margin.
+    """
+    if p_steps < alpha:
+        return "here the methods do not even learn alike."
+    learning = ("the methods are shown to learn alike within the margin, " if alike_shown else
+                "no difference in learning is found, but neither is one ruled out, ")
+    cost = ("and WA's lower cost per step is significant." if p_cost < alpha
+            else "and WA's lower cost per step is not significant." if lwr_costlier
+            else "and WA is not even the cheaper per step.")
+    return learning + cost
+
+
+def steps_verdict(p_steps: float, low: float, high: float, margin: float, tost_p: float,
+                  alike_shown: bool, alpha: float = 0.05) -> str:
+    """What §2.5's test of the steps says, with the 90% interval against the margin.
+
+    ``low``/``high``: the 90% Welch interval of LWR's minus WA's mean cumulative steps;
+    ``margin`` and ``tost_p``: the scorecard's equivalence margin and its two one-sided tests.
+    """
+    if p_steps < alpha:
+        return "unlike the thesis, the difference is significant at the 5% level"
+    return (f"as in the thesis, no difference is found at the 5% level; but the 90% interval of "
+            f"LWR's minus WA's mean is {whole(low).replace('-', '−')} to "
+            f"{whole(high).replace('-', '−')} steps, against a margin of ±{whole(margin)} (a "
+            f"tenth of LWR's mean), and the two one-sided tests of a difference within that "
+            f"margin give p = {p_value(tost_p)}: "
+            + ("the two methods learn equally fast within it" if alike_shown else
+               "these experiments cannot show that the two methods learn equally fast"))

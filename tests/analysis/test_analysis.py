@@ -578,3 +578,28 @@ def test_split_cached_keeps_the_order_and_finds_a_manifest(tmp_path, monkeypatch
     (tmp_path / "c").mkdir()                                     # a folder without a manifest
     a, b, c = (SimpleNamespace(name=n) for n in "abc")
     assert common.split_cached([c, b, a]) == ([b], [c, a])
+
+
+def test_the_verdicts_on_wa_against_lwr_in_words():
+    from hrl.analysis import ch2
+    shared = "an LWR fit adds little to the search and the hull test that both methods share"
+    assert ch2.cost_verdict(0.01, True, 0.02) == (
+        f"LWR's extra cost is significant, as in the thesis, though in the compiled core {shared}.")
+    assert ch2.cost_verdict(0.2, True, 0.4).startswith("LWR's extra cost is not significant")
+    assert ch2.cost_verdict(0.9, False, 0.0844) == (
+        "unlike the thesis, LWR is the cheaper of the two here, if not significantly (p = 0.084 "
+        f"two-sided): in the compiled core {shared}.")
+    assert ch2.preference_verdict(0.01, 0.5, True, False) == (
+        "here the methods do not even learn alike.")
+    assert ch2.preference_verdict(0.97, 0.5, False, False) == (
+        "no difference in learning is found, but neither is one ruled out, and WA is not even "
+        "the cheaper per step.")
+    assert ch2.preference_verdict(0.97, 0.01, True, True) == (
+        "the methods are shown to learn alike within the margin, and WA's lower cost per step "
+        "is significant.")
+    said = ch2.steps_verdict(0.97, -2500.0, 3100.0, 3300.0, 0.33, False)
+    assert "90% interval of LWR's minus WA's mean is −2500 to 3100 steps, against a margin of " \
+           "±3300" in said and said.endswith("p = 0.33: these experiments cannot show that the "
+                                             "two methods learn equally fast")
+    assert ch2.steps_verdict(0.01, 0, 1, 1, 0.5, False) == (
+        "unlike the thesis, the difference is significant at the 5% level")
