@@ -486,3 +486,21 @@ def test_no_code_names_in_the_prose():
         found += [f"{page}: {text}" for text in parser.codes if CODE_NAME.search(text)]
     assert not found, (f"{len(found)} code names in the prose (say them in words, or put a "
                        "command in a code block):\n  " + "\n  ".join(found))
+
+
+def _visible_text(page: str) -> str:
+    """A built page's text, tags dropped and white space collapsed."""
+    import html as _html
+    text = re.sub(r"<(script|style)\b.*?</\1>", " ", (HTML / page).read_text(encoding="utf-8"),
+                  flags=re.S)
+    return " ".join(_html.unescape(re.sub(r"<[^>]+>", "", text)).split())
+
+
+def test_numbers_said_on_two_pages_agree():
+    """The intro and the scorecard count the conclusions and the comparisons alike."""
+    intro, card = _visible_text("book/intro.html"), _visible_text("book/scorecard.html")
+    conclusions = {re.search(r"Of the (\d+) conclusions", t).group(1) for t in (intro, card)}
+    assert len(conclusions) == 1, conclusions
+    said = re.search(r"Of the (\d+) comparisons of two learners", intro).group(1)
+    paired = re.search(r"of (\d+) of the (\d+) comparisons of two learners", card).group(2)
+    assert said == paired
