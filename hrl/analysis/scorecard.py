@@ -802,7 +802,7 @@ def _evaluate(claim: Claim, source: Source) -> Result:
     if claim.test == "all":
         parts = tuple(evaluate(part, source) for part in claim.parts)
         weakest = _pick(parts)
-        return dataclasses.replace(weakest, claim=claim, parts=parts)
+        return dataclasses.replace(weakest, claim=claim, parts=parts, p=claim_p(parts))
     raise ValueError(f"unknown test {claim.test!r} of claim {claim.key!r}")
 
 
@@ -814,11 +814,26 @@ def scorecard(source: Source | None = None, claims=CLAIMS) -> list[Result]:
 
 # --- Many claims at once: Holm's rule --------------------------------------------------------
 
+def claim_p(parts) -> float | None:
+    """The p-value of a claim that must hold in several cases, from its cases' results.
+
+    The intersection–union test's: the largest of the cases' p-values, below α only when every
+    case is. Where a case contradicts the claim, the union's instead (a contradiction in any
+    case): the smallest of the contradicting cases' p-values times the number of cases
+    (Bonferroni), at most 1. None where a case has no p-value.
+    """
+    ps = [r.p for r in parts]
+    if not ps or any(p is None for p in ps):
+        return None
+    against = [r.p for r in parts if r.verdict == stats.CONTRADICTED]
+    if against:
+        return min(1.0, len(parts) * min(against))
+    return max(ps)
+
+
 def _leaves(results):
-    """The conclusions' results that carry tests: a claim's parts where it has them."""
-    for r in results:
-        if r.claim.kind == CONCLUSION:
-            yield from (r.parts or (r,))
+    """The conclusions' results, each a member of Holm's family (a claim of cases once)."""
+    return [r for r in results if r.claim.kind == CONCLUSION]
 
 
 def _tests(r: Result) -> list[tuple[str, float]]:
@@ -830,7 +845,17 @@ def _tests(r: Result) -> list[tuple[str, float]]:
 
 
 def _decided(r: Result) -> Result:
-    """``r`` with its verdict (and a size's word) from its adjusted p-values."""
+    """``r`` with its verdict (and a size's word) from its adjusted p-values.
+
+    A claim of several cases keeps its verdict where its adjusted p is below α; otherwise a
+    reproduced one goes the claim's way without being significant, and a contradicted one is
+    not reproduced.
+    """
+    if r.parts:
+        if r.p_holm < ALPHA or r.verdict not in (stats.REPRODUCED, stats.CONTRADICTED):
+            return r
+        return dataclasses.replace(r, verdict=stats.SAME_DIRECTION
+                                   if r.verdict == stats.REPRODUCED else stats.NOT_REPRODUCED)
     if r.p_beyond is not None:
         verdict, size = stats.size_verdict(r.p_holm, r.beyond_holm, ALPHA)
         return dataclasses.replace(r, verdict=verdict, size=size)
@@ -847,10 +872,10 @@ def adjust(results) -> list[Result]:
     """The results with every conclusion's p-values adjusted together by Holm's rule.
 
     The family is every test a conclusion's verdict rests on (:func:`family`): the difference's
-    p, the equivalence p and a size's p of lying beyond its band, and for a claim that must
-    hold in several cases, each case's. Errata and apparatus rows are left out and keep their
-    p-values. Each verdict is decided again on the adjusted p-values; ``raw_verdict`` keeps
-    the unadjusted one.
+    p, the equivalence p and a size's p of lying beyond its band; a claim that must hold in
+    several cases counts once, by :func:`claim_p`. Errata and apparatus rows are left out and
+    keep their p-values. Each verdict is decided again on the adjusted p-values; ``raw_verdict``
+    keeps the unadjusted one.
     """
     results = list(results)
     leaves = list(_leaves(results))
@@ -863,17 +888,8 @@ def adjust(results) -> list[Result]:
     for i, r in enumerate(leaves):
         new = dataclasses.replace(r, raw_verdict=r.verdict, **fields.get(i, {}))
         done[id(r)] = _decided(new) if i in fields else new
-    out = []
-    for r in results:
-        if r.claim.kind != CONCLUSION:
-            out.append(dataclasses.replace(r, raw_verdict=r.verdict))
-        elif r.parts:
-            parts = tuple(done[id(part)] for part in r.parts)
-            out.append(dataclasses.replace(_pick(parts), claim=r.claim, parts=parts,
-                                           raw_verdict=r.verdict))
-        else:
-            out.append(done[id(r)])
-    return out
+    return [done[id(r)] if r.claim.kind == CONCLUSION else
+            dataclasses.replace(r, raw_verdict=r.verdict) for r in results]
 
 
 def _changed(r: Result) -> bool:
@@ -901,8 +917,6 @@ def holm_note(results) -> str:
 
 def _deciding(r: Result) -> tuple[float | None, float | None]:
     """The p-value (raw, adjusted) that decided ``r``'s verdict, or the one nearest to."""
-    if r.parts:
-        r = _pick(r.parts)
     if r.p_beyond is not None and (r.verdict == stats.CONTRADICTED
                                    or r.raw_verdict == stats.CONTRADICTED):
         return r.p_beyond, r.beyond_holm
@@ -1087,10 +1101,11 @@ def verdict_text(r: Result) -> str:
 
 def _holm_text(r: Result) -> str:
     """The adjusted p-values of a row, for its "ours" cell."""
-    leaf = _pick(r.parts) if r.parts else r
     said = [f"{what}{p_value(q)}" for what, q in (
-        ("p = ", leaf.p_holm), ("equivalence p = ", leaf.tost_holm),
-        ("beyond p = ", leaf.beyond_holm)) if q is not None]
+        ("p = ", r.p_holm), ("equivalence p = ", r.tost_holm),
+        ("beyond p = ", r.beyond_holm)) if q is not None]
+    if r.parts and r.p is not None and r.p_holm is not None:
+        said[0] = f"the claim's p = {p_value(r.p)}, adjusted {p_value(r.p_holm)}"
     return f" Holm-adjusted: {', '.join(said)}." if said else ""
 
 

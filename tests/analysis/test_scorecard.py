@@ -278,3 +278,21 @@ def test_the_grid_holds_every_conclusion_once_grouped_by_chapter():
             assert f'data-claim="{c.key}"' not in html
     assert [g for g, _ in sc.groups(results)] == list(sc._GROUPS.values())
     assert set(sc.SHORT) == {c.key for c in sc.CLAIMS}
+
+
+def test_a_claim_of_several_cases_counts_once_in_holms_family():
+    def case(verdict, p):
+        return sc.Result(two(-1), verdict, "", p=p, diff=-1.0)
+    # every case holds: the intersection-union p is the largest
+    assert sc.claim_p([case(stats.REPRODUCED, 0.001), case(stats.REPRODUCED, 0.004)]) == 0.004
+    # a case contradicts: the union's p, the smallest contradicting p times the cases
+    assert sc.claim_p([case(stats.CONTRADICTED, 0.01), case(stats.CONTRADICTED, 0.002),
+                       case(stats.REPRODUCED, 0.3)]) == pytest.approx(0.006)
+    assert sc.claim_p([case(stats.REPRODUCED, 0.01), case(stats.NOT_TESTABLE, None)]) is None
+    # in a scorecard the claim is one member of the family, whatever its number of cases
+    source = fake(10.0, 0.0)
+    parts = tuple(dataclasses.replace(two(+1), key=f"c{i}") for i in range(5))
+    several = sc.Claim("all", "§0", "every case", "", "all", "x", "2", direction=+1, parts=parts)
+    card = sc.scorecard(source, [several, dataclasses.replace(two(+1), key="other")])
+    assert sc.family(card) == 2
+    assert card[0].p == pytest.approx(max(r.p for r in card[0].parts))
