@@ -13,7 +13,14 @@ import numpy as np
 import pandas as pd
 
 from hrl.analysis import stats, thesis
-from hrl.analysis.common import _window, cut_share, label, learned_after, window_mean
+from hrl.analysis.common import (
+    _window,
+    cumulative,
+    cut_share,
+    label,
+    learned_after,
+    window_mean,
+)
 from hrl.analysis.tables import MISSING, p_value, plain, sig, whole
 from hrl.envs.field3d import geometry
 
@@ -474,6 +481,48 @@ def option_distance(options: pd.DataFrame) -> float:
     """
     kept = options[~options.fell.astype(bool)]
     return float(kept.groupby("gait").along.mean().mean())
+
+
+def humanoid_summary(runs: pd.DataFrame) -> dict:
+    """The humanoid flat learner's numbers for chapter 2's text (Fig. 2.7).
+
+    Mean simulated seconds of runs 0–9 and 90–99 and their ratio; the % of those runs cut; the
+    mean options of runs 90–99; the fastest run that reached the goal (its seconds and
+    options); and the mean cumulative simulated hours of an experiment.
+    """
+    early = window_mean(runs, 0, 10, "sim_seconds")
+    late = window_mean(runs, 90, None, "sim_seconds")
+    reached = runs[runs.reached_goal.astype(bool)]
+    best = reached.loc[reached.sim_seconds.idxmin()]
+    return {"early": early, "late": late, "ratio": early / late,
+            "cut_early": cut_share(runs, 0, 10), "cut_late": cut_share(runs, 90),
+            "options_late": window_mean(runs, 90), "best_seconds": float(best.sim_seconds),
+            "best_options": int(best.steps),
+            "hours": float(cumulative(runs).sim_seconds.mean() / 3600)}
+
+
+def gait_reach(field, open_ground: pd.DataFrame, best_options: int) -> dict:
+    """How far the gait carries the robot against the field's ways (chapter 2's text).
+
+    ``open_ground``: the task's gait on open ground, one row per option (``gait``, ``along``,
+    ``fell``). Returns the shortest way from the start to the goal (m), one option's distance
+    (:func:`option_distance`), the options that way takes at the thesis's 0.5 m and at ours and
+    their ratio, the shortest way from any start and the options it takes at the fastest gait's
+    mean step, that gait and its mean step, the longest single option, and the % of starts
+    from which ``best_options`` options of that longest length could reach the goal.
+    """
+    path = field_shortest_way(field)
+    step = option_distance(open_ground)
+    walked = open_ground[~open_ground.fell.astype(bool)]
+    gait_steps = walked.groupby("gait").along.mean()
+    ways = field_start_ways(field)
+    top = float(walked.along.max())
+    return {"path": path, "step": step, "options_thesis": path / thesis.OPTION_DISTANCE_ABOUT,
+            "options_ours": path / step, "ratio": thesis.OPTION_DISTANCE_ABOUT / step,
+            "way_min": float(ways.min()),
+            "way_min_options": float(np.ceil(ways.min() / gait_steps.max())),
+            "step_max": float(gait_steps.max()), "step_max_gait": str(gait_steps.idxmax()),
+            "step_top": top, "reach_share": float(100 * (ways <= best_options * top).mean())}
 
 
 def field_cost_values(runs: dict) -> pd.DataFrame:

@@ -603,3 +603,39 @@ def test_the_verdicts_on_wa_against_lwr_in_words():
                                              "two methods learn equally fast")
     assert ch2.steps_verdict(0.01, 0, 1, 1, 0.5, False) == (
         "unlike the thesis, the difference is significant at the 5% level")
+
+
+def test_the_humanoids_summary_and_the_gaits_reach_by_hand():
+    from hrl.analysis import ch2
+    from hrl.envs.field3d.geometry import FieldConfig
+    # two experiments of 100 runs: runs 0-9 take 600 s and are cut every other run; later
+    # runs take 100 s in 10 options; the fastest reached run is experiment 1's run 50, 40 s
+    rows = []
+    for seed in (0, 1):
+        for run in range(100):
+            early = run < 10
+            rows.append({"seed": seed, "run": run, "steps": 30 if early else 10,
+                         "sim_seconds": 600.0 if early else 100.0,
+                         "reached_goal": not (early and run % 2 == 0), "seconds": 1.0})
+    runs = pd.DataFrame(rows)
+    runs.loc[(runs.seed == 1) & (runs.run == 50), ["sim_seconds", "steps"]] = [40.0, 4]
+    got = ch2.humanoid_summary(runs)
+    assert got["early"] == 600.0 and got["late"] == 100.0 and got["ratio"] == 6.0
+    assert got["cut_early"] == 50.0 and got["cut_late"] == 0.0 and got["options_late"] == 10.0
+    assert (got["best_seconds"], got["best_options"]) == (40.0, 4)
+    assert got["hours"] == pytest.approx((10 * 600 + 90 * 100 - 60 / 2) / 3600)
+    # every gait steps 0.25 m but one option of 0.5 m; a fallen option is left out
+    ground = pd.DataFrame({"gait": ["forward", "backward", "left", "right", "forward",
+                                    "forward"],
+                           "along": [0.25, 0.25, 0.25, 0.25, 0.25, 9.0],
+                           "fell": [False, False, False, False, False, True]})
+    ground.loc[4, "along"] = 0.5
+    field = FieldConfig()
+    reach = ch2.gait_reach(field, ground, best_options=10**6)
+    assert reach["step"] == pytest.approx((0.375 + 0.25 * 3) / 4)
+    assert reach["ratio"] == pytest.approx(0.5 / reach["step"])
+    assert reach["options_thesis"] == pytest.approx(reach["path"] / 0.5)
+    assert (reach["step_max_gait"], reach["step_max"], reach["step_top"]) == ("forward", 0.375,
+                                                                              0.5)
+    assert reach["reach_share"] == 100.0                    # a million options reach anywhere
+    assert ch2.gait_reach(field, ground, best_options=0)["reach_share"] == 0.0
