@@ -239,7 +239,7 @@ class Claim:
     parts: tuple = ()
     sample: str = "experiments"
     compute: Callable | None = field(default=None, compare=False)
-    kind: str = "conclusion"
+    kind: str = CONCLUSION
     band: tuple[float, float] | None = None
     band_why: str = ""
     null: float | None = None
@@ -586,10 +586,16 @@ def _pick(results):
                                        -(r.p if r.p is not None else 1.0)))
 
 
+def _mean_interval(x: np.ndarray) -> tuple[float, float, float]:
+    """The mean of ``x``, its standard error, and the t quantile of its 95% interval."""
+    n = len(x)
+    return float(x.mean()), float(x.std(ddof=1) / np.sqrt(n)), float(sps.t.ppf(0.975, n - 1))
+
+
 def _one(claim: Claim, x: np.ndarray, value: float) -> Result:
     n = len(x)
-    mean, se = float(x.mean()), float(x.std(ddof=1) / np.sqrt(n))
-    diff, q = mean - value, float(sps.t.ppf(0.975, n - 1))
+    mean, se, q = _mean_interval(x)
+    diff = mean - value
     p = float(2 * sps.t.sf(abs(diff) / se, n - 1)) if se > 0 else float(diff == 0) * 1.0
     tost_p = margin = None
     if claim.direction == 0:
@@ -651,23 +657,24 @@ def _size(claim: Claim, x: np.ndarray, y: np.ndarray | None = None, seeds: str =
                  f" ({sig(low)} to {sig(high)}: {claim.band_why or 'within the margin'})")
         null_text = f"a ratio of {sig(null)}, no effect"
     else:
-        n = len(x)
-        ours, se = float(x.mean()), float(x.std(ddof=1) / np.sqrt(n))
-        q = float(sps.t.ppf(0.975, n - 1))
+        ours, se, q = _mean_interval(x)
         lo, hi = ours - q * se, ours + q * se
         p_null = (None if claim.null is None else
                   float(sps.ttest_1samp(x, float(claim.null)).pvalue))
         shown = (f"{_num(ours, u)} (95%: {_interval(lo, hi, u)}) against {_num(claim.value, u)}"
                  f" ({claim.band_why or 'within the margin'})")
         null_text = "" if claim.null is None else f"{_num(claim.null, u)}"
-        seeds = f"{n}"
+        seeds = f"{len(x)}"
     p_beyond = stats.beyond_band(x, low, high, y)
     verdict, size = stats.size_verdict(p_null, p_beyond, ALPHA)
-    ours_text = (f"{shown}; the interval "
-                 + ("lies wholly beyond those values" if size == stats.BEYOND else
-                    "reaches those values" + ("" if p_null is None else
-                                              " and " + ("excludes" if size == stats.CONSISTENT
-                                                         else "also holds") + f" {null_text}")))
+    if size == stats.BEYOND:
+        reach = "lies wholly beyond those values"
+    elif p_null is None:
+        reach = "reaches those values"
+    else:
+        held = "excludes" if size == stats.CONSISTENT else "also holds"
+        reach = f"reaches those values and {held} {null_text}"
+    ours_text = f"{shown}; the interval {reach}"
     tests = [f"beyond them: p = {p_value(p_beyond)}"]
     if p_null is not None:
         tests.append(f"against {null_text}: p = {p_value(p_null)}")
@@ -901,18 +908,28 @@ def holm_changes(results) -> list[Result]:
     return [r for r in results if r.claim.kind == CONCLUSION and _changed(r)]
 
 
+def _listed(items: list[str], sep: str = "; ", last: str = "; and ") -> str:
+    """Items in a sentence: "a", "a and b", "a; b; and c" (with the separators given)."""
+    return items[0] if len(items) == 1 else sep.join(items[:-1]) + last + items[-1]
+
+
+def _changes(lead: str, said: list[str]) -> str:
+    """"{lead} n verdict(s): the claim(s) {said, listed}.", or that it changes none."""
+    if not said:
+        return f"{lead} none of the verdicts."
+    n = len(said)
+    return (f"{lead} {n} verdict{'s' if n > 1 else ''}: the claim{'s' if n > 1 else ''} "
+            f"{_listed(said)}.")
+
+
 def holm_note(results) -> str:
     """In a sentence, which verdicts Holm's rule changes (:func:`holm_changes`)."""
-    changes = holm_changes(results)
-    if not changes:
-        return "Holm's rule changes none of the verdicts."
-    said = [f"that {inline(r.claim.text)} ({r.claim.where}; p = {p_value(_deciding(r)[0])}, "
-            f"adjusted {p_value(_deciding(r)[1])}: {r.raw_verdict} before, {r.verdict} after)"
-            for r in changes]
-    listed = said[0] if len(said) == 1 else "; ".join(said[:-1]) + "; and " + said[-1]
-    n = len(changes)
-    return (f"Holm's rule changes {n} verdict{'s' if n > 1 else ''}: the claim"
-            f"{'s' if n > 1 else ''} {listed}.")
+    said = []
+    for r in holm_changes(results):
+        raw, adjusted = _deciding(r)
+        said.append(f"that {inline(r.claim.text)} ({r.claim.where}; p = {p_value(raw)}, "
+                    f"adjusted {p_value(adjusted)}: {r.raw_verdict} before, {r.verdict} after)")
+    return _changes("Holm's rule changes", said)
 
 
 def _deciding(r: Result) -> tuple[float | None, float | None]:
@@ -998,16 +1015,10 @@ def inline(text: str) -> str:
 
 def paired_note(results) -> str:
     """In a sentence, which verdicts the paired test would change (:func:`paired_would_change`)."""
-    changes = paired_would_change(results)
-    if not changes:
-        return "Before Holm's correction, the paired test would change none of the verdicts."
     said = [f"that {inline(r.claim.text)} ({r.claim.where}; p = {p_value(r.paired.p)} on "
             f"{r.paired.n} experiments, {r.raw_verdict or r.verdict} unpaired, {other} paired)"
-            for r, other in changes]
-    listed = said[0] if len(said) == 1 else "; ".join(said[:-1]) + "; and " + said[-1]
-    n = len(changes)
-    return (f"Before Holm's correction, the paired test would change {n} verdict"
-            f"{'s' if n > 1 else ''}: the claim{'s' if n > 1 else ''} {listed}.")
+            for r, other in paired_would_change(results)]
+    return _changes("Before Holm's correction, the paired test would change", said)
 
 
 def identical_condition(a: str = "3d-discovery-pose", b: str = "3d-flat",
@@ -1087,7 +1098,7 @@ def summary(tally: dict[str, int]) -> str:
             parts.append(f"{n} {_phrase(word, n)}")
     if not parts:
         return "There are no claims."
-    listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+    listed = _listed(parts, ", ", " and ")
     return f"Of the {total} conclusions, {listed}."
 
 

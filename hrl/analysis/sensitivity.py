@@ -86,9 +86,12 @@ def _value(point, key: str):
     return getattr(getattr(point, part), field) if part else getattr(point, field)
 
 
-def said(key: str, value) -> str:
-    """A parameter's setting for the page: "λ = 0.7", "d_max = 15 m"."""
-    symbol = SYMBOLS[key]
+def said(key: str, value, symbols: dict = SYMBOLS) -> str:
+    """A parameter's setting for the page: "λ = 0.7", "d_max = 15 m".
+
+    ``symbols``: how the parameters are written (:data:`AXES` for a figure's mathtext).
+    """
+    symbol = symbols[key]
     unit = " m" if symbol.endswith(" (m)") else ""
     return f"{symbol.removesuffix(' (m)')} = {value:g}{unit}"
 
@@ -118,6 +121,11 @@ def adjusted(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _significant(t: pd.DataFrame, column: str, sign: int) -> pd.Series:
+    """Points significantly slower (``sign`` +1) or faster (−1) than flat by ``column``'s p."""
+    return (t[column] < ALPHA) & (np.sign(t["diff"]) == sign)
+
+
 def speed(table: pd.DataFrame) -> dict:
     """How many of a sweep's compared points learn significantly slower or faster than flat.
 
@@ -128,8 +136,7 @@ def speed(table: pd.DataFrame) -> dict:
     compared = ~t.identical.astype(bool)
     out = {"compared": int(compared.sum())}
     for word, sign in (("slower", 1), ("faster", -1)):
-        out[word] = {test: int(((t[column] < ALPHA) & (np.sign(t["diff"]) == sign)
-                                & compared).sum())
+        out[word] = {test: int((_significant(t, column, sign) & compared).sum())
                      for test, column in (("Welch", "p_holm"), ("paired", "p_paired_holm"))}
     return out
 
@@ -149,10 +156,9 @@ def conclusions(table: pd.DataFrame, uniform: float) -> pd.DataFrame:
     t = adjusted(table)
     made = t.subgoals > 0
     gathered = t.near > uniform
-    slower = (t.p_holm < ALPHA) & (t["diff"] > 0)
-    faster = (t.p_holm < ALPHA) & (t["diff"] < 0)
-    slower_paired = (t.p_paired_holm < ALPHA) & (t["diff"] > 0)
-    faster_paired = (t.p_paired_holm < ALPHA) & (t["diff"] < 0)
+    slower, faster = _significant(t, "p_holm", 1), _significant(t, "p_holm", -1)
+    slower_paired = _significant(t, "p_paired_holm", 1)
+    faster_paired = _significant(t, "p_paired_holm", -1)
 
     def where(mask):
         if not mask.any():
@@ -210,8 +216,7 @@ def heatmaps(table: pd.DataFrame, row: str, col: str, panel: str, values: dict,
             ax.set_xlabel(AXES[col])
             if j == 0:
                 ax.set_ylabel(AXES[row])
-            ax.set_title(f"{AXES[panel].removesuffix(' (m)')} = {p:g}"
-                         + (" m" if AXES[panel].endswith("(m)") else ""), fontsize=10)
+            ax.set_title(said(panel, p, AXES), fontsize=10)
         bar = fig.colorbar(image, ax=axes[i], label=label, shrink=0.9)
         if scale != 1.0:
             bar.formatter = plt.FuncFormatter(lambda v, _, scale=scale: f"{v / scale:g}")
