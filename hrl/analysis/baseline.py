@@ -102,7 +102,11 @@ def reading_curve(steps: np.ndarray, reached: np.ndarray, statistic: str,
             raise ValueError("the reading 'moves only' needs the steps that moved the agent")
         moved = np.asarray(moved, dtype=float)
         return moved.mean(axis=0), np.cumsum(moved, axis=1).mean(axis=0)
-    raise ValueError(f"statistic {statistic!r} is none of {', '.join(map(repr, STATISTICS))}")
+    raise _unknown(statistic)
+
+
+def _unknown(statistic: str) -> ValueError:
+    return ValueError(f"statistic {statistic!r} is none of {', '.join(map(repr, STATISTICS))}")
 
 
 def _arrays(runs: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -163,16 +167,15 @@ def bootstrap_ratios(runs: pd.DataFrame, statistics=("every run",), n: int = 200
     statistics = tuple(statistics)
     for statistic in statistics:
         if statistic not in STATISTICS:
-            raise ValueError(f"statistic {statistic!r} is none of "
-                             f"{', '.join(map(repr, STATISTICS))}")
+            raise _unknown(statistic)
     steps, reached, moved = _arrays(runs)
     rng = np.random.default_rng(seed)
     draws = {st: {k: [] for k in NUMBERS} for st in statistics}
     for _ in range(n):
         pick = rng.integers(len(steps), size=len(steps))
+        drawn = steps[pick], reached[pick], moved[pick]   # one resample for every statistic
         for statistic in statistics:
-            one = ratios(_summary(*reading_curve(steps[pick], reached[pick], statistic,
-                                                 moved[pick])))
+            one = ratios(_summary(*reading_curve(drawn[0], drawn[1], statistic, drawn[2])))
             for k in NUMBERS:
                 draws[statistic][k].append(one[k])
     tail = (1 - confidence) / 2  # quantiles that are drawn values: an infinite one stays so
