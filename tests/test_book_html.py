@@ -20,6 +20,7 @@ screenshot of each page goes to _build/screenshots/.
 from __future__ import annotations
 
 import functools
+import html
 import http.server
 import os
 import re
@@ -490,10 +491,9 @@ def test_no_code_names_in_the_prose():
 
 def _visible_text(page: str) -> str:
     """A built page's text, tags dropped and white space collapsed."""
-    import html as _html
     text = re.sub(r"<(script|style)\b.*?</\1>", " ", (HTML / page).read_text(encoding="utf-8"),
                   flags=re.S)
-    return " ".join(_html.unescape(re.sub(r"<[^>]+>", "", text)).split())
+    return " ".join(html.unescape(re.sub(r"<[^>]+>", "", text)).split())
 
 
 def test_numbers_said_on_two_pages_agree():
