@@ -25,6 +25,9 @@ from hrl.core import checks
 from hrl.core.hedger import HedgerParams, QFunction
 
 REPLAYS = ("reward", "episode_end", "online")
+#: How a greedy choice among equal values is made: ``"random"`` (uniformly, the ledger's) or
+#: ``"first"`` (the lowest index: the actions' order up, down, left, right, or the options').
+TIES = ("random", "first")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,22 +40,29 @@ class AgentParams:
     """When the experience stack is replayed: ``"reward"`` (on a non-zero reward, the ledger's),
     ``"episode_end"`` (also at the end of every run) or ``"online"`` (train on every step as it
     happens, and replay the stack on a reward)."""
+    ties: str = "random"
+    """How the greedy choice breaks ties between equal values: ``"random"`` (uniformly, the
+    ledger's reading; the thesis does not say) or ``"first"`` (the lowest index)."""
 
     def __post_init__(self):
         checks.number("AgentParams", "epsilon", self.epsilon, low=0, high=1)
         checks.choice("AgentParams", "replay", self.replay, REPLAYS)
+        checks.choice("AgentParams", "ties", self.ties, TIES)
 
 
-def greedy_action(q_values: np.ndarray, rng: np.random.Generator) -> int:
-    """Index of a greedy entry; ties are broken uniformly at random with ``rng``.
+def greedy_action(q_values: np.ndarray, rng: np.random.Generator, ties: str = "random") -> int:
+    """Index of a greedy entry; ties are broken uniformly at random with ``rng``, or with
+    ``ties="first"`` by the lowest index.
 
-    The generator is drawn from only when there is a tie (plain Python: for a handful of
-    values it is several times faster than numpy).
+    The generator is drawn from only when there is a tie broken at random (plain Python: for a
+    handful of values it is several times faster than numpy).
     """
     values = q_values.tolist()
     top = max(values)
     best = [i for i, v in enumerate(values) if v == top]
-    return best[0] if len(best) == 1 else best[int(rng.integers(len(best)))]
+    if len(best) == 1 or ties == "first":
+        return best[0]
+    return best[int(rng.integers(len(best)))]
 
 
 def smdp_return(rewards, gamma: float) -> tuple[float, float]:
@@ -118,7 +128,7 @@ class Learner:
                 return int(self.rng.integers(self.q.n_actions))
             choices = np.flatnonzero(available)
             return int(choices[self.rng.integers(len(choices))])
-        return greedy_action(self.q.predict_all(state, available), self.rng)
+        return greedy_action(self.q.predict_all(state, available), self.rng, self.params.ties)
 
     def observe(self, experience: Experience) -> None:
         """Pushes an experience; trains on it at once if online; replays the stack on reward."""

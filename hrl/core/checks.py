@@ -17,6 +17,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+#: The smallest Gaussian bandwidth h a configuration may give (HEDGER's kernel, an option's β,
+#: discovery's concepts), in the state's units: every kernel divides by h², which for h below
+#: about 1e-154 is 0, and a bandwidth of a micrometre is already far below any state's spacing.
+BANDWIDTH_MIN = 1e-6
+#: The most neighbours a prediction may use: every query allocates k_max rows, so a value such as
+#: 10⁹ would exhaust memory; no experiment's neighbourhood comes near it (Table 2.1: 10).
+NEIGHBOURS_MAX = 1000
+
 
 def fail(owner: str, field: str, value, allowed: str) -> None:
     """Raises ``ValueError("{owner}.{field} must be {allowed}, got {value}")``."""
@@ -80,3 +88,8 @@ def flag(owner: str, field: str, value) -> None:
     """A ValueError unless ``value`` is a bool (a Python or a numpy one)."""
     if not isinstance(value, (bool, np.bool_)):
         fail(owner, field, value, "True or False")
+
+
+def bandwidth(owner: str, field: str, value) -> None:
+    """A ValueError unless ``value`` is a bandwidth: a finite number of at least BANDWIDTH_MIN."""
+    number(owner, field, value, low=BANDWIDTH_MIN)

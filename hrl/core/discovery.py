@@ -79,7 +79,7 @@ class DiscoveryParams:
         checks.number(own, "theta_rho", self.theta_rho)
         checks.number(own, "theta_zeta", self.theta_zeta)
         checks.flag(own, "zeta_filter", self.zeta_filter)
-        checks.number(own, "h", self.h, low=0, low_open=True)
+        checks.bandwidth(own, "h", self.h)
         checks.number(own, "r_term", self.r_term, low=0, low_open=True)
         checks.choice(own, "new_concepts", self.new_concepts, NEW_CONCEPTS)
         checks.number(own, "zeta_base", self.zeta_base, low=1, low_open=True)

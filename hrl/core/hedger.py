@@ -54,11 +54,13 @@ class HedgerParams:
     k_min: int = 5
     """Fewest neighbours for a known prediction (Table 2.1)."""
     k_max: int = 10
-    """Most neighbours used in a prediction (Table 2.1)."""
+    """Most neighbours used in a prediction (Table 2.1); at most
+    :data:`~hrl.core.checks.NEIGHBOURS_MAX`."""
     d_max: float = 30.0
     """Neighbours lie within this Euclidean distance of the query (Table 2.1), inclusive."""
     h: float = 10.0
-    """Bandwidth of the Gaussian kernel exp(-(d/h)²) (Table 2.1, eq. 2.24)."""
+    """Bandwidth of the Gaussian kernel exp(-(d/h)²) (Table 2.1, eq. 2.24); at least
+    :data:`~hrl.core.checks.BANDWIDTH_MIN`."""
     q_default: float = 0.0
     """Value of an unknown prediction; not stated in the thesis (the ledger reads 0)."""
     method: str = "wa"
@@ -80,9 +82,10 @@ class HedgerParams:
         checks.number(own, "alpha", self.alpha, low=0, high=1)
         checks.number(own, "gamma", self.gamma, low=0, high=1)
         checks.number(own, "k_min", self.k_min, low=1, integer=True)
-        checks.number(own, "k_max", self.k_max, low=self.k_min, integer=True)
+        checks.number(own, "k_max", self.k_max, low=self.k_min, high=checks.NEIGHBOURS_MAX,
+                      integer=True)
         checks.number(own, "d_max", self.d_max, low=0, low_open=True)
-        checks.number(own, "h", self.h, low=0, low_open=True)
+        checks.bandwidth(own, "h", self.h)
         checks.number(own, "q_default", self.q_default)
         checks.choice(own, "method", self.method, METHODS)
         checks.choice(own, "hull", self.hull, HULLS)

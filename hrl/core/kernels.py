@@ -42,8 +42,14 @@ matrix, if that is larger) taken as zero, as :mod:`hrl.core.hedger` does.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numba import njit
+
+if numba.config.USING_SVML:
+    raise ImportError("numba was imported before hrl with Intel's SVML switched on, and SVML's "
+                      "last bits differ from the C library's: import hrl before numba, or set "
+                      "NUMBA_DISABLE_INTEL_SVML=1 in the environment")
 
 #: Most samples in a leaf (and in each block of a chain) before it splits.
 LEAF_SIZE = 16

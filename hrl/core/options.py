@@ -84,7 +84,7 @@ class SubgoalOption:
             if low is not None and high is not None and not low < high:
                 checks.fail(own, f"initiation[{i}]", bound,
                             "a non-empty bound: low < high, or None for unbounded")
-        checks.number(own, "h", self.h, low=0, low_open=True)
+        checks.bandwidth(own, "h", self.h)
         checks.number(own, "r_term", self.r_term, low=0, low_open=True)
         checks.choice(own, "reward", self.reward, REWARDS)
         checks.number(own, "pretrain_runs", self.pretrain_runs, low=0, integer=True)

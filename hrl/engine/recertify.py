@@ -178,9 +178,11 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         modules = identity.loaded_modules(job)  # the code this process reruns them with
         current = identity.of(modules)
         stale = store.stale_seeds(manifest, current)
-        if whole:  # every seed not the current code's own, however it was certified
+        added = store.config_additions(manifest.get("config"), job.config())
+        if whole or added:  # every seed not the current code's own, however it was certified;
+            # every seed if the configuration gained fields since they were made
             stale = {s: store.seed_identity(r) for s, r in store.sound_records(manifest).items()
-                     if store.seed_identity(r) != current}
+                     if added or store.seed_identity(r) != current}
         if not stale:
             return []
         other = store.verify(job, out, code=False, complete=False)
@@ -218,6 +220,10 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                     "seeds": sorted(s for s, h in stale.items() if h == made),
                     "seeds_in_full": sorted(s for s in whole if stale[s] == made)}
                    for made in sorted(set(stale.values()))]
+        if added:
+            for record in records:
+                record["config_added"] = added
+            manifest["config"] = job.config()
         manifest.setdefault("certifications", []).extend(records)
         manifest.setdefault("identities", {})[current] = modules
         store.write_json(folder / store.MANIFEST, manifest)
@@ -271,7 +277,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progr
                 raise NotCertified(f"{job.name}: seed {seed} under the code at {commit} "
                                    f"failed: {last}")
             said = json.loads(done.stdout.strip().splitlines()[-1])
-            if said["config"] != job.config():
+            if store.config_additions(said["config"], job.config()) is None:
                 raise NotCertified(f"{job.name}: the code at {commit} configures it otherwise "
                                    "than the registry; nothing to compare")
             if said["identity"] not in made and not stands_for(said["identity"]):

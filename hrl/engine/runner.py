@@ -325,7 +325,11 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
             raise store.CacheError(f"{manifest_path}: field 'experiment' is "
                                    f"{manifest['experiment']!r}, not {experiment.name!r}; "
                                    "choose another --out")
-        if manifest["config"] != config:
+        added = store.config_additions(manifest["config"], config)
+        if added:  # even with --fresh --seeds: the seeds it keeps were made without them
+            raise store.CacheError(store.additions_problem(experiment, folder, added,
+                                                           folder.parent))
+        if added is None:
             raise store.CacheError(
                 f"{folder} holds results of another configuration of {experiment.name}"
                 + (f" ({others} among them, which --fresh --seeds keeps)" if fresh else "")

@@ -1271,10 +1271,13 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
     if manifest.get("experiment", name) != name:
         return [f"{folder / MANIFEST}: field 'experiment' is {manifest['experiment']!r}, not "
                 f"{name!r}: the folder holds another experiment's results"]
-    if manifest.get("config") != experiment.config():
+    added = config_additions(manifest.get("config"), experiment.config())
+    if added is None:
         return [f"{folder / MANIFEST}: made with another configuration of {name} than the "
                 f"registry's; remake it with `{fresh}`"]
     problems = []
+    if added and code:
+        problems.append(additions_problem(experiment, folder, added, data_dir))
     current = identity.identity(experiment)
     stale = stale_seeds(manifest, current)
     if stale and code:
@@ -1425,6 +1428,44 @@ def stale_problem(job, folder: Path, stale: dict[int, str], current: str,
             f"code (identity {made}, now {current[:12]}) and not certified for it: "
             f"`{_command(job.name, data_dir, verb='recertify')}` reruns them and certifies them "
             f"if they come out the same, or remake them with "
+            f"`{_command(job.name, data_dir, '--fresh')}`")
+
+
+def config_additions(cached, current, path: str = "") -> dict | None:
+    """The fields ``current`` adds to the ``cached`` configuration, where it only adds.
+
+    By dotted path, each with its value: ``{"agent.ties": "random"}`` where the library gained a
+    field since the cache was made; ``{}`` where the two are equal; None where a field of
+    ``cached`` changed or went, which no rerun can vouch for.
+    """
+    if isinstance(cached, dict) and isinstance(current, dict):
+        added = {}
+        for key, value in cached.items():
+            inner = (config_additions(value, current[key], f"{path}{key}.")
+                     if key in current else None)
+            if inner is None:
+                return None
+            added.update(inner)
+        added.update({f"{path}{k}": v for k, v in current.items() if k not in cached})
+        return added
+    if isinstance(cached, list) and isinstance(current, list) and len(cached) == len(current):
+        added = {}
+        for i, (a, b) in enumerate(zip(cached, current)):
+            inner = config_additions(a, b, f"{path.rstrip('.')}[{i}].")
+            if inner is None:
+                return None
+            added.update(inner)
+        return added
+    return {} if cached == current else None
+
+
+def additions_problem(job, folder: Path, added: dict, data_dir: Path | None = None) -> str:
+    """The problem of a cache made before its configuration gained the fields ``added``."""
+    fields = ", ".join(f"{k} = {v!r}" for k, v in sorted(added.items()))
+    return (f"{folder}: made before its configuration gained {fields}: "
+            f"`{_command(job.name, data_dir, verb='recertify')}` reruns its seeds with "
+            f"{'it' if len(added) == 1 else 'them'} and records {'it' if len(added) == 1 else 'them'} "
+            f"if every row comes out the same, or remake them with "
             f"`{_command(job.name, data_dir, '--fresh')}`")
 
 

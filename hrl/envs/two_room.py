@@ -3,12 +3,15 @@
 The agent is a point in a 105 × 50 m field split by two obstacles into two rooms joined by a
 10 m doorway. Each action moves it 5 m up, down, left or right; a move whose straight segment
 would touch an obstacle or leave the field fails and the agent stays put (the step still counts).
-Arriving within 5 m of the goal pays 1000 and ends the run; a run is cut after 1000 steps.
+Arriving within 5 m of the goal pays 1000 and ends the run; every other step pays 0 (or a cost,
+``step_reward``, which a search over the thesis's open readings tries); a run is cut after 1000
+steps.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import dm_env
 import numpy as np
@@ -44,7 +47,11 @@ class TwoRoomConfig:
     goal_radius: float = 5.0
     """The run ends on arriving strictly closer than this to the goal (Table 2.1)."""
     goal_reward: float = 1000.0
-    """Reward for reaching the goal (Table 2.1); every other step pays 0."""
+    """Reward for reaching the goal (Table 2.1)."""
+    step_reward: float = 0.0
+    """Reward of every other step, the last of a cut run included: 0 in the ledger's reading
+    (Table 2.1 gives the goal's reward alone); a negative value is a cost per step, with which
+    the reverse experience cache, replayed at every non-zero reward, replays at every step."""
     max_steps: int = 1000
     """A run is cut after this many steps (§2.3.1)."""
 
@@ -53,6 +60,7 @@ class TwoRoomConfig:
         for field in ("width", "height", "step_size", "goal_radius"):
             checks.number(own, field, getattr(self, field), low=0, low_open=True)
         checks.number(own, "goal_reward", self.goal_reward)
+        checks.number(own, "step_reward", self.step_reward)
         checks.number(own, "max_steps", self.max_steps, low=1, integer=True)
         if not isinstance(self.obstacles, (tuple, list)):
             checks.fail(own, "obstacles", self.obstacles, "a tuple of boxes")
@@ -134,7 +142,7 @@ def next_position(p: np.ndarray, action: int, config: TwoRoomConfig) -> np.ndarr
 
 def in_goal(p: np.ndarray, config: TwoRoomConfig) -> bool:
     """Whether ``p`` lies strictly within ``goal_radius`` of the goal."""
-    return bool(np.hypot(p[0] - config.goal[0], p[1] - config.goal[1]) < config.goal_radius)
+    return math.hypot(p[0] - config.goal[0], p[1] - config.goal[1]) < config.goal_radius
 
 
 def sample_start(rng: np.random.Generator, config: TwoRoomConfig) -> np.ndarray:
@@ -179,7 +187,10 @@ class TwoRoom(dm_env.Environment):
         return dm_env.restart(self._position.copy())
 
     def step(self, action) -> dm_env.TimeStep:
-        """Moves the agent; ends the run at the goal (reward 1000) or after ``max_steps``."""
+        """Moves the agent; ends the run at the goal (reward 1000) or after ``max_steps``.
+
+        Every step that does not reach the goal pays ``step_reward`` (0 by default).
+        """
         if self._reset_next_step:
             return self.reset()
         action = int(action)
@@ -193,8 +204,8 @@ class TwoRoom(dm_env.Environment):
             return dm_env.termination(reward=self._config.goal_reward, observation=observation)
         if self._steps >= self._config.max_steps:
             self._reset_next_step = True
-            return dm_env.truncation(reward=0.0, observation=observation)
-        return dm_env.transition(reward=0.0, observation=observation)
+            return dm_env.truncation(reward=self._config.step_reward, observation=observation)
+        return dm_env.transition(reward=self._config.step_reward, observation=observation)
 
     def observation_spec(self) -> specs.BoundedArray:
         """The position (x, y) in metres, inside the field."""

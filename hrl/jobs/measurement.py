@@ -108,29 +108,31 @@ def _is_job(value) -> bool:
     return callable(getattr(value, "config", None)) and hasattr(value, "name")
 
 
-def _held_jobs(value) -> list:
+def _held_jobs(task) -> list:
     """The jobs a task holds, anywhere in its fields (the experiments a video replays)."""
-    if _is_job(value):
-        return [value]
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return [j for f in dataclasses.fields(value) for j in _held_jobs(getattr(value, f.name))]
-    if isinstance(value, tuple | list):
-        return [j for v in value for j in _held_jobs(v)]
-    return []
+    held = []
+    _mapped(task, held.append)
+    return held
 
 
-def _plain(value):
+def _plain(task):
     """A task's settings as plain data.
 
     A job it holds (an experiment a video replays) is its name and its own
     :meth:`~hrl.jobs.Job.config`, as that job's manifest records it.
     """
+    return _mapped(task, lambda job: {"name": job.name, "config": job.config()})
+
+
+def _mapped(value, on_job):
+    """``value`` as plain data, with every job it holds replaced by ``on_job(job)``."""
     if _is_job(value):
-        return {"name": value.name, "config": value.config()}
+        return on_job(value)
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        return {f.name: _mapped(getattr(value, f.name), on_job)
+                for f in dataclasses.fields(value)}
     if isinstance(value, tuple | list):
-        return [_plain(v) for v in value]
+        return [_mapped(v, on_job) for v in value]
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: _mapped(v, on_job) for k, v in value.items()}
     return value

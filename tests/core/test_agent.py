@@ -18,6 +18,16 @@ def test_greedy_ties_broken_uniformly():
     assert greedy_action(np.array([0.0, 5.0, 1.0]), rng) == 1
 
 
+def test_greedy_ties_broken_by_the_first_index_draw_nothing():
+    rng = np.random.default_rng(0)
+    state = rng.bit_generator.state
+    assert greedy_action(np.array([1.0, 3.0, 3.0, 3.0]), rng, "first") == 1
+    assert greedy_action(np.array([-np.inf, 2.0, 7.0, 7.0]), rng, "first") == 2
+    assert rng.bit_generator.state == state
+    with pytest.raises(ValueError, match=r"AgentParams.ties must be one of .*'random'.*got 'last'"):
+        AgentParams(ties="last")
+
+
 @pytest.mark.parametrize("epsilon", [0.0, 0.1, 0.5])
 def test_exploration_rate(epsilon):
     # With a Q-function that prefers RIGHT everywhere, a non-RIGHT action only comes from

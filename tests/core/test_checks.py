@@ -118,3 +118,21 @@ def test_choice_and_flag():
 def test_fail():
     with pytest.raises(ValueError, match=r"^O.f must be positive, got -1$"):
         checks.fail("O", "f", -1, "positive")
+
+
+def test_bandwidths_and_neighbourhoods_are_bounded_where_configured():
+    from hrl.core.discovery import DiscoveryParams
+    from hrl.core.hedger import HedgerParams
+    from hrl.core.options import SubgoalOption
+
+    assert checks.BANDWIDTH_MIN == 1e-6 and checks.NEIGHBOURS_MAX == 1000
+    option = lambda h: SubgoalOption("o", (1.0, 1.0), ((0.0, 2.0), (0.0, 2.0)), h=h)  # noqa: E731
+    for make in (HedgerParams, DiscoveryParams, option):
+        make(h=1e-6)
+        with pytest.raises(ValueError, match=r"\.h must be a finite number in \[1e-06, inf\), "
+                                             r"got 1e-320"):
+            make(h=1e-320)
+    HedgerParams(k_max=1000)
+    with pytest.raises(ValueError, match=r"HedgerParams.k_max must be an integer in "
+                                         r"\[5, 1000\], got 1000000000"):
+        HedgerParams(k_max=10**9)

@@ -8,6 +8,7 @@ is not (rank-deficient neighbourhoods) they must still take the same rank decisi
 
 from __future__ import annotations
 
+import os
 import zlib
 
 import numpy as np
@@ -266,3 +267,20 @@ def test_bad_input_names_the_value():
         qf.train([0.0, 0.0], 0, 1.0, [1.0, 0.0], 1.5)
     with pytest.raises(ValueError, match="2 states but 1 actions"):
         qf.predict([[0.0, 0.0], [1.0, 1.0]], [0])
+
+
+def test_numba_compiles_without_intels_svml_and_refuses_a_numba_with_it():
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_DISABLE_INTEL_SVML": "0"}
+    said = subprocess.run([sys.executable, "-c", "import hrl.core.kernels, numba; "
+                           "print(numba.config.DISABLE_INTEL_SVML)"],
+                          env=env, capture_output=True, text=True, check=True)
+    assert said.stdout.strip() == "1"
+    # a numba imported first with SVML on (as icc_rt would switch it on): refused, saying why
+    refused = subprocess.run([sys.executable, "-c", "import numba; numba.config.USING_SVML = True; "
+                              "import hrl.core.kernels"], env=env, capture_output=True, text=True)
+    assert refused.returncode == 1
+    assert "ImportError: numba was imported before hrl with Intel's SVML switched on" \
+        in refused.stderr

@@ -189,7 +189,7 @@ def test_bad_option_configuration():
         SubgoalOption("x", (1.0,), ((None, None), (None, None)))
     with pytest.raises(ValueError, match="greedy applies to a pre-initialised"):
         SubgoalOption("x", (1.0,), ((None, None),), greedy=True)
-    with pytest.raises(ValueError, match=r"\.h must be a finite number in \(0, inf\), got 0.0"):
+    with pytest.raises(ValueError, match=r"\.h must be a finite number in \[1e-06, inf\), got 0.0"):
         SubgoalOption("x", (1.0,), ((None, None),), h=0.0)
 
 

@@ -297,3 +297,57 @@ def test_a_whole_certification_supersedes_a_sample_of_the_same_change():
     assert store.certifications_used(manifest, "b") == [other, whole]
     manifest["certifications"] = [other, sample]
     assert store.certifications_used(manifest, "b") == [other, sample]
+
+
+def test_config_additions_names_each_added_field_and_refuses_any_other_change():
+    old = {"agent": {"epsilon": 0.1}, "options": [{"h": 1.0}], "runs": 5}
+    new = {"agent": {"epsilon": 0.1, "ties": "random"}, "options": [{"h": 1.0, "x": 2}],
+           "runs": 5, "extra": None}
+    assert store.config_additions(old, new) == {"agent.ties": "random", "options[0].x": 2,
+                                                "extra": None}
+    assert store.config_additions(old, old) == {}
+    assert store.config_additions(old, {**new, "runs": 6}) is None       # a value changed
+    assert store.config_additions(new, old) is None                      # fields went
+    assert store.config_additions(old, {**new, "options": []}) is None   # a list changed
+
+
+def _made_before_ties(monkeypatch, out):
+    """SMALL's cache as made by a library whose agent had no ``ties`` field."""
+    from hrl.jobs import learning
+
+    real = learning.Experiment.config
+
+    def without_ties(self):
+        config = real(self)
+        del config["agent"]["ties"]
+        return config
+
+    monkeypatch.setattr(learning.Experiment, "config", without_ties)
+    run(SMALL, [0, 1, 2], out=out, progress=False)
+    monkeypatch.setattr(learning.Experiment, "config", real)
+
+
+def test_a_field_added_to_the_configuration_is_certified_by_a_rerun(tmp_path, monkeypatch):
+    _made_before_ties(monkeypatch, tmp_path)
+    [problem] = store.verify(SMALL, tmp_path)
+    assert "made before its configuration gained agent.ties = 'random'" in problem
+    assert f"hrl recertify small --out {tmp_path}" in problem
+    with pytest.raises(store.CacheError, match="gained agent.ties"):
+        store.load_runs(SMALL, tmp_path)
+    with pytest.raises(store.CacheError, match="gained agent.ties"):
+        run(SMALL, [0], out=tmp_path, progress=False)
+    # the same code: every seed rerun whole with the new field, and the config then recorded
+    [record] = recertify.recertify(SMALL, out=tmp_path, progress=False)
+    assert record["config_added"] == {"agent.ties": "random"}
+    assert record["seeds_in_full"] == [0, 1, 2]
+    assert store.load_manifest("small", tmp_path)["config"] == SMALL.config()
+    assert store.verify(SMALL, tmp_path) == []
+
+
+def test_a_field_added_whose_default_changes_the_rows_is_not_certified(tmp_path, monkeypatch):
+    _made_before_ties(monkeypatch, tmp_path)
+    first = dataclasses.replace(SMALL, agent=dataclasses.replace(SMALL.agent, ties="first"))
+    before = manifest_bytes(tmp_path)
+    with pytest.raises(recertify.NotCertified, match="differs from the cache"):
+        recertify.recertify(first, out=tmp_path, progress=False)
+    assert manifest_bytes(tmp_path) == before

@@ -91,6 +91,31 @@ def test_cut_at_1000_steps():
     assert ts.last() and ts.discount == 1.0  # a truncation, not a termination
 
 
+def test_a_step_cost_is_paid_by_every_step_but_the_goal_and_replays_the_stack_each_step():
+    cost = TwoRoomConfig(step_reward=-1.0, max_steps=4)
+    env = TwoRoom(seed=0, config=cost)
+    env.reset()
+    env._position = at(85.0, 5.0)
+    ts = env.step(LEFT)                     # a move: the cost
+    assert ts.mid() and ts.reward == -1.0
+    assert [env.step(RIGHT).reward for _ in range(2)] == [-1.0, -1.0]
+    ts = env.step(RIGHT)                    # (95, 5): the goal pays its reward alone
+    assert ts.last() and ts.discount == 0.0 and ts.reward == 1000.0
+    env.reset()
+    env._position = at(0.0, 0.0)
+    rewards = [env.step(LEFT).reward for _ in range(4)]  # blocked moves cost too; cut at 4
+    assert rewards == [-1.0] * 4 and env._reset_next_step
+    # the learner replays its stack on every non-zero reward: at every step, with a cost
+    from hrl.core.agent import AgentParams, Experience, Learner
+    from hrl.core.hedger import HedgerParams
+
+    learner = Learner(4, 2, HedgerParams(), AgentParams(), np.random.default_rng(0))
+    for x in (10.0, 15.0):
+        learner.observe(Experience(at(x, 5.0), RIGHT, -1.0, at(x + 5, 5.0), 0.99))
+        assert learner._stack == []
+    assert len(learner.q) == 2              # each step learned at once, one sample each
+
+
 def test_same_seed_same_episode():
     def episode(seed):
         env, rng = TwoRoom(seed=seed), np.random.default_rng(99)
@@ -140,7 +165,7 @@ NAN, INF = float("nan"), float("inf")
     (dict(step_size=INF), "step_size", "inf"), (dict(step_size="5"), "step_size", "'5'"),
     (dict(goal_radius=NAN), "goal_radius", "nan"), (dict(goal_radius=INF), "goal_radius", "inf"),
     (dict(goal_radius=0.0), "goal_radius", "0.0"), (dict(goal_reward=NAN), "goal_reward", "nan"),
-    (dict(goal_reward=INF), "goal_reward", "inf"), (dict(max_steps=NAN), "max_steps", "nan"),
+    (dict(goal_reward=INF), "goal_reward", "inf"), (dict(step_reward=NAN), "step_reward", "nan"), (dict(max_steps=NAN), "max_steps", "nan"),
     (dict(max_steps=INF), "max_steps", "inf"), (dict(max_steps=2.5), "max_steps", "2.5"),
     (dict(max_steps=True), "max_steps", "True"), (dict(max_steps="1000"), "max_steps", "'1000'"),
     (dict(max_steps=0), "max_steps", "0"),

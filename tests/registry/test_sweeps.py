@@ -34,7 +34,7 @@ def test_changes_equal_to_the_base_are_dropped():
 @pytest.mark.parametrize("name, message", [
     ("2d-flat-wa+zz=1", "2d-flat-wa has no parameter 'zz'; allowed: runs, hedger.alpha"),
     ("2d-flat-wa+k_max=2.5", "hedger.k_max='2.5': 2d-flat-wa's hedger.k_max is an integer"),
-    ("2d-flat-wa+k_max=1", r"HedgerParams.k_max must be an integer in \[5, inf\), got 1"),
+    ("2d-flat-wa+k_max=1", r"HedgerParams.k_max must be an integer in \[5, 1000\], got 1"),
     ("2d-flat-wa+d_max=nan", "HedgerParams.d_max must be a finite number"),
     ("2d-discovery-filter+h=3.0", "ambiguous: say hedger.h or discovery.h"),
     ("2d-flat-wa+k_max", "'k_max' is not KEY=VALUE"),
