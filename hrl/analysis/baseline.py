@@ -7,7 +7,7 @@ runs (Table 2.3a). Three kinds of reading are left open by its text, and each is
 * how its statistic is computed from the runs (:data:`STATISTICS`), from the cache alone;
 * its world: the goal's radius and whether a move into a wall counts a step; the radius is
   solved exactly for run 0 (:func:`goal_radius_for_run0`), the steps from the cache;
-* its learner: the sweep ``2d-flat-wa:epsilon,replay,q_default`` of the registry.
+* its learner: the sweeps of :data:`SWEEPS` in the registry.
 
 Every reading is measured by its distance to the thesis (:func:`distance`): the largest factor,
 over the four numbers, by which ours differs from the thesis's. A reading *comes within 25%*
@@ -213,8 +213,9 @@ def goal_radius_for_run0(target: float = thesis.RUN0_UNDER, config=None, low: fl
     return high
 
 
-#: The registry's sweep of the learner's readings.
-SWEEP = "2d-flat-wa:epsilon,replay,q_default"
+#: The registry's sweeps of the learner's readings: the learning loop's, and the step's reward
+#: with the tie-breaking.
+SWEEPS = ("2d-flat-wa:epsilon,replay,q_default", "2d-flat-wa:epsilon,step_reward,ties")
 #: The seeds every point of the search is read on (the sweep's; the base has more).
 SEEDS = 10
 #: How each reading of when the stack is replayed is said in a table.
@@ -223,9 +224,26 @@ REPLAYS = {"reward": "replay on reward", "episode_end": "replay after every run"
 
 
 def learner_label(experiment) -> str:
-    """A point of the search as a reader's label: "ε 0.1 · replay on reward · unknown 0"."""
-    a, h = experiment.agent, experiment.hedger
-    return f"ε {a.epsilon:g} · {REPLAYS[a.replay]} · unknown {h.q_default:g}".replace("-", "−")
+    """A point of the search as a reader's label: "ε 0.1 · replay on reward · unknown 0".
+
+    A cost per step and ties broken by the first action are added where a point has them:
+    "ε 0.3 · replay on reward · unknown 0 · step cost 1 · first of ties".
+    """
+    a, h, env = experiment.agent, experiment.hedger, experiment.env
+    label = f"ε {a.epsilon:g} · {REPLAYS[a.replay]} · unknown {h.q_default:g}"
+    if env.step_reward:
+        label += f" · step cost {-env.step_reward:g}"
+    if a.ties == "first":
+        label += " · first of ties"
+    return label.replace("-", "−")
+
+
+def search_points() -> list:
+    """Every learner of the search, once each, in the order of :data:`SWEEPS`."""
+    from hrl.registry import get, sweeps
+
+    points = [p for name in SWEEPS for p in sweeps.SWEEPS[name].points(get)]
+    return list({p.name: p for p in points}.values())
 
 
 def search_runs() -> dict:
@@ -234,10 +252,8 @@ def search_runs() -> dict:
     Each on its first :data:`SEEDS` seeds, checked by the store's loader.
     """
     from hrl.engine import store
-    from hrl.registry import get, sweeps
 
-    return {learner_label(p): first_seeds(store.load_runs(p))
-            for p in sweeps.SWEEPS[SWEEP].points(get)}
+    return {learner_label(p): first_seeds(store.load_runs(p)) for p in search_points()}
 
 
 def first_seeds(runs: pd.DataFrame, seeds: int = SEEDS) -> pd.DataFrame:

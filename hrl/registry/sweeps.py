@@ -223,6 +223,13 @@ SWEEPS = {s.name: s for s in (
                          ("agent.replay", ("reward", "episode_end", "online")),
                          ("hedger.q_default", (-1000.0, 0.0, 1000.0))),
           description="Flat HEDGER over the learning loop's open readings"),
+    # Two more readings of the search, in the learner's code since its recertification of
+    # 2026-12-24: a cost for every step (Table 2.1 pays only the goal; with a cost the stack is
+    # replayed at every step) and ties broken by the first action instead of at random, at the
+    # ledger's ε and at the search's nearest (0.3).
+    Sweep("2d-flat-wa", (("agent.epsilon", (0.1, 0.3)), ("env.step_reward", (-10.0, -1.0, 0.0)),
+                         ("agent.ties", ("random", "first"))),
+          description="Flat HEDGER over a cost per step and the tie-breaking"),
     # The thesis's own proposal (§6): sub-goals in field position and heading. The 2D world's
     # discovery kernel, h = 10 m across its 105 m, scaled to the humanoid's 5 m field is
     # h = 0.48 m; the sweep brackets it (the ledger's "Discovery in field position and heading").
