@@ -319,6 +319,50 @@ def summary_table(variants: dict, walk, floor) -> pd.DataFrame:
         "Runs 20–99 (mean steps)", "Learned after run", "Cumulative steps"])
 
 
+def differences_table(summaries: dict, ablations: dict, walk_mean: float, p_steps: float,
+                      equal_shown: bool, tost_p: float, per_step: dict) -> pd.DataFrame:
+    """Table 2.F: the thesis's 2D results beside ours, each with what explains the difference.
+
+    Args:
+        summaries: :func:`run_summary` of WA and of LWR (``"wa"``, ``"lwr"``).
+        ablations: experiment name → its :func:`run_summary`; the row "closest ablation" names
+            the one of fewest cumulative steps.
+        walk_mean: the exact uniform random walk's mean steps (run 0 of any learner that learns
+            nothing before its first reward).
+        p_steps: Welch's two-sided p of WA against LWR in cumulative steps.
+        equal_shown: whether the equivalence test at a tenth showed them equal; ``tost_p`` its p.
+        per_step: WA's and LWR's run time per step, in µs.
+    """
+    closest = min(ablations, key=lambda name: ablations[name]["cumulative"])
+    thesis_steps = whole(thesis.TABLE_2_3["steps"]["wa"][0])
+    printed = thesis.TABLE_2_3["seconds_per_step"]
+    wa, lwr = summaries["wa"], summaries["lwr"]
+    return pd.DataFrame([
+        ("Run 0, mean steps", f"under {whole(thesis.RUN0_UNDER)}", whole(wa["run0"]),
+         f"a uniform random walk: {whole(walk_mean)} exactly; nothing is learned before the "
+         "first reward, so no learner of the thesis's kind can do better"),
+        ("Run 1, mean steps", f"about {whole(thesis.RUN1_ABOUT)}",
+         f"{whole(wa['run1'])} (WA), {whole(lwr['run1'])} (LWR)",
+         "the same overfitting to run 0's detour (Fig. 2.8)"),
+        ("Cumulative steps after 100 runs", thesis_steps, whole(wa["cumulative"]),
+         "runs cut at 1000 steps after a stuck policy; see 'Why our learner needs more steps'"),
+        ("WA against LWR, steps", "no difference found (p = 0.82)",
+         f"{'no difference found' if p_steps >= 0.05 else 'different'} "
+         f"(p = {p_value(p_steps)}; equal within a tenth "
+         f"{'shown' if equal_shown else 'not shown'}, p = {p_value(tost_p)})",
+         "the thesis's verdict; before the compiled core fixed LWR's rank decision, our LWR "
+         "unlearned in its late runs and lost to WA"),
+        ("Run time per step", f"{sig(1e3 * printed['wa'][0])} ms", f"{whole(per_step['wa'])} µs",
+         "another machine and implementation; LWR / WA ratio "
+         f"{sig(per_step['lwr'] / per_step['wa'])} (thesis "
+         f"{sig(printed['lwr'][0] / printed['wa'][0])})"),
+        ("Closest ablation, cumulative steps", thesis_steps,
+         f"{whole(ablations[closest]['cumulative'])} ({label(closest)})",
+         "learning from runs without reward as well; no ablation brings run 0 under 200 or "
+         "settles within 20 runs"),
+    ], columns=["Result", "Thesis", "Ours", "Why"])
+
+
 def core_table(comparisons: dict) -> pd.DataFrame:
     """Table 2.A for reading, from experiment name → :func:`hrl.analysis.stats.compare_runs`."""
     rows = []

@@ -1,9 +1,12 @@
-"""What chapter 4 computes from the cached sub-goals: where, when, and at what cost."""
+"""What chapter 4 computes from the cached sub-goals: where, when, and at what cost, and what
+its tests of the humanoid's conditions say."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+
+from hrl.analysis.tables import p_value, sig
 
 #: Chapter 4's learners, in the order of Table 4.2, then McGovern's method (ours).
 LEARNERS_4 = {"flat": "2d-flat-wa", "filter": "2d-discovery-filter",
@@ -151,3 +154,38 @@ def pose_sweep_table(values: pd.DataFrame, radius: float) -> pd.DataFrame:
         "p, paired (Welch)": [maybe(p, lambda x, w=w: f"{p_value(x)} ({p_value(w)})")
                               for p, w in zip(values.p_paired, values.p_welch, strict=True)],
     })
+
+
+def flat_filter_verdict(test, alpha: float = 0.05) -> str:
+    """What Table 4.D's tests of the humanoid's flat learner against discovery with the filter say.
+
+    ``test``: its row (``hours`` flat − discovery, ``p_time`` Welch's two-sided p, ``p_paired``
+    the paired test's, ``paired_lo``/``paired_hi`` its 95% interval in hours). Welch's test
+    decides, as the thesis's; the paired one is said where it alone finds a difference.
+    """
+    slower = "slower" if test.hours < 0 else "faster"
+    if test.p_time < alpha:
+        return f"Unlike the thesis, Welch's test finds discovery {slower}."
+    if test.p_paired >= alpha:
+        return "Neither test finds a difference, as the thesis finds none."
+    return ("Welch's test finds no difference, as the thesis finds none; the paired test, which "
+            "compares each experiment with the flat one from the same starts, finds discovery "
+            f"{slower} (paired 95% interval of flat minus discovery {sig(test.paired_lo)} to "
+            f"{sig(test.paired_hi)} h).")
+
+
+def pose_compared(test, other: str, alpha: float = 0.05) -> str:
+    """What Welch's two-sided test of the field-pose condition against ``other`` shows.
+
+    ``test``: Table 4.D's row of ``other`` (a) against the field-pose condition (b), said here as
+    pose − other (hours, Welch's and the paired intervals, both p). Welch's test decides, as on
+    the scorecard; the paired test stands beside it.
+    """
+    interval = (f"Welch's 95% interval {sig(-test.hours_hi)} to {sig(-test.hours_lo)} h on "
+                f"{test.n} experiments, p = {p_value(test.p_time)}; paired: "
+                f"{sig(-test.paired_hi)} to {sig(-test.paired_lo)} h, p = "
+                f"{p_value(test.p_paired)}")
+    if test.p_time >= alpha:
+        return f"no difference from {other} was found ({sig(-test.hours)} h; {interval})"
+    word = "less" if test.hours > 0 else "more"
+    return f"it needed {sig(abs(test.hours))} h {word} than {other} ({interval})"

@@ -639,3 +639,86 @@ def test_the_humanoids_summary_and_the_gaits_reach_by_hand():
                                                                               0.5)
     assert reach["reach_share"] == 100.0                    # a million options reach anywhere
     assert ch2.gait_reach(field, ground, best_options=0)["reach_share"] == 0.0
+
+
+def _tests3(p_init, p_uninit, p_between):
+    return pd.DataFrame({"a": ["flat", "flat", "init"], "b": ["init", "uninit", "uninit"],
+                         "p_steps": [p_init, p_uninit, p_between]})
+
+
+def test_the_ranking_verdict_says_its_order_and_which_steps_hold():
+    thesis_order = {"init": 10.0, "uninit": 20.0, "flat": 30.0}
+    said = ch3.ranking_verdict(_tests3(0.01, 0.2, 0.3), thesis_order)
+    assert said == ("the order of the means can, and it is the thesis's (the pre-initialised "
+                    "option first, the uninitialised second, flat last); but of its three steps "
+                    "only the pre-initialised option's lead over the flat learner is significant "
+                    "in primitive steps (Table 3.A, one-sided as in the thesis).")
+    other = ch3.ranking_verdict(_tests3(0.01, 0.04, 0.5), {"init": 10, "uninit": 40, "flat": 30})
+    assert "it is not the thesis's" in other
+    assert ("only the pre-initialised option's lead over the flat learner and the "
+            "uninitialised option's lead over the flat learner are significant") in other
+    assert "none is significant" in ch3.ranking_verdict(_tests3(0.5, 0.5, 0.05), thesis_order)
+    assert "all three are significant" in ch3.ranking_verdict(_tests3(0.01, 0.01, 0.049),
+                                                              thesis_order)
+
+
+def test_the_leads_are_said_one_sided_and_as_judged():
+    said = ch3.leads_said(0.003, 0.2, "is reproduced", "is not reproduced")
+    assert said == ("one-sided as in the thesis, the pre-initialised one's lead is significant "
+                    f"(p = {p_value(0.003)}) and the uninitialised one's is not "
+                    f"(p = {p_value(0.2)}); two-sided, as the scorecard tests, the first claim "
+                    "is reproduced and the second is not reproduced")
+    assert "lead is not significant" in ch3.leads_said(0.05, 0.01, "a", "b")
+    assert "uninitialised one's is too" in ch3.leads_said(0.05, 0.01, "a", "b")
+
+
+def _row(**fields):
+    return SimpleNamespace(**{"hours": -2.0, "p_time": 0.3, "p_paired": 0.3, "paired_lo": -3.25,
+                              "paired_hi": -0.5, "hours_lo": -4.0, "hours_hi": 1.5, "n": 28,
+                              **fields})
+
+
+def test_the_flat_against_filter_verdict_follows_welch_then_the_paired_test():
+    assert ch4.flat_filter_verdict(_row(p_time=0.01)) == (
+        "Unlike the thesis, Welch's test finds discovery slower.")
+    assert ch4.flat_filter_verdict(_row(p_time=0.01, hours=1.0)).endswith("discovery faster.")
+    assert ch4.flat_filter_verdict(_row()) == (
+        "Neither test finds a difference, as the thesis finds none.")
+    assert ch4.flat_filter_verdict(_row(p_paired=0.02)) == (
+        "Welch's test finds no difference, as the thesis finds none; the paired test, which "
+        "compares each experiment with the flat one from the same starts, finds discovery "
+        "slower (paired 95% interval of flat minus discovery −3.25 to −0.500 h).")
+
+
+def test_the_field_pose_comparison_is_said_as_pose_minus_the_other():
+    # the row is other − pose: hours −2 means pose needed 2 h more
+    interval = (f"Welch's 95% interval −1.50 to 4.00 h on 28 experiments, p = {p_value(0.01)}; "
+                f"paired: 0.500 to 3.25 h, p = {p_value(0.3)}")
+    assert ch4.pose_compared(_row(p_time=0.01), "the flat learner") == (
+        f"it needed 2.00 h more than the flat learner ({interval})")
+    assert ch4.pose_compared(_row(p_time=0.01, hours=2.0), "x").startswith("it needed 2.00 h less")
+    assert ch4.pose_compared(_row(), "that condition").startswith(
+        "no difference from that condition was found (2.00 h; Welch's 95% interval")
+
+
+def test_table_2_f_names_the_closest_ablation_and_says_each_verdict():
+    wa = {"run0": 800.4, "run1": 1500.0, "cumulative": 33388.0}
+    lwr = {"run0": 790.0, "run1": 1400.0, "cumulative": 36000.0}
+    ablations = {"2d-flat-wa-replay-online": {"cumulative": 20000.0},
+                 "2d-flat-wa-replay-episode-end": {"cumulative": 25000.0}}
+    table = ch2.differences_table({"wa": wa, "lwr": lwr}, ablations, 800.0, 0.3, False, 0.4,
+                                  {"wa": 16.0, "lwr": 48.0})
+    rows = table.set_index("Result")
+    assert list(table.columns) == ["Result", "Thesis", "Ours", "Why"]
+    assert rows.loc["Run 0, mean steps", "Ours"] == "800"
+    assert rows.loc["Run 1, mean steps", "Ours"] == "1500 (WA), 1400 (LWR)"
+    assert rows.loc["WA against LWR, steps", "Ours"] == (
+        f"no difference found (p = {p_value(0.3)}; equal within a tenth not shown, "
+        f"p = {p_value(0.4)})")
+    assert "LWR / WA ratio 3.00 (thesis" in rows.loc["Run time per step", "Why"]
+    closest = rows.loc["Closest ablation, cumulative steps", "Ours"]
+    assert closest == f"20000 ({common.label('2d-flat-wa-replay-online')})"
+    shown = ch2.differences_table({"wa": wa, "lwr": lwr}, ablations, 800.0, 0.01, True, 0.02,
+                                  {"wa": 16.0, "lwr": 48.0}).set_index("Result")
+    assert shown.loc["WA against LWR, steps", "Ours"].startswith("different (p = ")
+    assert "equal within a tenth shown" in shown.loc["WA against LWR, steps", "Ours"]
