@@ -192,6 +192,9 @@ def check_out(out, create: bool = True) -> Path | None:
         raise ValueError("--out is empty: give the folder to write results under (the default "
                          "is the repository's data/)")
     out = Path(out)
+    if out.is_symlink() and not out.exists():
+        raise ValueError(f"--out {out} is a symbolic link to {os.readlink(out)}, which does not "
+                         "exist: make that folder, or give another")
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} is a file, not a folder")
     if not create:
@@ -226,7 +229,7 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     ones, say). Seeds beyond the declared ones need ``beyond_declared``. ``executor`` sends the
     seeds elsewhere (:func:`results`); this process stays the only writer. ``labels`` are
     fields for the manifest beyond the config (the ``sweep`` a derived experiment is a point
-    of), written where the manifest has none. Archives (:data:`hrl.engine.store.ARCHIVES`) are
+    of), written with the manifest's first seeds (a run that makes none changes no file). Archives (:data:`hrl.engine.store.ARCHIVES`) are
     refused. A signal (Ctrl-C, SIGTERM) stops the workers and raises :class:`Interrupted`,
     keeping every finished seed. Returns the folder.
     """
@@ -235,6 +238,10 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     if not seeds and not drop:
         raise ValueError("no seeds to run")
     check_extra(experiment)
+    problem = store.config_problem(experiment.config())
+    if problem:
+        raise ValueError(f"{experiment.name}: its configuration cannot be recorded in a "
+                         f"manifest: {problem}")
     beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
     if beyond and not beyond_declared:
         verb = "lies" if len(beyond) == 1 else "lie"
@@ -336,10 +343,11 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
                 + "; remake them all with --fresh (without --seeds), or choose another --out")
     if manifest is None:
         manifest = {"seeds": {}}
+    if not manifest["seeds"]:  # labelled as first made: a sweep of cached points changes no file
+        for field, value in labels.items():
+            manifest.setdefault(field, value)
     manifest.update(experiment=experiment.name, description=experiment.description,
                     config=config)
-    for field, value in labels.items():  # a label once given stays: a second sweep of a point
-        manifest.setdefault(field, value)  # that is cached changes no file
     stale = store.stale_seeds(manifest, current)
     if fresh:
         stale = {s: h for s, h in stale.items() if s not in seeds}

@@ -63,6 +63,9 @@ def _data_dir() -> tuple[Path, str | None]:
         return path, (f"HRL_DATA_DIR is {value!r}, a relative path, which each process would "
                       "take from its own folder (a chapter runs in book/): give it as an "
                       f"absolute path ({path.absolute()}, say)")
+    if path.is_symlink() and not path.exists():
+        return path, (f"HRL_DATA_DIR is {path}, a symbolic link to {os.readlink(path)}, which "
+                      "does not exist: make that folder, or give another")
     if path.exists() and not path.is_dir():
         return path, f"HRL_DATA_DIR is {path}, which is not a folder: give the folder of results"
     return path, None
@@ -718,6 +721,20 @@ def parse_json(text: str):
                           parse_float=lambda t: _number(t, float))
     except RecursionError:
         raise _BadJSON("its values are nested deeper than it can be read") from None
+
+
+def config_problem(config: dict) -> str | None:
+    """Why a manifest could not hold ``config`` (what :func:`parse_json` would refuse), or None.
+
+    A number of more digits than a manifest's (:data:`MAX_DIGITS`) or one that JSON has not
+    (NaN, infinity), checked before anything runs: a seed made under it could never be read
+    back.
+    """
+    try:
+        parse_json(json.dumps(config, allow_nan=False))
+    except ValueError as err:
+        return str(err).replace("it holds", "a value is")
+    return None
 
 
 def read_json(path: Path) -> dict:

@@ -12,6 +12,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -405,8 +406,13 @@ def test_seeds_are_bounded_where_they_are_read():
     ("", "HRL_DATA_DIR is set but empty"),
     ("relative/data", "HRL_DATA_DIR is 'relative/data', a relative path"),
     ("/etc/hostname", "HRL_DATA_DIR is /etc/hostname, which is not a folder"),
+    ("dangling", None),                      # a symbolic link to a folder that is not there
 ])
 def test_an_unusable_data_folder_is_refused_in_one_line(value, said):
+    if value == "dangling":
+        value = os.path.join(tempfile.mkdtemp(), "link")
+        os.symlink(os.path.join(os.path.dirname(value), "missing"), value)
+        said = f"HRL_DATA_DIR is {value}, a symbolic link to "
     done = subprocess.run([sys.executable, "-m", "hrl.engine.cli", "verify", "2d-flat-wa"],
                           env={**os.environ, "HRL_DATA_DIR": value}, capture_output=True,
                           text=True, timeout=120)
@@ -443,6 +449,32 @@ def test_a_second_sweep_over_a_cached_point_changes_no_file(tmp_path):
     run(SMALL, [0], out=tmp_path, progress=False)
     assert path.read_bytes() == before
     assert store.load_manifest("small", tmp_path)["sweep"] == "small:h"
+
+
+def test_a_sweep_over_a_point_made_without_one_changes_no_file(tmp_path):
+    run(SMALL, [0], out=tmp_path, progress=False)
+    path = folder(tmp_path) / "manifest.json"
+    before = path.read_bytes()
+    run(SMALL, [0], out=tmp_path, progress=False, labels={"sweep": "small:h"})
+    assert path.read_bytes() == before and "sweep" not in store.load_manifest("small", tmp_path)
+
+
+def test_a_configuration_no_manifest_could_hold_is_refused_before_anything_runs(tmp_path):
+    huge = dataclasses.replace(SMALL, env=dataclasses.replace(SMALL.env, max_steps=10**40))
+    with pytest.raises(ValueError, match=r"small: its configuration cannot be recorded in a "
+                                         r"manifest: a number of 41 characters \(1000000000"):
+        run(huge, [0], out=tmp_path, progress=False)
+    assert not (tmp_path / "small").exists()
+    assert store.config_problem(SMALL.config()) is None
+
+
+def test_an_out_folder_that_is_a_dangling_link_is_refused_naming_it(tmp_path):
+    link = tmp_path / "link"
+    link.symlink_to(tmp_path / "missing")
+    with pytest.raises(ValueError, match=rf"--out {link} is a symbolic link to .*missing, "
+                                         "which does not exist: make that folder"):
+        run(SMALL, [0], out=link, progress=False)
+    assert not (tmp_path / "missing").exists()
 
 
 def test_a_byte_order_mark_in_the_rows_is_shown_not_printed_alike(cache):

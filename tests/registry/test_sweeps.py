@@ -53,6 +53,11 @@ def test_a_misspelt_name_gets_the_nearest_names():
 
 
 def test_the_books_sweeps_have_the_thesis_values_at_their_centre():
+    first = {}  # a point two sweeps share is labelled with the first that declares it
+    for sweep in sweeps.SWEEPS.values():
+        for p in sweep.points(get):
+            first.setdefault(p.name, sweep.name)
+    assert first["2d-flat-wa+epsilon=0.3"] == "2d-flat-wa:epsilon,replay,q_default"
     for sweep in sweeps.SWEEPS.values():
         points = sweep.points(get)
         size = 1
@@ -64,7 +69,7 @@ def test_the_books_sweeps_have_the_thesis_values_at_their_centre():
             assert base in points
         assert all(p.seeds == sweeps.POINT_SEEDS.get(p.name, sweep.seeds)
                    for p in points if p is not base)
-        assert all(sweeps.sweep_of(p.name) == sweep.name for p in points if p is not base)
+        assert all(sweeps.sweep_of(p.name) == first[p.name] for p in points if p is not base)
     assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2") == "2d-flat-wa:epsilon,replay,q_default"
     assert sweeps.sweep_of("2d-flat-wa+epsilon=0.2+k_max=20") is None   # across two sweeps
     assert [p.name for p in sweeps.SWEEPS["3d-discovery-pose:h"].points(get)] == [
