@@ -256,6 +256,29 @@ def search_runs() -> dict:
     return {learner_label(p): first_seeds(store.load_runs(p)) for p in search_points()}
 
 
+def learner_summaries(points, runs_of: dict) -> pd.DataFrame:
+    """Every learner of the search under our statistic (every run counted), one row each.
+
+    Args:
+        points: the search's experiments (:func:`search_points`).
+        runs_of: :func:`learner_label` → that learner's runs (:func:`search_runs`).
+
+    Returns:
+        ``learner``, its readings (``epsilon``, ``replay``, ``q_default``, ``step_cost``, the
+        cost per step, and ``first_of_ties``), the four numbers of :func:`summary` and ``cut``,
+        the share of its runs cut at the step limit.
+    """
+    rows = []
+    for p in points:
+        label = learner_label(p)
+        runs = runs_of[label]
+        rows.append({"learner": label, "epsilon": p.agent.epsilon, "replay": p.agent.replay,
+                     "q_default": p.hedger.q_default, "step_cost": -p.env.step_reward,
+                     "first_of_ties": p.agent.ties == "first", **summary(runs),
+                     "cut": 1.0 - float(runs.reached_goal.astype(bool).mean())})
+    return pd.DataFrame(rows)
+
+
 def first_seeds(runs: pd.DataFrame, seeds: int = SEEDS) -> pd.DataFrame:
     """The runs of the first ``seeds`` seeds (the base point has 30; the others 10)."""
     return runs[runs.seed.isin(sorted(runs.seed.unique())[:seeds])]

@@ -148,3 +148,21 @@ def test_the_search_sorts_by_distance_then_without_run0():
     assert table.iloc[0]["Distance (without run 0)"] == "4.00 (1.30)"
     shown = baseline.search_table(every.head(1), {("near", "every run"): {"run1": (0.5, 2.0)}})
     assert shown.iloc[0]["Run 1"] == "1.00 (0.50–2.00)" and shown.iloc[0]["Run 0"] == "4.00"
+
+
+def test_each_learner_is_summarised_with_its_readings_and_its_cut_share():
+    from hrl.registry import get, sweeps
+
+    base = get("2d-flat-wa")
+    costly = sweeps.derive(base, {"env.step_reward": -10.0, "agent.ties": "first"})
+    steps = [[100] * 10, [300, 1000] + [30] * 8]           # ten runs each; one run cut
+    runs_of = {baseline.learner_label(base): runs_of_table(steps),
+               baseline.learner_label(costly): runs_of_table([[1000] * 10, [5] * 10])}
+    table = baseline.learner_summaries([base, costly], runs_of).set_index("learner")
+    ours = table.loc["ε 0.1 · replay on reward · unknown 0"]
+    assert (ours.step_cost, ours.first_of_ties, ours.run0, ours.run1, ours.cumulative) == (
+        0.0, False, 200.0, 550.0, (1000 + 1540) / 2)
+    assert ours.cut == pytest.approx(1 / 20)
+    other = table.loc["ε 0.1 · replay on reward · unknown 0 · step cost 10 · first of ties"]
+    assert (other.step_cost, other.first_of_ties, other.cut) == (10.0, True, 0.5)
+    assert (other.epsilon, other.replay, other.q_default) == (0.1, "reward", 0.0)
