@@ -1322,9 +1322,9 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
     except FileNotFoundError:
         if listed:  # one line, not one per seed
             return [*problems, f"{folder / RUNS} is missing, so none of the "
-                               f"{len(listed)} seeds the manifest lists can be checked; restore "
-                               f"it (`git checkout -- {shlex.quote(str(folder / RUNS))}`), or "
-                               f"the runner runs them again: `{rerun}`"]
+                               f"{len(listed)} seeds the manifest lists can be checked; "
+                               f"{_restore(folder / RUNS)}, or the runner runs them again: "
+                               f"`{rerun}`"]
         text = ""
     except Unreadable as err:
         return [*problems, str(err)]
@@ -1389,8 +1389,16 @@ def columns_mismatch(folder: Path, manifest: dict, header: str) -> str | None:
         shown = f"{ascii(found)}, which holds characters that do not print"
     return (f"{folder / MANIFEST}: field 'columns' ({', '.join(columns)}) is not the header of "
             f"{RUNS} ({shown}); one of the two was changed and nothing tells "
-            f"which: restore it (`git checkout -- {shlex.quote(str(folder))}`, or from a "
-            "copy), or set the folder aside and make it again")
+            f"which: {_restore(folder)}, or set the folder aside and make it again")
+
+
+def _restore(path: Path) -> str:
+    """How to restore ``path``: by git where it lies in this repository, else from a copy."""
+    try:
+        Path(path).resolve().relative_to(PACKAGE_DIR.parent)
+    except ValueError:
+        return "restore it from a copy"
+    return f"restore it (`git checkout -- {shlex.quote(str(path))}`, or from a copy)"
 
 
 def verify_archive(folder: Path) -> list[str]:

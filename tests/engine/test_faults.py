@@ -435,7 +435,9 @@ def test_rows_missing_are_said_in_one_line_with_the_fix(cache):
     (folder(cache) / "runs.csv").unlink()
     problems = store.verify(SMALL, cache)
     assert len(problems) == 1 and "runs.csv is missing, so none of the 3 seeds" in problems[0]
-    assert "git checkout -- " in problems[0]
+    assert "restore it from a copy, or the runner" in problems[0]   # not a git checkout here
+    inside = store.DATA_DIR / "2d-flat-wa" / "runs.csv"                # but in the repository
+    assert store._restore(inside) == f"restore it (`git checkout -- {inside}`, or from a copy)"
     with pytest.raises(store.CacheError, match="runs.csv is missing") as refused:
         store.load_runs(SMALL, cache)
     assert len(str(refused.value).splitlines()) == 2      # the heading and the one problem
