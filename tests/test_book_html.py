@@ -32,6 +32,8 @@ from urllib.parse import unquote, urldefrag, urlsplit
 
 import pytest
 
+from hrl.analysis.tables import CODE_NAME
+
 ROOT = Path(__file__).resolve().parents[1]
 HTML = ROOT / "_build" / "html"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
@@ -414,14 +416,6 @@ def test_videos_load_play_and_have_a_poster(page, base_url, browser):
         assert v["shown"] <= v["container"], f"wider than its column: {v}"
 
 
-# What a code name in the prose looks like: a dotted name of the library or of numpy or scipy,
-# an experiment's identifier, a path of the repository's code or caches, or a configuration
-# assignment. Commands a reader types stand in code blocks (<pre>), which are not prose.
-CODE_NAME = re.compile(
-    r"\b(?:hrl|numpy|scipy)\.\w"          # hrl.analysis.stats.welch, numpy.linalg.lstsq
-    r"|\b[23]d-[a-z]|\bfield3d-"          # 2d-flat-wa, 3d-discovery-pose, field3d-videos
-    r"|(?<![\w.-])(?:data|tests|hrl|benchmarks)/"  # data/2d-flat-wa, tests/analysis/...
-    r"|\w+=\"")                           # lwr_fit="minnorm"
 # Elements whose code is code, not prose: code blocks and a notebook cell's input and output.
 CODE_BLOCK_CLASSES = {"cell_input", "cell_output", "highlight"}
 # Elements without an end tag, which never enclose anything.

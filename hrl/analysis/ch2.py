@@ -330,7 +330,8 @@ def differences_table(summaries: dict, ablations: dict, walk_mean: float, p_step
         walk_mean: the exact uniform random walk's mean steps (run 0 of any learner that learns
             nothing before its first reward).
         p_steps: Welch's two-sided p of WA against LWR in cumulative steps.
-        equal_shown: whether the equivalence test at a tenth showed them equal; ``tost_p`` its p.
+        equal_shown: whether the equivalence test at a tenth showed them equal.
+        tost_p: that test's p.
         per_step: WA's and LWR's run time per step, in µs.
     """
     closest = min(ablations, key=lambda name: ablations[name]["cumulative"])

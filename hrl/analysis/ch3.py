@@ -1,5 +1,7 @@
-"""What chapter 3 computes from the cached runs: how the options are used and pre-trained, and
-what its tests of the ranking say."""
+"""What chapter 3 computes from the cached runs.
+
+How the options are used and pre-trained, and what its tests of the ranking say.
+"""
 
 from __future__ import annotations
 
@@ -48,6 +50,7 @@ def ranking_verdict(tests: pd.DataFrame, means: dict, alpha: float = 0.05) -> st
     Args:
         tests: Table 3.A's tests (``a``, ``b``, ``p_steps``), one-sided as in the thesis.
         means: each learner's mean cumulative primitive steps.
+        alpha: the level of each test.
     """
     order = sorted(THESIS_ORDER_3, key=lambda k: means[k])
     held = [LEADS_3[t.a, t.b] for t in tests.itertuples() if t.p_steps < alpha]

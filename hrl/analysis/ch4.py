@@ -1,12 +1,15 @@
-"""What chapter 4 computes from the cached sub-goals: where, when, and at what cost, and what
-its tests of the humanoid's conditions say."""
+"""What chapter 4 computes from the cached sub-goals.
+
+Where, when, and at what cost, and what its tests of the humanoid's conditions say.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from hrl.analysis.tables import p_value, sig
+from hrl.analysis.common import option_use
+from hrl.analysis.tables import MISSING, p_value, sig, whole
 
 #: Chapter 4's learners, in the order of Table 4.2, then McGovern's method (ours).
 LEARNERS_4 = {"flat": "2d-flat-wa", "filter": "2d-discovery-filter",
@@ -189,3 +192,53 @@ def pose_compared(test, other: str, alpha: float = 0.05) -> str:
         return f"no difference from {other} was found ({sig(-test.hours)} h; {interval})"
     word = "less" if test.hours > 0 else "more"
     return f"it needed {sig(abs(test.hours))} h {word} than {other} ({interval})"
+
+
+def subgoal_table(subgoals: dict, seeds, labels: dict, door, radius: float) -> pd.DataFrame:
+    """Table 4.B: each 2D discovery condition's sub-goals, for reading.
+
+    Args:
+        subgoals: condition → its sub-goals (``seed``, ``run``, ``x``, ``y``).
+        seeds: the experiments every condition ran.
+        labels: condition → its label.
+        door: the doorway's centre; ``radius`` how near it counts as at the doorway (m).
+    """
+    rows = []
+    for k, found in subgoals.items():
+        counts = subgoal_counts(found, seeds)
+        firsts = first_subgoal_runs(found)
+        share = near_share(found, door, radius)
+        rows.append((labels[k], whole(len(found)), sig(counts.mean()),
+                     f"{whole(counts.min())}–{whole(counts.max())}",
+                     whole(firsts.median()) if len(firsts) else MISSING,
+                     f"{100 * share:.0f}%" if share == share else MISSING))
+    return pd.DataFrame(rows, columns=["Condition", "Sub-goals", "Per experiment, mean",
+                                       "Per experiment, range", "First made at run (median)",
+                                       f"Within {radius:.0f} m of the doorway"])
+
+
+def field_discovery_summary(subgoals: pd.DataFrame, per: pd.DataFrame, runs: pd.DataFrame,
+                            n_runs: int, door, radius: float) -> dict:
+    """Where one humanoid discovery condition's sub-goals lie and what its options did.
+
+    Args:
+        subgoals: its sub-goals (``seed``, ``run``, ``x``, ``y``, ``heading_deg``).
+        per: its cumulative numbers per experiment (``sim_seconds``, ``option_calls``, ...).
+        runs: its runs (for the experiments it has).
+        n_runs: runs per experiment.
+        door: the doorway's centre; ``radius`` how near it counts as at the doorway (m).
+
+    Returns:
+        ``count`` (sub-goals per experiment), ``near`` (% within ``radius`` of the doorway),
+        ``spread`` (of the headings), ``facing`` (% facing within 45° of the start's heading),
+        ``hours`` (mean cumulative simulated hours), ``calls`` and ``length`` (option calls per
+        run and their mean length); NaN where it made no sub-goal, 0 calls where none was used.
+    """
+    made = len(subgoals) > 0
+    calls, length = option_use(per, n_runs) if per.option_calls.sum() else (0.0, 0.0)
+    nan = float("nan")
+    return {"count": subgoal_counts(subgoals, sorted(runs.seed.unique())).mean(),
+            "near": 100 * near_share(subgoals, door, radius) if made else nan,
+            "spread": headings_spread(subgoals) if made else nan,
+            "facing": 100 * (subgoals.heading_deg.abs() <= 45).mean() if made else nan,
+            "hours": per.sim_seconds.mean() / 3600, "calls": calls, "length": length}

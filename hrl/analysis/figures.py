@@ -15,6 +15,7 @@ from matplotlib.patches import Circle, Patch, Rectangle
 from matplotlib.text import Text
 from matplotlib.transforms import offset_copy
 
+from hrl.analysis.tables import CODE_NAME
 from hrl.envs.two_room import ACTION_NAMES, TwoRoomConfig
 
 #: One colour per action (up, down, left, right) and grey for 'no preference' (all values tie).
@@ -532,3 +533,24 @@ def kernels_figure(distance: np.ndarray, kernels: dict, xlabel: str = "dist(x, r
     axes[0, 0].set_ylabel("kernel(x, r, h)")
     fig.tight_layout(w_pad=1.5)
     return fig
+
+
+def code_names(fig) -> list[str]:
+    """The texts of ``fig`` (titles, axis labels, ticks, legends, annotations) that name code."""
+    return [t.get_text() for t in fig.findobj(Text) if CODE_NAME.search(t.get_text())]
+
+
+def show(name: str, fig) -> None:
+    """Hands ``fig`` to the page as the glued figure ``name`` and closes it.
+
+    A figure whose text names code (an experiment's identifier in a legend, say) is refused
+    with a ValueError that quotes it: the reader reads figures as prose.
+    """
+    from myst_nb import glue  # the book's extra; the library draws without it
+
+    named = code_names(fig)
+    if named:
+        plt.close(fig)
+        raise ValueError(f"figure {name} names code in its text: {named}; say it in words")
+    glue(name, fig, display=False)
+    plt.close(fig)

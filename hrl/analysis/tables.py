@@ -8,6 +8,7 @@ gives them (0.82, 6.5·10⁻⁶), and tables as Markdown with no index column an
 from __future__ import annotations
 
 import math
+import re
 
 import pandas as pd
 
@@ -15,6 +16,16 @@ _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 #: What a table shows where a value does not exist; the caption says why.
 MISSING = "–"
+
+
+#: What a code name looks like where the reader reads prose, a caption or an axis: a dotted name
+#: of the library or of numpy or scipy, an experiment's identifier, a path of the repository's
+#: code or caches, or a configuration assignment. The book says them in words.
+CODE_NAME = re.compile(
+    r"\b(?:hrl|numpy|scipy)\.\w"          # hrl.analysis.stats.welch, numpy.linalg.lstsq
+    r"|\b[23]d-[a-z]|\bfield3d-"          # 2d-flat-wa, 3d-discovery-pose, field3d-videos
+    r"|(?<![\w.-])(?:data|tests|hrl|benchmarks)/"  # data/2d-flat-wa, tests/analysis/...
+    r"|\w+=\"")                           # lwr_fit="minnorm"
 
 
 def missing(x) -> bool:

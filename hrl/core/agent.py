@@ -51,10 +51,10 @@ class AgentParams:
 
 
 def greedy_action(q_values: np.ndarray, rng: np.random.Generator, ties: str = "random") -> int:
-    """Index of a greedy entry; ties are broken uniformly at random with ``rng``, or with
-    ``ties="first"`` by the lowest index.
+    """Index of a greedy entry; ties broken at random with ``rng``, or by the lowest index.
 
-    The generator is drawn from only when there is a tie broken at random (plain Python: for a
+    Ties are broken uniformly at random, or with ``ties="first"`` by the lowest index. The
+    generator is drawn from only when there is a tie broken at random (plain Python: for a
     handful of values it is several times faster than numpy).
     """
     values = q_values.tolist()

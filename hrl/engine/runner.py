@@ -229,9 +229,9 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     ones, say). Seeds beyond the declared ones need ``beyond_declared``. ``executor`` sends the
     seeds elsewhere (:func:`results`); this process stays the only writer. ``labels`` are
     fields for the manifest beyond the config (the ``sweep`` a derived experiment is a point
-    of), written with the manifest's first seeds (a run that makes none changes no file). Archives (:data:`hrl.engine.store.ARCHIVES`) are
-    refused. A signal (Ctrl-C, SIGTERM) stops the workers and raises :class:`Interrupted`,
-    keeping every finished seed. Returns the folder.
+    of), written with the manifest's first seeds (a run that makes none changes no file).
+    Archives (:data:`hrl.engine.store.ARCHIVES`) are refused. A signal (Ctrl-C, SIGTERM) stops
+    the workers and raises :class:`Interrupted`, keeping every finished seed. Returns the folder.
     """
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")

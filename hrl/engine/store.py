@@ -153,13 +153,21 @@ def certifications_used(manifest: dict, current: str) -> list[dict] | None:
     """The certifications that lead a sound cache's seeds to ``current``.
 
     None where every seed is the current code's own. A certification by a sample (its first
-    runs) is left out where one by every seed whole leads from the same code to the same.
+    runs) is left out where one by every seed whole leads from the same code to the same; and
+    where certifications into ``current`` reran every seed whole against the cache, they alone
+    are used: the current code itself gave every cached row, whatever the chain before them.
     """
     made = {seed_identity(r) for r in manifest.get("seeds", {}).values()}
     if made <= {current}:
         return None
     reach = certified(manifest, current)
     used = [c for c in manifest.get("certifications", []) if c.get("to") in reach]
+    last = [c for c in used if c.get("to") == current and not c.get("runs")
+            and c.get("against", "cache") == "cache"]
+    stale = {seed_key(k) for k, r in manifest.get("seeds", {}).items()
+             if seed_identity(r) != current}
+    if last and stale <= {int(s) for c in last for s in c.get("seeds", [])}:
+        return last
     whole = {(c["from"], c["to"]) for c in used if not c.get("runs")}
     return [c for c in used if not c.get("runs") or (c["from"], c["to"]) not in whole]
 
@@ -1475,7 +1483,7 @@ def config_additions(cached, current, path: str = "") -> dict | None:
         return added
     if isinstance(cached, list) and isinstance(current, list) and len(cached) == len(current):
         added = {}
-        for i, (a, b) in enumerate(zip(cached, current)):
+        for i, (a, b) in enumerate(zip(cached, current, strict=True)):
             inner = config_additions(a, b, f"{path.rstrip('.')}[{i}].")
             if inner is None:
                 return None
@@ -1487,10 +1495,10 @@ def config_additions(cached, current, path: str = "") -> dict | None:
 def additions_problem(job, folder: Path, added: dict, data_dir: Path | None = None) -> str:
     """The problem of a cache made before its configuration gained the fields ``added``."""
     fields = ", ".join(f"{k} = {v!r}" for k, v in sorted(added.items()))
+    it = "it" if len(added) == 1 else "them"
     return (f"{folder}: made before its configuration gained {fields}: "
-            f"`{_command(job.name, data_dir, verb='recertify')}` reruns its seeds with "
-            f"{'it' if len(added) == 1 else 'them'} and records {'it' if len(added) == 1 else 'them'} "
-            f"if every row comes out the same, or remake them with "
+            f"`{_command(job.name, data_dir, verb='recertify')}` reruns its seeds with {it} "
+            f"and records {it} if every row comes out the same, or remake them with "
             f"`{_command(job.name, data_dir, '--fresh')}`")
 
 

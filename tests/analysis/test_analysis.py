@@ -2,6 +2,7 @@
 
 import dataclasses
 import itertools
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -722,3 +723,32 @@ def test_table_2_f_names_the_closest_ablation_and_says_each_verdict():
                                   {"wa": 16.0, "lwr": 48.0}).set_index("Result")
     assert shown.loc["WA against LWR, steps", "Ours"].startswith("different (p = ")
     assert "equal within a tenth shown" in shown.loc["WA against LWR, steps", "Ours"]
+
+
+def test_table_4_b_counts_each_conditions_sub_goals_by_hand():
+    found = {"a": pd.DataFrame({"seed": [0, 0, 1], "run": [3, 7, 5], "x": [50.0, 52.0, 90.0],
+                                "y": [25.0, 26.0, 5.0]}),
+             "b": pd.DataFrame({"seed": [], "run": [], "x": [], "y": []})}
+    table = ch4.subgoal_table(found, [0, 1, 2], {"a": "A", "b": "B"}, (50.0, 25.0), 10.0)
+    assert list(table.columns) == ["Condition", "Sub-goals", "Per experiment, mean",
+                                   "Per experiment, range", "First made at run (median)",
+                                   "Within 10 m of the doorway"]
+    # A: 2, 1 and 0 sub-goals in experiments 0-2; first at runs 3 and 5; two of three near
+    assert table.iloc[0].tolist() == ["A", "3", "1.00", "0–2", "4", "67%"]
+    assert table.iloc[1].tolist() == ["B", "0", "0", "0–0", MISSING, MISSING]
+
+
+def test_the_humanoids_discovery_summary_by_hand():
+    subgoals = pd.DataFrame({"seed": [0, 0, 1], "run": [3, 4, 2], "x": [2.5, 2.6, 4.0],
+                             "y": [2.5, 2.4, 1.0], "heading_deg": [10.0, -50.0, 170.0]})
+    runs = _pose_runs([2.0, 4.0], calls=3)
+    per = common.cumulative(runs)
+    got = ch4.field_discovery_summary(subgoals, per, runs, 2, (2.5, 2.5), 1.0)
+    assert got["count"] == 1.5 and got["near"] == pytest.approx(200 / 3)
+    assert got["facing"] == pytest.approx(100 / 3) and got["hours"] == pytest.approx(3.0)
+    assert (got["calls"], got["length"]) == common.option_use(per, 2)
+    none = ch4.field_discovery_summary(subgoals.iloc[:0], per, runs, 2, (2.5, 2.5), 1.0)
+    assert none["count"] == 0 and math.isnan(none["near"]) and math.isnan(none["facing"])
+    flat = _pose_runs([2.0, 4.0])
+    assert ch4.field_discovery_summary(subgoals, common.cumulative(flat), flat, 2, (2.5, 2.5),
+                                       1.0)["calls"] == 0.0

@@ -174,3 +174,24 @@ def test_the_field_sub_goal_panels_stand_one_above_the_other():
     fig = figures.field_subgoal_map(field, {"a": goals, "b": goals})
     top, bottom = (ax.get_position() for ax in fig.axes)
     assert top.y0 > bottom.y1 and top.width == pytest.approx(bottom.width)
+
+
+def test_a_figure_that_names_code_is_refused_and_one_in_words_glued(monkeypatch):
+    import myst_nb
+
+    glued = []
+    monkeypatch.setattr(myst_nb, "glue", lambda name, fig, display: glued.append(name))
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], label="2d-flat-wa")
+    ax.legend()
+    ax.set_xlabel("run")
+    assert figures.code_names(fig) == ["2d-flat-wa"]
+    with pytest.raises(ValueError, match=r"figure fig-x names code in its text: \['2d-flat-wa'\]"):
+        figures.show("fig-x", fig)
+    assert not plt.fignum_exists(fig.number) and glued == []
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], label="flat WA")
+    ax.legend()
+    ax.set_title("data in words: hrl's learner (k_max = 10)")
+    figures.show("fig-y", fig)
+    assert glued == ["fig-y"] and not plt.fignum_exists(fig.number)

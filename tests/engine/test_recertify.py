@@ -299,6 +299,27 @@ def test_a_whole_certification_supersedes_a_sample_of_the_same_change():
     assert store.certifications_used(manifest, "b") == [other, sample]
 
 
+def test_a_whole_rerun_of_every_seed_against_the_cache_stands_alone():
+    # a chain of samples, then every seed rerun whole by the current code and found as cached:
+    # that rerun alone vouches for the rows, whatever certified them before
+    chain = [{"from": "a", "to": "b", "runs": 15, "seeds": [0, 1], "seeds_in_full": [0]},
+             {"from": "b", "to": "c", "runs": 15, "seeds": [0, 1], "seeds_in_full": [1]}]
+    whole = {"from": "c", "to": "d", "runs": None, "seeds": [0, 1], "seeds_in_full": [0, 1]}
+    manifest = {"seeds": {"0": {"code": {"identity": "a"}}, "1": {"code": {"identity": "a"}}},
+                "certifications": [*chain, whole]}
+    assert store.certifications_used(manifest, "d") == [whole]
+    assert store.provenance({**manifest, "certifications": [*chain, {**whole, "date": "2026"}]},
+                            "d") == ("certified for the current code by all 2 seeds whole, "
+                                     "rerun exactly as cached (2026)")
+    # one seed it did not rerun, or a rerun against earlier code: the chain is said in full
+    partial = {**whole, "seeds": [0], "seeds_in_full": [0]}
+    assert store.certifications_used({**manifest, "certifications": [*chain, partial]}, "d") \
+        == [*chain, partial]
+    earlier = {**whole, "against": "earlier code"}
+    assert store.certifications_used({**manifest, "certifications": [*chain, earlier]}, "d") \
+        == [*chain, earlier]
+
+
 def test_config_additions_names_each_added_field_and_refuses_any_other_change():
     old = {"agent": {"epsilon": 0.1}, "options": [{"h": 1.0}], "runs": 5}
     new = {"agent": {"epsilon": 0.1, "ties": "random"}, "options": [{"h": 1.0, "x": 2}],
