@@ -23,6 +23,7 @@ import pandas as pd
 
 from hrl.analysis import thesis
 from hrl.analysis.common import SETTLED_BELOW, SETTLED_WINDOW, settled_run
+from hrl.analysis.tables import sig, whole
 
 #: The four numbers, as :func:`summary` gives them, and the thesis's value of each.
 THESIS = {"run0": thesis.RUN0_UNDER, "run1": thesis.RUN1_ABOUT,
@@ -277,6 +278,51 @@ def learner_summaries(points, runs_of: dict) -> pd.DataFrame:
                      "first_of_ties": p.agent.ties == "first", **summary(runs),
                      "cut": 1.0 - float(runs.reached_goal.astype(bool).mean())})
     return pd.DataFrame(rows)
+
+
+def cost_and_ties(learners: pd.DataFrame, values: pd.DataFrame, ours: str,
+                  epsilon: float) -> dict[str, str]:
+    """What the second sweep found (a cost per step, the first of ties), in words for the page.
+
+    Args:
+        learners: :func:`learner_summaries` of every learner of the search.
+        values: :func:`search_values` of the same learners, nearest first.
+        ours: the label of our default learner.
+        epsilon: its exploration rate.
+
+    Returns:
+        ``cost-run0`` (the shortest run 0 with a cost), ``cost-run0-learner`` (whose),
+        ``cost-run0-ratio`` (over the thesis's bound), ``cost-cum-low``/``cost-cum-high`` (the
+        range of the cumulative steps with a cost), ``cost-never`` (how many settle),
+        ``cost-any`` (whether any settles under another statistic), ``cost-ours-cum`` (our
+        default's cumulative), ``ties-cut`` (the least % of runs cut with the first of ties and
+        no cost), ``ties-cost-run0``/``cost1-run0`` (run 0 at a cost of 1 and ``epsilon``,
+        ties broken by the first action and at random).
+    """
+    costly = learners[learners.step_cost > 0]
+    fastest = costly.sort_values("run0", kind="stable").iloc[0]
+    one = costly[(costly.step_cost == 1) & (costly.epsilon == epsilon)].set_index("first_of_ties")
+    first_only = learners[learners.first_of_ties & (learners.step_cost == 0)]
+    asked = values[values.learner.isin(set(costly.learner))]
+    settling = asked[asked.settled.notna()]
+    return {
+        "cost-run0": whole(fastest.run0), "cost-run0-learner": fastest.learner,
+        "cost-run0-ratio": sig(fastest.run0 / THESIS["run0"], 2),
+        "cost-cum-low": whole(costly.cumulative.min()),
+        "cost-cum-high": whole(costly.cumulative.max()),
+        "cost-never": ("none of them settles" if costly.settled.isna().all() else
+                       f"{int(costly.settled.notna().sum())} of them "
+                       f"{'settles' if costly.settled.notna().sum() == 1 else 'settle'}"),
+        "cost-any": ("nor under any other reading of the statistic, so each lies infinitely far "
+                     "from the thesis" if settling.empty else
+                     f"under other readings of the statistic {settling.learner.nunique()} of "
+                     f"them do, the nearest ({settling.learner.iloc[0]}, "
+                     f"“{settling.statistic.iloc[0]}”) {settling.distance.iloc[0]:.2f} times from "
+                     "the thesis"),
+        "cost-ours-cum": whole(learners[learners.learner == ours].cumulative.iloc[0]),
+        "ties-cut": whole(100 * first_only.cut.min()),
+        "ties-cost-run0": whole(one.loc[True].run0), "cost1-run0": whole(one.loc[False].run0),
+    }
 
 
 def first_seeds(runs: pd.DataFrame, seeds: int = SEEDS) -> pd.DataFrame:

@@ -201,7 +201,8 @@ def subgoal_table(subgoals: dict, seeds, labels: dict, door, radius: float) -> p
         subgoals: condition → its sub-goals (``seed``, ``run``, ``x``, ``y``).
         seeds: the experiments every condition ran.
         labels: condition → its label.
-        door: the doorway's centre; ``radius`` how near it counts as at the doorway (m).
+        door: the doorway's centre.
+        radius: how near it a sub-goal counts as at the doorway (m).
     """
     rows = []
     for k, found in subgoals.items():
@@ -226,7 +227,8 @@ def field_discovery_summary(subgoals: pd.DataFrame, per: pd.DataFrame, runs: pd.
         per: its cumulative numbers per experiment (``sim_seconds``, ``option_calls``, ...).
         runs: its runs (for the experiments it has).
         n_runs: runs per experiment.
-        door: the doorway's centre; ``radius`` how near it counts as at the doorway (m).
+        door: the doorway's centre.
+        radius: how near it a sub-goal counts as at the doorway (m).
 
     Returns:
         ``count`` (sub-goals per experiment), ``near`` (% within ``radius`` of the doorway),

@@ -166,3 +166,33 @@ def test_each_learner_is_summarised_with_its_readings_and_its_cut_share():
     other = table.loc["ε 0.1 · replay on reward · unknown 0 · step cost 10 · first of ties"]
     assert (other.step_cost, other.first_of_ties, other.cut) == (10.0, True, 0.5)
     assert (other.epsilon, other.replay, other.q_default) == (0.1, "reward", 0.0)
+
+
+def test_what_the_cost_and_ties_sweep_found_is_said_from_its_rows():
+    learners = pd.DataFrame([
+        # learner, epsilon, step_cost, first_of_ties, run0, settled, cumulative, cut
+        ("ours", 0.1, 0.0, False, 800.0, None, 30000.0, 0.2),
+        ("first", 0.1, 0.0, True, 1000.0, None, 100000.0, 1.0),
+        ("cost 1", 0.1, 1.0, False, 487.0, None, 29568.0, 0.04),
+        ("cost 1 first", 0.1, 1.0, True, 744.0, None, 35808.0, 0.05),
+        ("cost 10", 0.1, 10.0, False, 404.0, None, 49967.0, 0.15),
+        ("cost 1 at 0.3", 0.3, 1.0, False, 556.0, None, 36192.0, 0.08),
+    ], columns=["learner", "epsilon", "step_cost", "first_of_ties", "run0", "settled",
+                "cumulative", "cut"])
+    values = pd.DataFrame({"learner": ["ours", "cost 1", "cost 10"],
+                           "statistic": ["every run"] * 3, "settled": [None, None, None],
+                           "distance": [4.0, math.inf, math.inf]})
+    said = baseline.cost_and_ties(learners, values, "ours", 0.1)
+    assert said == {
+        "cost-run0": "404", "cost-run0-learner": "cost 10", "cost-run0-ratio": "2.0",
+        "cost-cum-low": "29568", "cost-cum-high": "49967", "cost-never": "none of them settles",
+        "cost-any": "nor under any other reading of the statistic, so each lies infinitely far "
+                    "from the thesis",
+        "cost-ours-cum": "30000", "ties-cut": "100", "ties-cost-run0": "744",
+        "cost1-run0": "487"}
+    values.loc[2, ["settled", "statistic", "distance"]] = [40.0, "medians", 3.5]
+    learners.loc[4, "settled"] = 40.0
+    again = baseline.cost_and_ties(learners, values, "ours", 0.1)
+    assert again["cost-never"] == "1 of them settles"
+    assert again["cost-any"] == ("under other readings of the statistic 1 of them do, the "
+                                 "nearest (cost 10, “medians”) 3.50 times from the thesis")
