@@ -310,8 +310,8 @@ def cost_and_ties(learners: pd.DataFrame, values: pd.DataFrame, ours: str,
         "cost-run0-ratio": sig(fastest.run0 / THESIS["run0"], 2),
         "cost-cum-low": whole(costly.cumulative.min()),
         "cost-cum-high": whole(costly.cumulative.max()),
-        "cost-never": ("none of them settles" if costly.settled.isna().all() else
-                       f"{int(costly.settled.notna().sum())} of them "
+        "cost-never": ("none of the learners with a cost settles" if costly.settled.isna().all()
+                       else f"{int(costly.settled.notna().sum())} of the learners with a cost "
                        f"{'settles' if costly.settled.notna().sum() == 1 else 'settle'}"),
         "cost-any": ("nor under any other reading of the statistic, so each lies infinitely far "
                      "from the thesis" if settling.empty else

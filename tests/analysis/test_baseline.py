@@ -185,7 +185,8 @@ def test_what_the_cost_and_ties_sweep_found_is_said_from_its_rows():
     said = baseline.cost_and_ties(learners, values, "ours", 0.1)
     assert said == {
         "cost-run0": "404", "cost-run0-learner": "cost 10", "cost-run0-ratio": "2.0",
-        "cost-cum-low": "29568", "cost-cum-high": "49967", "cost-never": "none of them settles",
+        "cost-cum-low": "29568", "cost-cum-high": "49967",
+        "cost-never": "none of the learners with a cost settles",
         "cost-any": "nor under any other reading of the statistic, so each lies infinitely far "
                     "from the thesis",
         "cost-ours-cum": "30000", "ties-cut": "100", "ties-cost-run0": "744",
@@ -193,6 +194,6 @@ def test_what_the_cost_and_ties_sweep_found_is_said_from_its_rows():
     values.loc[2, ["settled", "statistic", "distance"]] = [40.0, "medians", 3.5]
     learners.loc[4, "settled"] = 40.0
     again = baseline.cost_and_ties(learners, values, "ours", 0.1)
-    assert again["cost-never"] == "1 of them settles"
+    assert again["cost-never"] == "1 of the learners with a cost settles"
     assert again["cost-any"] == ("under other readings of the statistic 1 of them do, the "
                                  "nearest (cost 10, “medians”) 3.50 times from the thesis")
