@@ -1301,12 +1301,14 @@ def verify(experiment, data_dir: Path | None = None, code: bool = True,
         return [f"{folder / MANIFEST}: made with another configuration of {name} than the "
                 f"registry's; remake it with `{fresh}`"]
     problems = []
-    if added and code:
-        problems.append(additions_problem(experiment, folder, added, data_dir))
     current = identity.identity(experiment)
     stale = stale_seeds(manifest, current)
-    if stale and code:
-        problems.append(stale_problem(experiment, folder, stale, current, data_dir))
+    if stale and code:  # one line, and one fix, for other code and the fields added with it
+        problems.append(stale_problem(experiment, folder, stale, current, data_dir)
+                        + (f" (the rerun records the fields its configuration gained since: "
+                           f"{_fields(added)})" if added else ""))
+    elif added and code:
+        problems.append(additions_problem(experiment, folder, added, data_dir))
     declared = set(range(experiment.seeds))
     malformed = {k: record_problem(k, r) for k, r in manifest["seeds"].items()}
     for key, problem in malformed.items():
@@ -1492,9 +1494,13 @@ def config_additions(cached, current, path: str = "") -> dict | None:
     return {} if cached == current else None
 
 
+def _fields(added: dict) -> str:
+    return ", ".join(f"{k} = {v!r}" for k, v in sorted(added.items()))
+
+
 def additions_problem(job, folder: Path, added: dict, data_dir: Path | None = None) -> str:
     """The problem of a cache made before its configuration gained the fields ``added``."""
-    fields = ", ".join(f"{k} = {v!r}" for k, v in sorted(added.items()))
+    fields = _fields(added)
     it = "it" if len(added) == 1 else "them"
     return (f"{folder}: made before its configuration gained {fields}: "
             f"`{_command(job.name, data_dir, verb='recertify')}` reruns its seeds with {it} "

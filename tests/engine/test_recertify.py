@@ -372,3 +372,16 @@ def test_a_field_added_whose_default_changes_the_rows_is_not_certified(tmp_path,
     with pytest.raises(recertify.NotCertified, match="differs from the cache"):
         recertify.recertify(first, out=tmp_path, progress=False)
     assert manifest_bytes(tmp_path) == before
+
+
+def test_other_code_and_an_added_field_are_one_problem_with_one_fix(tmp_path, monkeypatch, tree):
+    _made_before_ties(monkeypatch, tmp_path)
+    monkeypatch.setattr(identity, "PACKAGE_DIR", tree)
+    edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
+    [problem] = store.verify(SMALL, tmp_path)
+    assert "seeds 0-2 made by other code" in problem
+    assert problem.endswith("(the rerun records the fields its configuration gained since: "
+                            "agent.ties = 'random')")
+    [record] = recertify.recertify(SMALL, out=tmp_path, progress=False)
+    assert record["config_added"] == {"agent.ties": "random"}
+    assert store.verify(SMALL, tmp_path) == []
