@@ -346,7 +346,10 @@ def parser() -> argparse.ArgumentParser:
                     "certification to the manifest (from and to code identity, runs, seeds, "
                     "date, package versions), after which verify, run and the chapters accept "
                     "the seeds; on any difference refuse, naming the first differing seed, run "
-                    "and column, and change nothing. A measurement's units are rerun whole.")
+                    "and column, and change nothing. A measurement's units are rerun whole. "
+                    "A cache made before its configuration gained a field (a new option, at "
+                    "the value that keeps the old behaviour) is rerun with it alike, and the "
+                    "field recorded.")
     c.add_argument("names", nargs="+", metavar="NAME", help="experiments or measurements")
     c.add_argument("--runs", type=int, default=recertify.RUNS,
                    help=f"runs of every seed to rerun where not every seed is rerun whole "
