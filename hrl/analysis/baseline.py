@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from hrl.analysis import thesis
-from hrl.analysis.common import SETTLED_BELOW, SETTLED_WINDOW, settled_run
+from hrl.analysis.common import SETTLED_BELOW, SETTLED_WINDOW, cut_share, settled_run
 from hrl.analysis.tables import sig, whole
 
 #: The four numbers, as :func:`summary` gives them, and the thesis's value of each.
@@ -276,7 +276,7 @@ def learner_summaries(points, runs_of: dict) -> pd.DataFrame:
         rows.append({"learner": label, "epsilon": p.agent.epsilon, "replay": p.agent.replay,
                      "q_default": p.hedger.q_default, "step_cost": -p.env.step_reward,
                      "first_of_ties": p.agent.ties == "first", **summary(runs),
-                     "cut": 1.0 - float(runs.reached_goal.astype(bool).mean())})
+                     "cut": cut_share(runs) / 100})
     return pd.DataFrame(rows)
 
 
