@@ -133,6 +133,31 @@ def settled_run(curve, below: float = SETTLED_BELOW, window: int = SETTLED_WINDO
     return first if first < len(means) else None
 
 
+def settled_run_bootstrap(steps, resamples: int = 10_000, seed: int = 0,
+                          below: float = SETTLED_BELOW, window: int = SETTLED_WINDOW
+                          ) -> np.ndarray:
+    """The settling run (:func:`settled_run`) of the mean curve of experiments drawn with
+    replacement from the rows of ``steps`` (experiments × runs), ``resamples`` times.
+
+    Each replicate's curve is the mean over its drawn experiments; a replicate that never
+    settles is +inf. The draws come from ``numpy.random.default_rng(seed)``, so the same
+    arguments give the same replicates.
+    """
+    steps = np.asarray(steps, dtype=float)
+    if steps.ndim != 2 or steps.shape[0] < 2 or np.isnan(steps).any():
+        raise ValueError(f"need experiments × runs of steps without NaN, at least 2 "
+                         f"experiments, got shape {steps.shape}")
+    if resamples < 1:
+        raise ValueError(f"resamples must be at least 1, got {resamples!r}")
+    n = steps.shape[0]
+    draws = np.random.default_rng(seed).integers(0, n, size=(resamples, n))
+    out = np.empty(resamples)
+    for i, rows in enumerate(draws):
+        run = settled_run(steps[rows].mean(axis=0), below, window)
+        out[i] = np.inf if run is None else run
+    return out
+
+
 def learned_after(runs: pd.DataFrame, threshold: float = SETTLED_BELOW,
                   window: int = SETTLED_WINDOW) -> int | None:
     """The first run from which the learning curve stays at or below ``threshold`` steps.

@@ -23,6 +23,9 @@ How a verdict follows from the statistics (the page states the same rule):
   the one-sided half of the TOST (non-inferiority);
 * a claim of a size ("40% fewer", "one sixth"): the ratio of means, tested as a − ρ·b against
   0 with the same margin on ρ;
+* a claim of the run from which a learner has learned ("after about 20 runs"): the settling
+  run of its learning curve, its interval by the bootstrap over experiments, judged as a size
+  against the runs that round to the thesis's number (:func:`_settles`);
 * a claim that holds for several cases at once ("every learner"): each case tested alone, and
   the verdict of the weakest (an intersection–union test: all must hold, no correction needed);
 * an exact identity (eq. A.6): computed without sampling error, so a difference beyond
@@ -203,7 +206,8 @@ class Claim:
     (in condition ``a``, ``stat`` against ``stat_b`` on the same experiments), ``"one"``
     (``a``'s ``stat`` against the number ``value``), ``"ratio"`` (mean ``a`` / mean ``b`` against
     ``value``), ``"spread"`` (the relative spread of ``a``'s ``stat`` against ``value``),
-    ``"all"`` (every one of ``parts`` holds), ``"exact"`` (``compute`` returns ours and the
+    ``"settles"`` (the run from which ``a`` has learned, against
+    ``value``, :func:`_settles`), ``"all"`` (every one of ``parts`` holds), ``"exact"`` (``compute`` returns ours and the
     thesis's number, no sampling), ``"none"`` (nothing of ours can test it; ``compute`` returns
     what we can say).
 
@@ -294,12 +298,21 @@ def _step_length(source: Source) -> pd.Series:
     return options.along.astype(float).reset_index(drop=True)
 
 
+def _settled(key, where, text, a, runs, ref, section, thesis_text="") -> Claim:
+    """A claim that learner ``a`` has learned after about ``runs`` runs (:func:`_settles`)."""
+    return Claim(key, where, text, thesis_text, "settles", ref, section, a=a, value=runs,
+                 band=(runs - 5, runs + 5), band_why=f"the runs that round to {runs}",
+                 unit="runs", why_unit=_SETTLED_WHY)
+
+
 def _two(key, where, text, thesis_text, a, b, direction, ref, section, stat=CUM_STEPS,
          unit="primitive steps", why="", **kw) -> Claim:
     return Claim(key, where, text, thesis_text, "two", ref, section, a=a, b=b, stat=stat,
                  direction=direction, unit=unit, why_unit=why, **kw)
 
 
+_SETTLED_WHY = (f"the run from which every {common.SETTLED_WINDOW}-run mean of the learning "
+                f"curve is at most {whole(common.SETTLED_BELOW)} steps, Table 2.E's rule")
 _STEPS_WHY = "the unit of learning speed; one decision of an option spans several steps"
 _TIME_WHY = "what a humanoid's run costs; one decision lasts from 2 s to minutes"
 _COST_WHY = "computation per step, the thesis's second measure (§1.5)"
@@ -313,10 +326,9 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("learned-2d", "§2.5", "After about 20 runs the flat learner, WA or LWR, reaches the "
           "goal quickly and reliably",
           f"Fig. 2.3, about {thesis.LEARNED_AFTER_RUNS} runs; no test", "all", "tab-2-e",
-          "2", direction=-1, unit="primitive steps", why_unit=_STEPS_WHY, parts=tuple(
-              Claim(f"learned-2d-{m}", "§2.5", m.upper(), "", "one", "tab-2-e", "2",
-                    a=f"2d-flat-{m}", stat=window(20, None), direction=-1,
-                    value=LEARNED_STEPS, unit="primitive steps") for m in ("wa", "lwr"))),
+          "2", unit="runs", why_unit=_SETTLED_WHY, parts=tuple(
+              _settled(f"learned-2d-{m}", "§2.5", m.upper(), f"2d-flat-{m}",
+                       thesis.LEARNED_AFTER_RUNS, "tab-2-e", "2") for m in ("wa", "lwr"))),
     Claim("run0", "§2.5", "Run 0 takes under 200 steps on average",
           f"under {whole(thesis.RUN0_UNDER)} (Fig. 2.3); no test", "one", "ch2-run0", "2",
           a="2d-flat-wa", stat=window(0, 1), direction=-1, value=thesis.RUN0_UNDER,
@@ -381,10 +393,10 @@ CLAIMS: tuple[Claim, ...] = (
           stat=window(0, 5), value=1 - thesis.FIRST_RUNS_FEWER, unit="primitive steps",
           why_unit=_STEPS_WHY, band=(0.55, 0.65), null=1.0,
           band_why="35% to 45% fewer, the shares that round to 40%"),
-    Claim("init-learned", "§3.5", "With the pre-initialised option a good policy is learned "
-          "after about 10 runs", f"about {thesis.INIT_LEARNED_AFTER_RUNS} runs (Fig. 3.2); no "
-          "test", "one", "fig-3-2", "3", a="2d-option-init", stat=window(10, None),
-          direction=-1, value=LEARNED_STEPS, unit="primitive steps", why_unit=_STEPS_WHY),
+    _settled("init-learned", "§3.5", "With the pre-initialised option a good policy is "
+             "learned after about 10 runs", "2d-option-init", thesis.INIT_LEARNED_AFTER_RUNS,
+             "fig-3-2", "3", f"about {thesis.INIT_LEARNED_AFTER_RUNS} runs (Fig. 3.2); no "
+             "test"),
     _two("init-stuck", "§3.5", "After the first runs the agent with the pre-initialised "
          "option hardly gets stuck any more", "Fig. 3.2, fewer fluctuations; no test",
          "2d-option-init", "2d-flat-wa", -1, "fig-3-2", "3", stat=cut(10, None),
@@ -684,6 +696,47 @@ def _size(claim: Claim, x: np.ndarray, y: np.ndarray | None = None, seeds: str =
                   seeds=seeds, p_beyond=p_beyond, size=size)
 
 
+#: How many times :func:`_settles` draws the experiments again, and the seed of its draws.
+BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED = 10_000, 0
+
+
+def _settles(claim: Claim, source: Source) -> Result:
+    """A claim of the run from which a learner has learned ("after about 20 runs").
+
+    Ours is the settling run of the learning curve (:func:`hrl.analysis.common.settled_run`,
+    the book's Table 2.E), its 95% interval the percentile interval of the settling runs of
+    :data:`BOOTSTRAP_RESAMPLES` curves of experiments drawn again with replacement
+    (:func:`hrl.analysis.common.settled_run_bootstrap`), "never" counted as later than any run.
+    The band is the runs that round to the thesis's number; no effect is a curve that never
+    settles. Judged by :func:`hrl.analysis.stats.size_verdict` on the bootstrap p-values.
+    """
+    runs = source.runs(claim.a)
+    steps = runs.pivot(index="seed", columns="run", values="steps").sort_index(axis=1)
+    settled = common.settled_run(steps.mean(axis=0).to_numpy())
+    reps = common.settled_run_bootstrap(steps.to_numpy(), BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED)
+    lo, hi = (float(q) for q in np.quantile(reps, [0.025, 0.975], method="inverted_cdf"))
+    low, high = band(claim)
+    p_never = stats.bootstrap_share(reps, np.inf)
+    p_beyond = stats.bootstrap_outside(reps, low, high)
+    verdict, size = stats.size_verdict(p_never, p_beyond, ALPHA)
+
+    def run(x):
+        return "never" if not np.isfinite(x) else f"run {whole(x)}"
+
+    reach = ("lies wholly beyond those runs" if size == stats.BEYOND else
+             "reaches those runs and " + ("excludes" if size == stats.CONSISTENT
+                                          else "also holds") + " never settling")
+    ours = (f"{'never settles' if settled is None else f'settles from run {settled}'} (95%, "
+            f"bootstrap over the experiments: {run(lo)} to {run(hi)}) against about run "
+            f"{whole(claim.value)} ({whole(low)} to {whole(high)}: {claim.band_why}); the "
+            f"interval {reach} (beyond them: p = {p_value(p_beyond)}; against never settling: "
+            f"p = {p_value(p_never)})")
+    value = float(claim.value)
+    ours_value = np.inf if settled is None else float(settled)
+    return Result(claim, verdict, ours, p_never, ours_value - value, None, lo - value,
+                  hi - value, seeds=f"{len(steps)}", p_beyond=p_beyond, size=size)
+
+
 def _seed_text(n: int, a: pd.Series, b: pd.Series) -> str:
     return f"{n}" if len(a) == len(b) == n else f"{n} common (of {len(a)} and {len(b)})"
 
@@ -793,6 +846,8 @@ def _evaluate(claim: Claim, source: Source) -> Result:
         return _within(claim, source)
     if claim.test == "spread":
         return _spread(claim, source)
+    if claim.test == "settles":
+        return _settles(claim, source)
     if claim.test == "one":
         x = (claim.compute(source) if claim.compute is not None
              else per_seed(claim.stat, claim.a, source))
@@ -809,7 +864,8 @@ def _evaluate(claim: Claim, source: Source) -> Result:
     if claim.test == "all":
         parts = tuple(evaluate(part, source) for part in claim.parts)
         weakest = _pick(parts)
-        return dataclasses.replace(weakest, claim=claim, parts=parts, p=claim_p(parts))
+        return dataclasses.replace(weakest, claim=claim, parts=parts, p=claim_p(parts),
+                                   tost_p=None, p_beyond=None)
     raise ValueError(f"unknown test {claim.test!r} of claim {claim.key!r}")
 
 
@@ -826,13 +882,14 @@ def claim_p(parts) -> float | None:
 
     The intersection–union test's: the largest of the cases' p-values, below α only when every
     case is. Where a case contradicts the claim, the union's instead (a contradiction in any
-    case): the smallest of the contradicting cases' p-values times the number of cases
-    (Bonferroni), at most 1. None where a case has no p-value.
+    case): the smallest of the contradicting cases' p-values (a size's of lying beyond its
+    band) times the number of cases (Bonferroni), at most 1. None where a case has no p-value.
     """
     ps = [r.p for r in parts]
     if not ps or any(p is None for p in ps):
         return None
-    against = [r.p for r in parts if r.verdict == stats.CONTRADICTED]
+    against = [r.p_beyond if r.p_beyond is not None else r.p
+               for r in parts if r.verdict == stats.CONTRADICTED]
     if against:
         return min(1.0, len(parts) * min(against))
     return max(ps)
@@ -1206,6 +1263,9 @@ def headline(r: Result) -> str:
     if r.diff is None:
         return "—"
     unit = _SHORT_UNIT.get(c.unit, c.unit)
+    if c.test == "settles":
+        at = r.diff + float(c.value)
+        return "never settles" if not np.isfinite(at) else f"settles from run {whole(at)}"
     if c.test == "ratio":
         return f"ratio {sig(r.diff + float(c.value))}"
     if c.test == "one":

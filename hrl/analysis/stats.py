@@ -553,3 +553,34 @@ def beyond_band(a, low: float, high: float, b=None) -> float:
         y = _sample(b, "b")
         below, above = welch(x, low * y, "less"), welch(x, high * y, "greater")
     return float(min(1.0, 2.0 * min(below, above)))
+
+
+def bootstrap_outside(replicates, low: float, high: float) -> float:
+    """The two-sided bootstrap p-value of a statistic lying outside [low, high].
+
+    ``replicates`` are the statistic's bootstrap values (±inf allowed: "never"). Twice the
+    smaller of the two one-sided p-values, H1 "below ``low``" (the share of replicates at or
+    above ``low``) and H1 "above ``high``" (the share at or below ``high``), each counted with
+    the observed sample as one more replicate ((k + 1)/(B + 1)), capped at 1: below α exactly
+    when the percentile interval at 1 − α lies wholly outside the band, as
+    :func:`beyond_band` is for a t interval.
+    """
+    r = np.asarray(replicates, dtype=float)
+    if r.ndim != 1 or len(r) == 0 or np.isnan(r).any():
+        raise ValueError(f"need a 1-D array of bootstrap replicates without NaN, got {r!r}")
+    if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+        raise ValueError(f"the band must be finite with low <= high, got [{low!r}, {high!r}]")
+    b = len(r)
+    below = (np.count_nonzero(r >= low) + 1) / (b + 1)
+    above = (np.count_nonzero(r <= high) + 1) / (b + 1)
+    return float(min(1.0, 2.0 * min(below, above)))
+
+
+def bootstrap_share(replicates, value: float) -> float:
+    """The two-sided bootstrap p-value of a statistic differing from ``value``, where no
+    replicate can lie beyond it (``value`` an end of the range, such as "never", +inf): twice
+    the share of replicates equal to it, counted as (k + 1)/(B + 1), capped at 1."""
+    r = np.asarray(replicates, dtype=float)
+    if r.ndim != 1 or len(r) == 0:
+        raise ValueError(f"need a 1-D array of bootstrap replicates, got {r!r}")
+    return float(min(1.0, 2.0 * (np.count_nonzero(r == value) + 1) / (len(r) + 1)))

@@ -82,6 +82,28 @@ def test_learned_after_against_brute_force():
         assert got == brute_learned_after(curve, 100, window)
 
 
+def test_the_settling_run_of_experiments_drawn_again():
+    # identical experiments: every draw has the same curve, so every replicate is its run
+    steps = np.tile([1000, 500, 50, 50, 50], (4, 1))
+    reps = common.settled_run_bootstrap(steps, resamples=50, window=2)
+    assert (reps == common.settled_run(steps[0], window=2)).all() and reps[0] == 2
+    # one experiment never settles and one settles from run 0: by brute force, every draw's
+    # replicate is the settling run of the mean of the rows it drew (inf for never)
+    steps = np.array([[1000, 1000, 1000, 1000], [10, 10, 10, 10], [300, 50, 50, 50]])
+    reps = common.settled_run_bootstrap(steps, resamples=200, seed=3, window=1)
+    draws = np.random.default_rng(3).integers(0, 3, size=(200, 3))
+    for rows, got in zip(draws, reps, strict=True):
+        run = brute_learned_after(steps[rows].mean(axis=0), 100, 1)
+        assert got == (np.inf if run is None else run)
+    assert np.isinf(reps).any() and (reps == 0).any()
+    # the same seed gives the same replicates
+    assert (common.settled_run_bootstrap(steps, 200, 3, window=1) == reps).all()
+    with pytest.raises(ValueError, match="at least 2 experiments"):
+        common.settled_run_bootstrap(steps[:1])
+    with pytest.raises(ValueError, match="without NaN"):
+        common.settled_run_bootstrap(np.array([[1.0, np.nan], [1.0, 2.0]]))
+
+
 def test_run_summary_and_late_runs_by_hand():
     steps = np.full((2, 25), 30)
     steps[:, 0] = [1000, 400]

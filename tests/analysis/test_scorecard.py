@@ -245,6 +245,38 @@ def test_a_size_claim_is_consistent_too_wide_or_beyond():
     assert (wide.verdict, wide.size) == (stats.NOT_REPRODUCED, stats.TOO_WIDE)
 
 
+def test_a_claim_of_the_run_from_which_a_learner_has_learned():
+    # 30 experiments of 40 runs: 1000 steps until run s, then 20; the curve's 10-run means
+    # are at most 100 from the run where the last experiment has settled plus about a window
+    def source(first):
+        rows = [{"seed": seed, "run": run, "steps": 1000 if run < first[seed] else 20,
+                 "reached_goal": True, "seconds": 1.0}
+                for seed in range(30) for run in range(40)]
+        return _runs_source(pd.DataFrame(rows))
+
+    def claim(runs):
+        return sc._settled("s", "§0", "learned after about n runs", "a", runs, "x", "2")
+    early = source({s: 15 + s % 5 for s in range(30)})     # every experiment by run 19
+    result = sc.evaluate(claim(20), early)
+    steps = early.runs("a").pivot(index="seed", columns="run", values="steps")
+    assert result.diff + 20 == sc.common.settled_run(steps.mean().to_numpy())
+    assert (result.verdict, result.size) == (stats.REPRODUCED, stats.CONSISTENT)
+    assert result.p == pytest.approx(2 / (sc.BOOTSTRAP_RESAMPLES + 1))   # never: no draw
+    result = sc.evaluate(claim(5), early)                    # settled long after run 10
+    assert (result.verdict, result.size) == (stats.CONTRADICTED, stats.BEYOND)
+    assert "lies wholly beyond those runs" in result.ours
+    never = source({s: 40 if s < 10 else 0 for s in range(30)})   # a third never learn
+    result = sc.evaluate(claim(20), never)
+    assert np.isinf(result.diff) and result.ours.startswith("never settles")
+    assert sc.headline(result) == "never settles"
+
+
+class _runs_source(sc.Source):
+    def __init__(self, runs):
+        super().__init__()
+        self._runs = {"a": runs}
+
+
 def _luminance(hex_colour):
     rgb = [int(hex_colour[i:i + 2], 16) / 255 for i in (1, 3, 5)]
     lin = [c / 12.92 if c <= 0.03928 else ((c + 0.055) / 1.055) ** 2.4 for c in rgb]

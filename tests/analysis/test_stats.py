@@ -482,6 +482,36 @@ def test_size_verdict_says_what_the_interval_shows():
     assert _st.size_verdict(None, 0.8) == (_st.REPRODUCED, _st.CONSISTENT)
 
 
+def test_bootstrap_p_values_by_hand():
+    reps = np.array([10.0, 20.0, 30.0, np.inf])       # B = 4: (k + 1) / 5
+    # at or below 25: 2 of 4 -> 3/5; at or above 15: 3 of 4 -> 4/5; twice the smaller, capped
+    assert _st.bootstrap_outside(reps, 15, 25) == 1.0
+    # the band 1 to 5: no replicate at or below 5 -> 1/5, so twice: 2/5
+    assert _st.bootstrap_outside(reps, 1, 5) == pytest.approx(0.4)
+    # every replicate beyond: the smallest p B replicates can give, 2/(B + 1)
+    assert _st.bootstrap_outside(np.full(999, 50.0), 15, 25) == pytest.approx(2 / 1000)
+    assert _st.bootstrap_outside(np.full(999, 5.0), 15, 25) == pytest.approx(2 / 1000)
+    assert _st.bootstrap_share(reps, np.inf) == pytest.approx(0.8)   # 2 (1 + 1) / 5
+    assert _st.bootstrap_share(np.full(999, 5.0), np.inf) == pytest.approx(2 / 1000)
+    with pytest.raises(ValueError, match="low <= high"):
+        _st.bootstrap_outside(reps, 25, 15)
+    with pytest.raises(ValueError, match="without NaN"):
+        _st.bootstrap_outside([1.0, np.nan], 1, 2)
+
+
+def test_bootstrap_outside_is_below_alpha_exactly_when_the_percentile_interval_misses():
+    rng = np.random.default_rng(5)
+    for centre in np.linspace(0, 40, 41):
+        reps = rng.normal(centre, 4, 9999)
+        low, high = np.quantile(reps, [0.025, 0.975], method="inverted_cdf")
+        missed = high < 15 or low > 25
+        p = _st.bootstrap_outside(reps, 15, 25)
+        if missed:
+            assert p < 0.05, centre
+        elif not (abs(high - 15) < 0.5 or abs(low - 25) < 0.5):   # clear of the edge
+            assert p >= 0.05, centre
+
+
 def test_beyond_band_is_below_alpha_exactly_when_the_interval_misses_the_band():
     rng = np.random.default_rng(4)
     for shift in np.linspace(-3, 3, 25):
