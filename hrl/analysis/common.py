@@ -136,11 +136,11 @@ def settled_run(curve, below: float = SETTLED_BELOW, window: int = SETTLED_WINDO
 def settled_run_bootstrap(steps, resamples: int = 10_000, seed: int = 0,
                           below: float = SETTLED_BELOW, window: int = SETTLED_WINDOW
                           ) -> np.ndarray:
-    """The settling run (:func:`settled_run`) of the mean curve of experiments drawn with
-    replacement from the rows of ``steps`` (experiments × runs), ``resamples`` times.
+    """Settling runs of the learning curves of experiments drawn again with replacement.
 
-    Each replicate's curve is the mean over its drawn experiments; a replicate that never
-    settles is +inf. The draws come from ``numpy.random.default_rng(seed)``, so the same
+    The experiments are the rows of ``steps`` (experiments × runs), drawn ``resamples`` times;
+    each replicate is the settling run (:func:`settled_run`) of its draw's mean curve, +inf
+    for one that never settles. The draws come from ``numpy.random.default_rng(seed)``, so the same
     arguments give the same replicates.
     """
     steps = np.asarray(steps, dtype=float)

@@ -206,10 +206,10 @@ class Claim:
     (in condition ``a``, ``stat`` against ``stat_b`` on the same experiments), ``"one"``
     (``a``'s ``stat`` against the number ``value``), ``"ratio"`` (mean ``a`` / mean ``b`` against
     ``value``), ``"spread"`` (the relative spread of ``a``'s ``stat`` against ``value``),
-    ``"settles"`` (the run from which ``a`` has learned, against
-    ``value``, :func:`_settles`), ``"all"`` (every one of ``parts`` holds), ``"exact"`` (``compute`` returns ours and the
-    thesis's number, no sampling), ``"none"`` (nothing of ours can test it; ``compute`` returns
-    what we can say).
+    ``"settles"`` (the run from which ``a`` has learned, against ``value``,
+    :func:`_settles`), ``"all"`` (every one of ``parts`` holds), ``"exact"`` (``compute``
+    returns ours and the thesis's number, no sampling), ``"none"`` (nothing of ours can test
+    it; ``compute`` returns what we can say).
 
     ``direction``: +1 claims a > b (or a > value), −1 a < b, 0 no difference; ``one_sided``
     for a claim of no difference only one way (a not above b by more than the margin).

@@ -577,9 +577,11 @@ def bootstrap_outside(replicates, low: float, high: float) -> float:
 
 
 def bootstrap_share(replicates, value: float) -> float:
-    """The two-sided bootstrap p-value of a statistic differing from ``value``, where no
-    replicate can lie beyond it (``value`` an end of the range, such as "never", +inf): twice
-    the share of replicates equal to it, counted as (k + 1)/(B + 1), capped at 1."""
+    """The two-sided bootstrap p-value of a statistic differing from ``value``, an end of its range.
+
+    No replicate can lie beyond ``value`` (such as "never", +inf): twice the share of
+    replicates equal to it, counted as (k + 1)/(B + 1), capped at 1.
+    """
     r = np.asarray(replicates, dtype=float)
     if r.ndim != 1 or len(r) == 0:
         raise ValueError(f"need a 1-D array of bootstrap replicates, got {r!r}")
