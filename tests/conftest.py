@@ -1,6 +1,8 @@
 """What several tests share."""
 
 import re
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -36,3 +38,37 @@ def _raises_naming(owner: str, field: str, shown: str):
 def raises_naming():
     """The config checks' tests: ``with raises_naming("HedgerParams", "k_min", "nan"): ...``."""
     return _raises_naming
+
+
+@pytest.fixture(scope="session")
+def cached_scorecard():
+    """Every claim's result computed from the cache, once per test process.
+
+    Computing it reads and verifies every cache (some ten seconds); the tests only read it.
+    """
+    from hrl.analysis import scorecard
+
+    return scorecard.scorecard()
+
+
+@pytest.fixture(scope="session")
+def sound_cache(tmp_path_factory):
+    """``sound_cache(experiment, seeds, out)``: a sound cache of those seeds under ``out``.
+
+    Each experiment's seeds are run once per test process, into a folder of their own; each
+    test gets a copy of that experiment's folder (contents and file times) under its ``out``,
+    as if it had run them there itself, without paying for the run again. Returns ``out``.
+    """
+    from hrl.engine.runner import run
+
+    made = {}
+
+    def copy(experiment, seeds, out: Path) -> Path:
+        key = (experiment, tuple(seeds))
+        if key not in made:
+            made[key] = tmp_path_factory.mktemp("sound-cache")
+            run(experiment, list(seeds), out=made[key], progress=False)
+        shutil.copytree(made[key] / experiment.name, out / experiment.name, symlinks=True)
+        return out
+
+    return copy

@@ -19,9 +19,12 @@ screenshot of each page goes to _build/screenshots/.
 
 from __future__ import annotations
 
+import base64
 import functools
 import html
+import http
 import http.server
+import io
 import os
 import re
 import shutil
@@ -115,9 +118,42 @@ def _anchors(rel: str) -> frozenset[str]:
     return frozenset(parser.anchors)
 
 
+# A request for one range of bytes, as a video element asks: "bytes=START-", "bytes=START-END".
+_RANGE = re.compile(r"bytes=(\d+)-(\d*)")
+
+
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    """Serves the build, answering a request for a range of a file with that range (206).
+
+    As any web server does: a video element with preload="metadata" then asks for the range it
+    needs and closes the request; without ranges it holds the whole file's request open for
+    15 s, and the page would not be idle until then.
+    """
+
     def log_message(self, format, *args):
         pass
+
+    def send_head(self):
+        match = _RANGE.fullmatch(self.headers.get("Range", ""))
+        path = self.translate_path(self.path)
+        if match is None or not os.path.isfile(path):
+            return super().send_head()
+        size = os.path.getsize(path)
+        start = int(match.group(1))
+        end = min(int(match.group(2) or size - 1), size - 1)
+        if start > end:
+            self.send_error(http.HTTPStatus.REQUESTED_RANGE_NOT_SATISFIABLE)
+            return None
+        with open(path, "rb") as f:
+            f.seek(start)
+            part = f.read(end - start + 1)
+        self.send_response(http.HTTPStatus.PARTIAL_CONTENT)
+        self.send_header("Content-Type", self.guess_type(path))
+        self.send_header("Accept-Ranges", "bytes")
+        self.send_header("Content-Range", f"bytes {start}-{end}/{size}")
+        self.send_header("Content-Length", str(len(part)))
+        self.end_headers()
+        return io.BytesIO(part)
 
 
 class _Server(http.server.ThreadingHTTPServer):
@@ -212,6 +248,21 @@ async () => {
 """.replace("MIN_SCALE", str(MIN_FIGURE_SCALE))
 
 
+def _screenshot(context, tab, path: Path) -> None:
+    """A PNG of the whole page, its encoding set for speed (Chromium's optimizeForSpeed).
+
+    A third faster than Playwright's full-page screenshot, whose PNG is packed tighter: the
+    long pages are some 30 000 px tall.
+    """
+    cdp = context.new_cdp_session(tab)
+    size = cdp.send("Page.getLayoutMetrics")["cssContentSize"]
+    shot = cdp.send("Page.captureScreenshot", {
+        "format": "png", "optimizeForSpeed": True, "captureBeyondViewport": True,
+        "clip": {"x": 0, "y": 0, "width": size["width"], "height": size["height"], "scale": 1}})
+    path.write_bytes(base64.b64decode(shot["data"]))
+    cdp.detach()
+
+
 def _local_target(url: str, base_url: str) -> tuple[str, str] | None:
     """The built file and fragment that a local link points at, or None for other links."""
     if not url.startswith(base_url):
@@ -261,7 +312,7 @@ def test_page(page, base_url, browser):
         tab.wait_for_load_state("networkidle", timeout=60_000)  # fonts MathJax asked for
         shot = SCREENSHOTS / (page.removesuffix(".html").replace("/", "__") + ".png")
         shot.parent.mkdir(parents=True, exist_ok=True)
-        tab.screenshot(path=str(shot), full_page=True)
+        _screenshot(context, tab, shot)
     finally:
         context.close()
 

@@ -220,7 +220,9 @@ def random_actor(start, rng):
     return lambda position: next(actions)
 
 
-@pytest.mark.parametrize("config, episodes", [(SMALL, 1500), (DEFAULT, 400)])
+# Four standard errors of these episodes are a tenth of a random walk's mean steps (whose spread
+# is about their mean), and some 4 % of the epsilon-greedy floor's (test_floor_matches_...).
+@pytest.mark.parametrize("config, episodes", [(SMALL, 600), (DEFAULT, 200)])
 def test_random_walk_matches_monte_carlo(config, episodes):
     stats = walk(config)
     steps, reached = simulate(config, episodes, seed=7, choose=random_actor)
@@ -265,7 +267,7 @@ def epsilon_greedy_actor(config, epsilon):
     return choose
 
 
-@pytest.mark.parametrize("config, episodes", [(SMALL, 1000), (DEFAULT, 1500)])
+@pytest.mark.parametrize("config, episodes", [(SMALL, 500), (DEFAULT, 600)])
 def test_floor_matches_monte_carlo(config, episodes):
     floor = floor_of(0.1, config)
     steps, reached = simulate(config, episodes, seed=11,

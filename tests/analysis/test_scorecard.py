@@ -136,8 +136,8 @@ def test_no_pairing_where_the_starts_differ():
     assert result.paired is None and result.verdict == stats.REPRODUCED
 
 
-def test_every_claim_computes_from_the_cache():
-    results = sc.scorecard()
+def test_every_claim_computes_from_the_cache(cached_scorecard):
+    results = cached_scorecard
     assert len(results) == len(sc.CLAIMS) >= 30
     assert {r.claim.key for r in results} == {c.key for c in sc.CLAIMS}
     for r in results:
@@ -151,6 +151,19 @@ def test_every_claim_computes_from_the_cache():
     assert "3d-" not in text and "2d-" not in text  # no experiment's identifier on the page
     assert sum(sc.counts(results).values()) == len(sc.conclusions(results))
     assert {r.claim.kind for r in sc.errata(results)} == {sc.ERRATUM, sc.APPARATUS}
+
+
+def test_the_grid_holds_every_conclusion_once_grouped_by_chapter(cached_scorecard):
+    results = cached_scorecard
+    html = sc.grid(results)
+    keys = [c.key for c in sc.CLAIMS if c.kind == sc.CONCLUSION]
+    for key in keys:
+        assert html.count(f'data-claim="{key}"') == 1, key
+    for c in sc.CLAIMS:
+        if c.kind != sc.CONCLUSION:
+            assert f'data-claim="{c.key}"' not in html
+    assert [g for g, _ in sc.groups(results)] == list(sc._GROUPS.values())
+    assert set(sc.SHORT) == {c.key for c in sc.CLAIMS}
 
 
 def test_the_claims_cover_the_thesis_s_conclusions():
@@ -297,19 +310,6 @@ def test_every_verdict_has_a_badge_whose_colours_pass_wcag_aa():
         assert (light + 0.05) / (dark + 0.05) >= 4.5, (verdict, bg, fg)
         assert verdict in sc.badge(verdict)  # the word is always written
     assert _luminance("#ffffff") == pytest.approx(1.0) and _luminance("#000000") == 0.0
-
-
-def test_the_grid_holds_every_conclusion_once_grouped_by_chapter():
-    results = sc.scorecard()
-    html = sc.grid(results)
-    keys = [c.key for c in sc.CLAIMS if c.kind == sc.CONCLUSION]
-    for key in keys:
-        assert html.count(f'data-claim="{key}"') == 1, key
-    for c in sc.CLAIMS:
-        if c.kind != sc.CONCLUSION:
-            assert f'data-claim="{c.key}"' not in html
-    assert [g for g, _ in sc.groups(results)] == list(sc._GROUPS.values())
-    assert set(sc.SHORT) == {c.key for c in sc.CLAIMS}
 
 
 def test_a_claim_of_several_cases_counts_once_in_holms_family():

@@ -237,7 +237,7 @@ def test_training_equals_reference(method, dim):
     moves = np.vstack([np.eye(dim), -np.eye(dim)]) * 5.0
     s = rng.uniform(0, 1, dim) * 40
     batch = []
-    for i in range(600):
+    for i in range(300):  # some 300 samples: nearly twenty leaves of the index
         nxt = s + moves[rng.integers(len(moves))]
         a, r = int(rng.integers(4)), float(rng.random() < 0.05) * 1000.0
         d = 0.0 if r else 0.99
@@ -252,7 +252,7 @@ def test_training_equals_reference(method, dim):
                                        rtol=1e-12, atol=1e-9)
             batch = []
         s = nxt if rng.random() < 0.9 else rng.uniform(0, 1, dim) * 40
-    assert len(fast) == len(ref) > 500
+    assert len(fast) == len(ref) > 250
     np.testing.assert_allclose(fast.values, ref.values, rtol=1e-12, atol=1e-9)
     np.testing.assert_array_equal(fast.actions, ref.actions)
 

@@ -24,10 +24,9 @@ SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=3, seeds=3)
 
 
 @pytest.fixture
-def cache(tmp_path):
+def cache(tmp_path, sound_cache):
     """A sound cache of SMALL under ``tmp_path/out``, and a canary folder outside it."""
-    out = tmp_path / "out"
-    run(SMALL, [0, 1, 2], out=out, progress=False)
+    out = sound_cache(SMALL, [0, 1, 2], tmp_path / "out")
     canary = tmp_path / "outside"
     canary.mkdir()
     (canary / "000.npz").write_bytes(b"a user's file")
@@ -189,8 +188,31 @@ def _object_array(path):
 
 
 def _zip_bomb(path):   # 2 GiB of zeros in about 2 MB
+    """A deflated member that unpacks to 2 GiB of zeros, its sizes and CRC true.
+
+    Deflating the 2 GiB would take 20 s: one MiB of zeros is deflated instead, ending in a full
+    flush (which starts the next block afresh), and that block is repeated 2048 times.
+    """
+    import struct
     import zipfile
-    _zip(path, {"huge.npy": b"\0" * 2**31}, zipfile.ZIP_DEFLATED)
+    import zlib
+
+    mib, count, name = bytes(2**20), 2**11, b"huge.npy"
+    deflate = zlib.compressobj(9, zlib.DEFLATED, -15)
+    block = deflate.compress(mib) + deflate.flush(zlib.Z_FULL_FLUSH)
+    data = block * count + deflate.flush()
+    crc = 0
+    for _ in range(count):
+        crc = zlib.crc32(mib, crc)
+    # version 2.0, no flags, deflated, 1980-01-01, CRC, sizes
+    fields = struct.pack("<HHHHHIII", 20, 0, zipfile.ZIP_DEFLATED, 0, 0x21, crc, len(data),
+                         count * len(mib))
+    local = b"PK\x03\x04" + fields + struct.pack("<HH", len(name), 0) + name
+    central = (b"PK\x01\x02" + struct.pack("<H", 20) + fields
+               + struct.pack("<HHHHHII", len(name), 0, 0, 0, 0, 0, 0) + name)
+    end = b"PK\x05\x06" + struct.pack("<HHHHIIH", 0, 0, 1, 1, len(central),
+                                       len(local) + len(data), 0)
+    path.write_bytes(local + data + central + end)
 
 
 def _lying_header(path):   # a header that promises 800 GB in a member of a few bytes

@@ -23,9 +23,9 @@ SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
 
 
 @pytest.fixture
-def cache(tmp_path):
+def cache(tmp_path, sound_cache):
     """A sound cache of SMALL (3 seeds x 5 runs) and a copy of its rows."""
-    run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
+    sound_cache(SMALL, [0, 1, 2], tmp_path)
     return tmp_path, store.load_runs(SMALL, tmp_path)
 
 
@@ -270,7 +270,7 @@ def _alive(pid):
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
-    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-5",
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-3",
            "--jobs", "2", "--quiet", "--out", str(tmp_path)]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     manifest = tmp_path / "2d-flat-wa" / "manifest.json"
@@ -293,13 +293,13 @@ def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
     assert not [w for w in workers if _alive(w)]
     assert not list((tmp_path / "2d-flat-wa").rglob(".*.tmp"))
     kept = set(json.loads(manifest.read_text())["seeds"])
-    assert 0 < len(kept) < 6
+    assert 0 < len(kept) < 4
     # the resume equals an uninterrupted run: the committed cache's rows for these seeds
-    assert main(["run", "2d-flat-wa", "--seeds", "0-5", "--jobs", "2", "--quiet",
+    assert main(["run", "2d-flat-wa", "--seeds", "0-3", "--jobs", "2", "--quiet",
                  "--out", str(tmp_path)]) == 0
     resumed = pd.read_csv(tmp_path / "2d-flat-wa" / "runs.csv")
     cached = store.load_runs("2d-flat-wa")
-    assert rows_equal(resumed, cached[cached.seed < 6])
+    assert rows_equal(resumed, cached[cached.seed < 4])
 
 
 def test_workers_die_with_their_parent(tmp_path):
@@ -313,7 +313,9 @@ def test_workers_die_with_their_parent(tmp_path):
     assert workers
     proc.kill()
     proc.wait()
-    time.sleep(2)
+    deadline = time.time() + 2       # they are gone within two seconds
+    while time.time() < deadline and [w for w in workers if _alive(w)]:
+        time.sleep(0.05)
     assert not [w for w in workers if _alive(w)]
 
 

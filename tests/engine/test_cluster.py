@@ -10,6 +10,7 @@ import signal
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -40,16 +41,25 @@ def executor():
         cluster.close()
 
 
-@pytest.mark.parametrize("name, seeds", [("2d-flat-wa", [0, 1, 2]), ("2d-discovery-filter", [3])])
-def test_a_cluster_gives_the_cached_rows(tmp_path, executor, name, seeds):
-    job = get(name)
+# The cheapest seeds of 2d-flat-wa's cache, whole (a third of a second each), and the first ten
+# runs of 2d-discovery-filter's seed 0, which discover its first two sub-goals (a whole seed of
+# discovery takes seconds; a shorter run gives exactly the first rows of the whole one).
+@pytest.mark.parametrize("name, seeds, runs", [("2d-flat-wa", [4, 18, 19], None),
+                                               ("2d-discovery-filter", [0], 10)])
+def test_a_cluster_gives_the_cached_rows(tmp_path, executor, name, seeds, runs):
+    job = get(name) if runs is None else dataclasses.replace(get(name), runs=runs)
     folder = run(job, seeds, out=tmp_path, progress=False, executor=executor)
     cached = store.load_runs(name)
-    assert store.rows_equal(pd.read_csv(folder / "runs.csv"), cached[cached.seed.isin(seeds)])
+    assert store.rows_equal(pd.read_csv(folder / "runs.csv"),
+                            cached[cached.seed.isin(seeds) & (cached.run < job.runs)])
     records = store.load_manifest(name, tmp_path)["seeds"]
     assert all(r["code"]["identity"] == identity.identity(job) for r in records.values())
     for seed in seeds:
-        assert store.load_seed(name, seed, tmp_path).keys() == store.load_seed(name, seed).keys()
+        arrays, kept = store.load_seed(job, seed, tmp_path), store.load_seed(name, seed)
+        if runs is None:
+            assert arrays.keys() == kept.keys()
+        for key in ("trajectory_0", "trajectory_1", "policy_after_0"):  # of the first runs
+            np.testing.assert_array_equal(arrays[key], kept[key])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,7 +110,12 @@ def test_other_package_versions_are_refused():
         runner._check_worker(job, said, "a" * 64, store.package_versions(), "w:1")
 
 
-def test_no_scheduler_is_a_clear_error():
+def test_no_scheduler_is_a_clear_error(monkeypatch):
+    # The runner's client waits 30 s for a scheduler to answer; this one gives up after 1 s,
+    # with the same refusal behind it and so the same error.
+    client = distributed.Client
+    monkeypatch.setattr(distributed, "Client",
+                        lambda address, **kwargs: client(address, **{**kwargs, "timeout": "1s"}))
     with pytest.raises(ValueError, match="no dask scheduler answers at --scheduler "
                                          "tcp://127.0.0.1:9"):
         runner.cluster_executor("tcp://127.0.0.1:9")

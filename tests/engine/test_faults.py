@@ -32,11 +32,9 @@ def folder(out: Path) -> Path:
 
 
 @pytest.fixture
-def cache(tmp_path):
+def cache(tmp_path, sound_cache):
     """A sound cache of SMALL (3 seeds x 3 runs) under ``tmp_path/out``."""
-    out = tmp_path / "out"
-    run(SMALL, [0, 1, 2], out=out, progress=False)
-    return out
+    return sound_cache(SMALL, [0, 1, 2], tmp_path / "out")
 
 
 def snapshot(out: Path) -> dict[str, bytes]:
@@ -91,7 +89,13 @@ def test_a_manifest_cut_in_half_is_rebuilt_from_the_commit_keeping_every_seed(tm
     assert "rebuilt from the last commit's manifest" in err and "quarantine" in err
     assert store.verify(SMALL, out) == []
     assert snapshot(out)["runs.csv"] == before["runs.csv"]   # 3 seeds' rows, none lost
-    assert snapshot(out)["manifest.json"] == before["manifest.json"]
+    # the rebuilt manifest is the committed one byte for byte, but for the time it was written
+    # again (the same as the committed one's only within the same second)
+    rebuilt, committed = snapshot(out)["manifest.json"], before["manifest.json"]
+    now, then = (json.loads(m)["updated"] for m in (rebuilt, committed))
+    assert now >= then
+    assert rebuilt == committed.replace(f'"updated": "{then}"'.encode(),
+                                        f'"updated": "{now}"'.encode())
     kept = list((folder(out) / "quarantine").rglob("manifest.json"))
     assert len(kept) == 1 and kept[0].read_text() == text[: len(text) // 2]
 
@@ -326,7 +330,8 @@ def _children(pid):
 
 
 def test_sigterm_ends_a_run_promptly_after_a_worker_was_killed(tmp_path):
-    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-9",
+    # Four seeds: the workers are killed and signalled before the first of them can finish.
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-3",
            "--jobs", "2", "--quiet", "--out", str(tmp_path)]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
@@ -344,10 +349,10 @@ def test_sigterm_ends_a_run_promptly_after_a_worker_was_killed(tmp_path):
     assert time.monotonic() - start < 10 and proc.returncode == 143, err
     assert "died (exit status -9); running it again" in err and "interrupted by SIGTERM" in err
     assert "Traceback" not in err
-    assert main(["run", "2d-flat-wa", "--seeds", "0-9", "--jobs", "2", "--quiet",
+    assert main(["run", "2d-flat-wa", "--seeds", "0-3", "--jobs", "2", "--quiet",
                  "--out", str(tmp_path)]) == 0
-    problems = store.verify(get("2d-flat-wa"), tmp_path)   # seeds 0-9 whole, the rest not run
-    assert len(problems) == 1 and "seeds 10-29 are not finished" in problems[0]
+    problems = store.verify(get("2d-flat-wa"), tmp_path)   # seeds 0-3 whole, the rest not run
+    assert len(problems) == 1 and "seeds 4-29 are not finished" in problems[0]
 
 
 @pytest.mark.parametrize("text, said", [

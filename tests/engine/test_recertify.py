@@ -23,9 +23,9 @@ SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
 
 
 @pytest.fixture
-def cache(tmp_path):
-    run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
-    return tmp_path
+def cache(tmp_path, sound_cache):
+    """A sound cache of SMALL (3 seeds x 5 runs) in ``tmp_path``."""
+    return sound_cache(SMALL, [0, 1, 2], tmp_path)
 
 
 @pytest.fixture

@@ -58,22 +58,29 @@ def test_rerun_reproduces_cached_rows(name):
 @pytest.mark.parametrize("name", ["3d-flat", "3d-option-uninit", "3d-discovery-filter",
                                   "3d-discovery-pose"])
 def test_rerun_reproduces_cached_humanoid_rows(name, replays_here):
-    # The humanoid's cache too: the first three runs of its first cached seed again, physics
-    # and stand-ups included, exactly (times aside).
+    # The humanoid's cache too: the first two runs of a cached seed again, physics and stand-ups
+    # included, exactly (times aside). Of the seeds whose first two runs have a stand-up (and
+    # call an option, where the learner has options), the one of the fewest steps: a run of the
+    # humanoid costs some ten milliseconds a step.
     replays_here()
     cached = common.load_humanoid(name)
-    seed = int(cached.seed.min())
-    rows, arrays = run_seed(get(name), seed, runs=3)
-    assert rows_equal(rows, cached[(cached.seed == seed) & (cached.run < 3)])
+    first = cached[cached.run < 2].groupby("seed")[["steps", "standups", "option_calls",
+                                                     "option_offered"]].sum()
+    exercised = first[(first.standups > 0)
+                      & ((first.option_calls > 0) | (first.option_offered.max() == 0))]
+    seed = int(exercised.steps.idxmin())
+    rows, arrays = run_seed(get(name), seed, runs=2)
+    assert rows_equal(rows, cached[(cached.seed == seed) & (cached.run < 2)])
     np.testing.assert_array_equal(arrays["trajectory_1"],
                                   store.load_seed(name, seed)["trajectory_1"])
 
 
 def test_flat_agent_is_the_options_agent_with_primitives_only():
     # Chapter 2's flat learner is the options engine with no option beyond the primitive moves:
-    # whole experiments of 2d-flat-wa give exactly the cached rows, maps and trajectories.
+    # whole experiments of 2d-flat-wa give exactly the cached rows, maps and trajectories (its
+    # three cheapest seeds: a third of a second each, where seeds 0-2 take three seconds).
     cached = store.load_runs("2d-flat-wa")
-    for seed in (0, 1, 2):
+    for seed in (4, 18, 19):
         rows, arrays = run_seed(get("2d-flat-wa"), seed)
         assert rows_equal(rows, cached[cached.seed == seed])
         assert (rows.decisions == rows.steps).all() and (rows.option_calls == 0).all()

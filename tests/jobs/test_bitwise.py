@@ -48,9 +48,11 @@ PATH_MODULES = (*sorted((Path(__file__).parents[2] / "hrl" / "envs" / "field3d")
 # path; the nudged runs cover it.)
 #: (job, unit, runs): a gait cycle, an open-ground chain of the calibrated gait, and the first
 #: two runs of 3D experiments: the flat learner's seed 23 (an assisted stand-up in run 1, its
-#: robot placed standing again at the heading it lay at) and discovery in field pose.
+#: robot placed standing again at the heading it lay at) and discovery in field pose, seed 4
+#: (six stand-ups in 289 steps, the fewest steps of the seeds with a stand-up: a step of the
+#: humanoid costs some ten milliseconds).
 GUARDED = (("field3d-gait-cycle", 1, None), ("field3d-open-ground", 5, None),
-           ("3d-flat", 23, 2), ("3d-discovery-pose+discovery.h=0.5", 23, 2))
+           ("3d-flat", 23, 2), ("3d-discovery-pose+discovery.h=0.5", 4, 2))
 #: An OpenBLAS kernel other than this machine's: SSE3 only, no fused multiply-add.
 OTHER_KERNEL = "Prescott"
 

@@ -82,7 +82,8 @@ def test_the_books_sweeps_have_the_thesis_values_at_their_centre():
 
 
 def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
-    assert main(["run", "2d-flat-wa", "--set", "k_max=20", "--seeds", "0", "--out",
+    # Seed 4: of the declared seeds 0-9, the cheapest at these points (a third of seed 0's time).
+    assert main(["run", "2d-flat-wa", "--set", "k_max=20", "--seeds", "4", "--out",
                  str(tmp_path), "--quiet"]) == 0
     assert "2d-flat-wa's own cache is untouched" in capsys.readouterr().err
     manifest = store.load_manifest("2d-flat-wa+k_max=20", tmp_path)
@@ -90,7 +91,7 @@ def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
     assert manifest["sweep"] == "2d-flat-wa:k_max,d_max,h"
     assert main(["verify", "2d-flat-wa+k_max=20", "--out", str(tmp_path)]) == 0
     assert main(["sweep", "2d-flat-wa", "--param", "k_max=5,20", "--param", "epsilon=0.1",
-                 "--seeds", "0", "--out", str(tmp_path), "--quiet"]) == 0
+                 "--seeds", "4", "--out", str(tmp_path), "--quiet"]) == 0
     assert "2 points x 1 seeds" in capsys.readouterr().err
     assert store.verify(get("2d-flat-wa+k_max=5"), tmp_path) == []
     five = json.loads((tmp_path / "2d-flat-wa+k_max=5" / "manifest.json").read_text())
@@ -102,7 +103,7 @@ def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
     assert any(line.startswith("2d-flat-wa+k_max=20 ") and "1 cached" in line
                for line in capsys.readouterr().out.splitlines())
     # --set on a derived name: the changes together, under the canonical name
-    assert main(["run", "2d-flat-wa+k_max=20", "--set", "h=5", "--seeds", "0", "--out",
+    assert main(["run", "2d-flat-wa+k_max=20", "--set", "h=5", "--seeds", "4", "--out",
                  str(tmp_path), "--quiet"]) == 0
     assert (tmp_path / "2d-flat-wa+h=5.0+k_max=20" / "manifest.json").exists()
     assert not (tmp_path / "2d-flat-wa+k_max=20+h=5.0").exists()
