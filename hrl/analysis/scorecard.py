@@ -712,7 +712,7 @@ def _settles(claim: Claim, source: Source) -> Result:
     """
     runs = source.runs(claim.a)
     steps = runs.pivot(index="seed", columns="run", values="steps").sort_index(axis=1)
-    settled = common.settled_run(steps.mean(axis=0).to_numpy())
+    settled = common.learned_after(runs)
     reps = common.settled_run_bootstrap(steps.to_numpy(), BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED)
     lo, hi = (float(q) for q in np.quantile(reps, [0.025, 0.975], method="inverted_cdf"))
     low, high = band(claim)
