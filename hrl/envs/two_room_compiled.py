@@ -155,7 +155,7 @@ def gauss(x, centre, h, two):
 
 
 @njit(cache=True)
-def _replay(stack, top, count, n_choices, cfg, points, values, actions, tree):
+def _replay(stack, count, n_choices, cfg, points, values, actions, tree):
     """Replays the first ``count`` experiences of ``stack`` newest first (Algorithm 2)."""
     states, choices, rewards, nexts, discounts, masks = stack
     m = count
@@ -172,8 +172,7 @@ def _replay(stack, top, count, n_choices, cfg, points, values, actions, tree):
         r[i] = rewards[j]
         nx[i] = nexts[j]
         d[i] = discounts[j]
-        for k in range(n_choices):
-            av[i, k] = masks[j, k] if top else True
+        av[i] = masks[j]
     kernels.train_batch(s, a, r, nx, d, av, cfg, points, values, actions, tree)
 
 
@@ -191,7 +190,7 @@ def _push(stack, count, state, choice, reward, nxt, discount, mask):
     rewards[count] = reward
     nexts[count] = nxt
     discounts[count] = discount
-    masks[count, :len(mask)] = mask
+    masks[count] = mask
     return count + 1
 
 
@@ -220,11 +219,11 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
     Learner 0 is the top level (choices: the options), learner ``option_learner[i]`` option i's
     (choices: the world's actions); each learner's HEDGER arrays are the i-th of ``cfgs``,
     ``points``, ``values``, ``actions`` and ``trees``, with room for every sample the run can
-    add. ``conditional``: whether any option has an initiation set (else the top level's
-    experiences carry no mask). Returns the trajectory, the actions and rewards of every
-    primitive step, whether the goal was reached, and the counts of decisions, option calls,
-    steps inside options and decisions at which an option was offered; ``-1`` decisions if a
-    state had no option available.
+    add. ``conditional``: whether any option has an initiation set (else every option is
+    available everywhere and no initiation set is tested). Returns the trajectory, the actions
+    and rewards of every primitive step, whether the goal was reached, and the counts of
+    decisions, option calls, steps inside options and decisions at which an option was
+    offered; ``-1`` decisions if a state had no option available.
     """
     max_steps = int(params[MAX_STEPS])
     dim = len(position)
@@ -288,14 +287,14 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
                     counts[j] = _push(stacks[j], counts[j], here, action, r_sub, position,
                                       d_sub, every)
                     if r_sub != 0.0:
-                        _replay(stacks[j], False, counts[j], n_actions, cfgs[j], points[j],
+                        _replay(stacks[j], counts[j], n_actions, cfgs[j], points[j],
                                 values[j], actions[j], trees[j])
                         counts[j] = 0
             here[:] = position
             if terminated or status != MOVED:
                 if kinds[choice] == SUBGOAL:  # the sub-task's run ends (Learner.end_run)
                     if replay[j] == 1 and counts[j] > 0:
-                        _replay(stacks[j], False, counts[j], n_actions, cfgs[j], points[j],
+                        _replay(stacks[j], counts[j], n_actions, cfgs[j], points[j],
                                 values[j], actions[j], trees[j])
                     counts[j] = 0
                 break
@@ -321,7 +320,7 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
             counts[0] = _push(stacks[0], counts[0], state, choice, total, position, d_top,
                               next_mask)
             if total != 0.0:
-                _replay(stacks[0], conditional, counts[0], n_options, cfgs[0], points[0],
+                _replay(stacks[0], counts[0], n_options, cfgs[0], points[0],
                         values[0], actions[0], trees[0])
                 counts[0] = 0
         decisions += 1
@@ -334,7 +333,7 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
         if status != MOVED:
             break
     if learning[0] and replay[0] == 1 and counts[0] > 0:  # the top level's end of run
-        _replay(stacks[0], conditional, counts[0], n_options, cfgs[0], points[0], values[0],
+        _replay(stacks[0], counts[0], n_options, cfgs[0], points[0], values[0],
                 actions[0], trees[0])
     return (trajectory[:steps + 1], taken[:steps], paid[:steps], status == GOAL, decisions,
             option_calls, option_steps, offered)
