@@ -192,7 +192,8 @@ class Agent:
         self.options = list(options)
         self.top = Learner(len(self.options), state_dim, hedger, params, rng)
         self.rng = rng
-        self._always = all(o.everywhere for o in self.options)
+        self.everywhere = all(o.everywhere for o in self.options)
+        """Whether every option may be taken in every state (primitive options only)."""
         self._conditional = [o for o in self.options if not o.everywhere]
         self._masks: dict[tuple[bool, ...], tuple[np.ndarray, bool]] = {}
 
@@ -201,7 +202,7 @@ class Agent:
         option.learner.rng = self.rng
         self.options.append(option)
         index = self.top.q.add_action()
-        self._always = False
+        self.everywhere = False
         self._conditional.append(option)
         self._masks.clear()
         return index
@@ -222,7 +223,7 @@ class Agent:
 
     def choices(self, state: np.ndarray) -> tuple[np.ndarray | None, bool]:
         """``available(state)``, and whether a non-primitive option is among them."""
-        if self._always:
+        if self.everywhere:
             return None, False
         key = tuple([o.available(state) for o in self._conditional])
         found = self._masks.get(key)

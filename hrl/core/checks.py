@@ -93,3 +93,19 @@ def flag(owner: str, field: str, value) -> None:
 def bandwidth(owner: str, field: str, value) -> None:
     """A ValueError unless ``value`` is a bandwidth: a finite number of at least BANDWIDTH_MIN."""
     number(owner, field, value, low=BANDWIDTH_MIN)
+
+
+def action(value, names: Sequence[str]) -> int:
+    """An environment's action as an ``int``: the one contract of every world's ``step``.
+
+    An action is an integer (an ``int``, a numpy integer or a 0-d integer array; not a
+    ``bool``, nor a float, even a whole one) in ``0..len(names) - 1``; anything else raises a
+    ``ValueError`` naming the actions and the value given, as dm_env's discrete worlds do.
+    """
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if (not isinstance(value, numbers.Integral) or isinstance(value, (bool, np.bool_))
+            or not 0 <= value < len(names)):
+        listed = ", ".join(f"{i} ({n})" for i, n in enumerate(names))
+        raise ValueError(f"action must be an integer, one of {listed}; got {_show(value)}")
+    return int(value)

@@ -339,6 +339,15 @@ class QFunction:
         self._tree = (self._nodes, self._splits, self._leaf_points, self._leaf_samples,
                       self._roots, self._counts)
 
+    def kernel_arrays(self, samples: int) -> tuple:
+        """Room for ``samples`` more samples, and the arrays :mod:`hrl.core.kernels` takes.
+
+        Returns ``(cfg, points, values, actions, tree)``: compiled code that trains on them in
+        place (:mod:`hrl.envs.two_room_compiled`) leaves this Q-function as :meth:`train` would.
+        """
+        self._reserve(samples)
+        return self._cfg, self._points, self._q, self._actions, self._tree
+
     def add_action(self) -> int:
         """Adds an empty sample set for a new action (an option found later); returns its id."""
         self._reserve(0)
@@ -501,12 +510,12 @@ class QFunction:
         q_next = self.predict_all(nxt, mask).max() if discount > 0.0 else 0.0
         pred = self.predict(x[None], [a])
         q_t = pred.q[0]
-        q_new = q_t + p.alpha * (reward + discount * q_next - q_t)
+        q_new = kernels.learning_rule(q_t, reward, discount, q_next, p.alpha)
         used = pred.neighbours[0]
         used_w = pred.weights[0][used >= 0]
         used = used[used >= 0]
         self.add(x, a, q_new)
-        self._q[used] += p.alpha * used_w * (q_new - self._q[used])
+        self._q[used] = kernels.neighbour_rule(self._q[used], used_w, q_new, p.alpha)
         return float(q_new)
 
     def train_batch(self, states, actions, rewards, next_states, discounts,

@@ -584,6 +584,27 @@ def action_values(x, available, cfg, points, values, tree):
     return q
 
 
+def learning_rule(q_t, reward, discount, q_next, alpha):
+    """Algorithm 2's rule, written once: the new sample's value from the prediction ``q_t``.
+
+    q_new = q_t + α(r + discount · q_next − q_t). :meth:`hrl.core.hedger.QFunction.train`'s
+    numpy reference calls it as it stands; :func:`train` calls it compiled.
+    """
+    return q_t + alpha * (reward + discount * q_next - q_t)
+
+
+def neighbour_rule(q_i, w_i, q_new, alpha):
+    """Algorithm 2's rule for a neighbour i used for q_t: q_i + α w_i (q_new − q_i).
+
+    Scalars or arrays alike; called as :func:`learning_rule` is.
+    """
+    return q_i + alpha * w_i * (q_new - q_i)
+
+
+_learning_rule = njit(cache=True, inline="always")(learning_rule)
+_neighbour_rule = njit(cache=True, inline="always")(neighbour_rule)
+
+
 @njit(cache=True)
 def train(state, action, reward, next_state, discount, available, cfg, points, values,
           actions, tree):
@@ -601,12 +622,12 @@ def train(state, action, reward, next_state, discount, available, cfg, points, v
     used = np.empty(k_max, dtype=np.int64)
     w = np.empty(k_max)
     q_t = predict(state, action, cfg, points, values, tree, used, w)[0]
-    q_new = q_t + alpha * (reward + discount * q_next - q_t)
+    q_new = _learning_rule(q_t, reward, discount, q_next, alpha)
     insert(state, action, q_new, points, values, actions, tree)
     for i in range(k_max):
         j = used[i]
         if j >= 0:
-            values[j] += alpha * w[i] * (q_new - values[j])
+            values[j] = _neighbour_rule(values[j], w[i], q_new, alpha)
     return q_new
 
 

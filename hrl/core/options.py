@@ -167,13 +167,14 @@ class Subgoal:
                  project: Callable[[np.ndarray], np.ndarray] | None = None):
         check_space(f"option {spec.name!r}", spec.space, project)
         self.spec, self.name = spec, spec.name
-        self._project = project
+        self.project = project
+        """The map from states into the option's space (None: the states themselves)."""
         dim = len(spec.centre) if state_dim is None else state_dim
         self.learner = Learner(n_actions, dim, hedger, params, rng)
 
     def point(self, state: np.ndarray) -> list[float]:
         """Where ``state`` lies in the option's space, as a list."""
-        return _values(state if self._project is None else self._project(state))
+        return _values(state if self.project is None else self.project(state))
 
     def available(self, state: np.ndarray) -> bool:
         """S ∈ I."""

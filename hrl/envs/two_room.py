@@ -25,6 +25,11 @@ ACTION_NAMES = ("up", "down", "left", "right")
 #: Unit displacement of each action.
 DIRECTIONS = np.array([[0.0, 1.0], [0.0, -1.0], [-1.0, 0.0], [1.0, 0.0]])
 
+#: The longest run a configuration may ask for: the compiled run reserves room for two samples
+#: a step in every learner before it starts (about 3 kB a step each, index nodes included), and
+#: 100 times the thesis's 1000-step limit (§2.3.1) is already far beyond any run of ours.
+MAX_STEPS_MAX = 100_000
+
 Box = tuple[float, float, float, float]  # (x_min, x_max, y_min, y_max), closed
 
 
@@ -61,7 +66,7 @@ class TwoRoomConfig:
             checks.number(own, field, getattr(self, field), low=0, low_open=True)
         checks.number(own, "goal_reward", self.goal_reward)
         checks.number(own, "step_reward", self.step_reward)
-        checks.number(own, "max_steps", self.max_steps, low=1, integer=True)
+        checks.number(own, "max_steps", self.max_steps, low=1, high=MAX_STEPS_MAX, integer=True)
         if not isinstance(self.obstacles, (tuple, list)):
             checks.fail(own, "obstacles", self.obstacles, "a tuple of boxes")
         for i, box in enumerate(self.obstacles):
@@ -193,9 +198,7 @@ class TwoRoom(dm_env.Environment):
         """
         if self._reset_next_step:
             return self.reset()
-        action = int(action)
-        if not 0 <= action < len(DIRECTIONS):
-            raise ValueError(f"action must be one of 0..3 (up, down, left, right), got {action}")
+        action = checks.action(action, ACTION_NAMES)
         self._position = next_position(self._position, action, self._config)
         self._steps += 1
         observation = self._position.copy()
@@ -206,6 +209,27 @@ class TwoRoom(dm_env.Environment):
             self._reset_next_step = True
             return dm_env.truncation(reward=self._config.step_reward, observation=observation)
         return dm_env.transition(reward=self._config.step_reward, observation=observation)
+
+    def end_run(self, position: np.ndarray, steps: int) -> None:
+        """Leaves the world as :meth:`step` leaves it at the end of a run computed elsewhere.
+
+        The agent stands at ``position`` after ``steps`` steps; the next step starts a new run.
+        """
+        self._position = np.array(position, dtype=float)
+        self._steps = int(steps)
+        self._reset_next_step = True
+
+    def run_agent(self, agent):
+        """One whole run of ``agent``, compiled, or None where the compiled run cannot run it.
+
+        :mod:`hrl.envs.two_room_compiled` runs the options agent here with the reference's
+        numbers (:func:`hrl.core.agent.run_episode`, which the engine runs where this gives None).
+        """
+        from hrl.envs import two_room_compiled  # it builds on this module
+
+        if not two_room_compiled.supports(self, agent):
+            return None
+        return two_room_compiled.run_episode(self, agent)
 
     def observation_spec(self) -> specs.BoundedArray:
         """The position (x, y) in metres, inside the field."""

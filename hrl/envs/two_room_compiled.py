@@ -351,17 +351,11 @@ def supports(env, agent) -> bool:
         return False
     for option in agent.options:
         if isinstance(option, Subgoal):
-            if option._project is not None or option.learner.rng is not agent.rng:
+            if option.project is not None or option.learner.rng is not agent.rng:
                 return False
         elif type(option) is not Primitive:
             return False
     return agent.top.rng is agent.rng
-
-
-def _learner_arrays(learner, room: int):
-    q = learner.q
-    q._reserve(room)
-    return q._cfg, q._points, q._q, q._actions, q._tree
 
 
 def run_episode(env: TwoRoom, agent: Agent) -> RunResult:
@@ -403,7 +397,7 @@ def run_episode(env: TwoRoom, agent: Agent) -> RunResult:
         centres[i], widths[i] = o.spec.centre, o.spec.h
         r_terms[i], gauss_reward[i] = o.spec.r_term, o.spec.reward == "gauss"
     # online replay trains every step and replays the stack too: at most two samples a step
-    arrays = [_learner_arrays(learner, 2 * max_steps) for learner in learners]
+    arrays = [learner.q.kernel_arrays(2 * max_steps) for learner in learners]
     cfgs, points, values, actions, trees = (List([a[i] for a in arrays]) for i in range(5))
     p = [learner.params for learner in learners]
     out = run(agent.rng, position, params, obstacles, directions, kinds, option_action,
@@ -412,16 +406,14 @@ def run_episode(env: TwoRoom, agent: Agent) -> RunResult:
               np.array([x.learning for x in learners]),
               np.array([REPLAYS.index(x.replay) for x in p], dtype=np.int64),
               np.array([x.ties == TIES[1] for x in p]), cfgs, points, values, actions, trees,
-              agent.gamma, not agent._always)
+              agent.gamma, not agent.everywhere)
     trajectory, taken, paid, reached, decisions, calls, inside_steps, offered = out
     if decisions < 0:
         raise ValueError(f"no option is available in state {trajectory[-1]}: every agent needs "
                          "options whose initiation sets cover the state space")
     for learner in learners:
-        learner._stack.clear()
-    env._position = trajectory[-1].copy()
-    env._steps = len(taken)
-    env._reset_next_step = True
+        learner.end_run()  # the compiled run kept the stacks: theirs are empty
+    env.end_run(trajectory[-1], len(taken))
     seconds, cpu = time.perf_counter() - started, time.process_time() - cpu_started
     unmoved = int(np.all(trajectory[1:] == trajectory[:-1], axis=1).sum())
     return RunResult(len(taken), bool(reached), seconds, cpu, trajectory.copy(), decisions,

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from hrl.core import checks
-from hrl.core.agent import Agent, AgentParams, run_episode
+from hrl.core.agent import Agent, AgentParams, RunResult, run_episode
 from hrl.core.hedger import HedgerParams, QFunction, warm_up
 from hrl.core.options import Subgoal, SubgoalOption, pretrain, primitives
 
@@ -222,6 +222,14 @@ def policy_maps(agent: Agent, states: np.ndarray, label: str) -> dict[str, np.nd
     return maps
 
 
+def episode(env: dm_env.Environment, agent: Agent) -> RunResult:
+    """One run of ``agent`` in ``env``: the world's own compiled run where it offers one for this
+    agent (``env.run_agent(agent)``, the same numbers), else :func:`hrl.core.agent.run_episode`."""
+    compiled = getattr(env, "run_agent", None)
+    result = None if compiled is None else compiled(agent)
+    return run_episode(env, agent) if result is None else result
+
+
 def run_seed(experiment: Experiment, seed: int, runs: int | None = None
              ) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
     """Runs experiment ``seed`` of ``experiment``: its table rows and its arrays.
@@ -253,7 +261,7 @@ def run_seed(experiment: Experiment, seed: int, runs: int | None = None
         experiment.env.project(experiment.discovery.space))
     rows, subgoals = [], []
     for r in range(runs):
-        result = run_episode(env, agent)
+        result = episode(env, agent)
         found = {}
         if finder is not None:  # the end-of-run hook: discovery hands new options over
             start = time.process_time()

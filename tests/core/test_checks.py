@@ -136,3 +136,20 @@ def test_bandwidths_and_neighbourhoods_are_bounded_where_configured():
     with pytest.raises(ValueError, match=r"HedgerParams.k_max must be an integer in "
                                          r"\[5, 1000\], got 1000000000"):
         HedgerParams(k_max=10**9)
+
+
+@pytest.mark.parametrize("value", [0, 3, np.int64(2), np.uint8(1), np.array(3)])
+def test_an_integer_action_in_range_passes_as_an_int(value):
+    got = checks.action(value, ("a", "b", "c", "d"))
+    assert type(got) is int and got == int(value)
+
+
+@pytest.mark.parametrize("value, shown", [(4, "4"), (-1, "-1"), (1.7, "1.7"), (1.0, "1.0"),
+                                          (True, "True"), (np.bool_(True), "True"),
+                                          ("1", "'1'"), (None, "None"), (np.array([1]), "array")])
+def test_anything_but_an_integer_action_in_range_fails_naming_the_actions(value, shown):
+    with pytest.raises(ValueError) as err:
+        checks.action(value, ("up", "down"))
+    message = str(err.value)
+    assert message.startswith("action must be an integer, one of 0 (up), 1 (down); got ")
+    assert shown in message

@@ -467,7 +467,7 @@ def test_a_sweep_over_a_point_made_without_one_changes_no_file(tmp_path):
 
 
 def test_a_configuration_no_manifest_could_hold_is_refused_before_anything_runs(tmp_path):
-    huge = dataclasses.replace(SMALL, env=dataclasses.replace(SMALL.env, max_steps=10**40))
+    huge = dataclasses.replace(SMALL, runs=10**40)
     with pytest.raises(ValueError, match=r"small: its configuration cannot be recorded in a "
                                          r"manifest: a number of 41 characters \(1000000000"):
         run(huge, [0], out=tmp_path, progress=False)

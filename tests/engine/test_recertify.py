@@ -119,6 +119,7 @@ def test_a_behavioural_change_is_refused_with_the_first_differing_row(cache, tre
     step = two_room.next_position
     monkeypatch.setattr(two_room, "next_position", lambda p, a, c: step(
         p, a, dataclasses.replace(c, step_size=1.1 * c.step_size)))
+    monkeypatch.setattr(two_room.TwoRoom, "run_agent", lambda env, agent: None)  # the loop's step
     before = manifest_bytes(cache)
     with pytest.raises(recertify.NotCertified,
                        match=r"seed 0 rerun .* differs from the cache: seed 0, run 0, column "

@@ -321,8 +321,8 @@ def test_env_start_reward_and_bad_action():
                                geometry.field_state(env.config.field, x, y, heading))
     ts = env.step(0)
     assert env.sim_time == pytest.approx(2.0) and ts.reward == 0.0
-    for bad in (4, -1, 1.5):
-        with pytest.raises(ValueError, match="action"):
+    for bad in (4, -1, 1.5, 1.0, True):
+        with pytest.raises(ValueError, match=r"action must be an integer, one of 0 \(forward\)"):
             env.step(bad)
 
 

@@ -140,10 +140,16 @@ def test_starts_uniform_in_start_area():
 def test_bad_action_and_config():
     env = TwoRoom(seed=0)
     env.reset()
-    with pytest.raises(ValueError, match="action must be one of 0..3"):
-        env.step(4)
-    with pytest.raises(ValueError, match="max_steps"):
-        TwoRoomConfig(max_steps=0)
+    for bad in (4, -1, 1.7, 1.0, True, "1"):  # the humanoid's contract: 1.7 is not 1
+        with pytest.raises(ValueError, match=r"action must be an integer, one of 0 \(up\)"):
+            env.step(bad)
+    start = env._position.copy()
+    env.step(np.int64(3))  # a numpy integer, as agents draw them: 5 m right
+    np.testing.assert_array_equal(env._position, start + [5.0, 0.0])
+    for bad in (0, 100_001):
+        with pytest.raises(ValueError, match=r"max_steps must be an integer in \[1, 100000\]"):
+            TwoRoomConfig(max_steps=bad)
+    assert TwoRoomConfig(max_steps=100_000).max_steps == 100_000
 
 
 def test_specs():

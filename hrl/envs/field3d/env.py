@@ -19,6 +19,7 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
+from hrl.core import checks
 from hrl.envs.field3d import arena, gait, task, walker
 from hrl.envs.field3d.body import Body
 
@@ -117,10 +118,7 @@ class HumanoidField(dm_env.Environment):
         """Runs one 2-s option; pays 1000 and ends in the goal area; cuts the run at the limit."""
         if self._reset_next_step:
             return self.reset()
-        action_int = int(action)
-        if action_int != action or not 0 <= action_int < len(ACTION_GAITS):
-            raise ValueError(f"action must be one of 0..3 (forward, backward, left, right), "
-                             f"got {action!r}")
+        action_int = checks.action(action, ACTION_GAITS)
         if self._body.option(ACTION_GAITS[action_int]).fell:
             self._falls += 1
             recovery = self._body.recover()
