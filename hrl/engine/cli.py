@@ -12,16 +12,8 @@ import sys
 from pathlib import Path
 
 from hrl.engine import identity, recertify, store
-from hrl.engine.runner import (
-    ForeignWorker,
-    Interrupted,
-    SchedulerLost,
-    WorkerLost,
-    check_out,
-    cluster_executor,
-    parse_seeds,
-    run,
-)
+from hrl.engine.executors import ForeignWorker, SchedulerLost, WorkerLost, cluster_executor
+from hrl.engine.runner import Interrupted, check_out, parse_seeds, run
 from hrl.jobs.learning import Experiment
 from hrl.registry import EXPERIMENTS, get, measurements, sweeps
 
@@ -251,22 +243,39 @@ def _jobs(text: str) -> int:
     return jobs
 
 
+def _parents() -> tuple[argparse.ArgumentParser, ...]:
+    """The options several commands share, each declared once: where, how, and on what."""
+    out = argparse.ArgumentParser(add_help=False)
+    out.add_argument("--out", default=None,
+                     help="parent folder of the results (default: $HRL_DATA_DIR, else the "
+                          "repository's data/)")
+    work = argparse.ArgumentParser(add_help=False)
+    work.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
+    work.add_argument("--quiet", action="store_true", help="no progress bar")
+    cluster = argparse.ArgumentParser(add_help=False)
+    cluster.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                         help="send the seeds to the dask.distributed scheduler at ADDRESS "
+                              "(e.g. tcp://127.0.0.1:8786; needs the cluster extra); this "
+                              "process writes the results")
+    return out, work, cluster
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``hrl``."""
     p = argparse.ArgumentParser(
         prog="hrl", description="Run the experiments of the replication and cache their results.")
     sub = p.add_subparsers(dest="command", required=True)
+    out, work, cluster = _parents()
     ls = sub.add_parser(
-        "list", help="list the named experiments and measurements, with their cached seeds",
+        "list", parents=[out],
+        help="list the named experiments and measurements, with their cached seeds",
         description="List every named experiment and measurement (and the experiments derived "
                     "from them that are cached), its declared seeds and runs, how many of the "
                     "declared seeds are cached, and what it is.")
-    ls.add_argument("--out", default=None,
-                    help="parent folder of the results (default: $HRL_DATA_DIR, else the "
-                         "repository's data/)")
     ls.set_defaults(func=_list)
     r = sub.add_parser(
-        "run", help="run an experiment's seeds, resuming those already cached",
+        "run", parents=[out, work, cluster],
+        help="run an experiment's seeds, resuming those already cached",
         description="Run the seeds of a named experiment and write data/NAME/ (runs.csv, "
                     "seeds/NNN.npz, manifest.json). Seeds already cached whole are skipped, so "
                     "an interrupted run resumes; incomplete or damaged seeds are run again. "
@@ -275,10 +284,6 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("name", help="experiment or measurement name (see `hrl list`)")
     r.add_argument("--seeds", help="seeds (a measurement's units) to run, e.g. 0-29, 3 or "
                                    "0,2,5-7 (default: all the declared ones)")
-    r.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
-    r.add_argument("--out", default=None,
-                   help="parent folder of the results (default: $HRL_DATA_DIR, else the "
-                        "repository's data/)")
     r.add_argument("--fresh", action="store_true",
                    help="remake the seeds instead of resuming: with --seeds only those (the "
                         "others are kept), without it every seed, whatever code or "
@@ -294,14 +299,10 @@ def parser() -> argparse.ArgumentParser:
                    help="change a parameter (hedger.k_max, or k_max where unambiguous; "
                         "repeatable): an experiment of your own, cached under a name derived "
                         "from NAME and the changes (NAME+k_max=20), leaving NAME's cache valid")
-    r.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="send the seeds to the dask.distributed scheduler at ADDRESS (e.g. "
-                        "tcp://127.0.0.1:8786; needs the cluster extra); this process writes "
-                        "the results")
-    r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_run)
     sw = sub.add_parser(
-        "sweep", help="run an experiment over the product of parameter values",
+        "sweep", parents=[out, work, cluster],
+        help="run an experiment over the product of parameter values",
         description="Run every point of the product of the given values over the experiment "
                     "NAME: each point is an experiment of its own (NAME+key=value+...), with "
                     "its full configuration and the sweep's name in its manifest, cached, "
@@ -312,16 +313,10 @@ def parser() -> argparse.ArgumentParser:
                     help="a parameter and its values (repeatable): e.g. lam=0.5,0.7,0.9")
     sw.add_argument("--seeds", help="seeds of every point (default: 0-9, or the sweep's own "
                                     "where the book declares it)")
-    sw.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
-    sw.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                    help="send the seeds to the dask.distributed scheduler at ADDRESS")
-    sw.add_argument("--out", default=None,
-                    help="parent folder of the results (default: $HRL_DATA_DIR, else the "
-                         "repository's data/)")
-    sw.add_argument("--quiet", action="store_true", help="no progress bars")
     sw.set_defaults(func=_sweep)
     v = sub.add_parser(
-        "verify", help="check cached experiments as the chapters' loaders do",
+        "verify", parents=[out],
+        help="check cached experiments as the chapters' loaders do",
         description="Check each cached experiment (by default all: the named ones and those "
                     "derived from them that are cached) as the chapters' loaders "
                     "do: configuration, code, seeds, runs and checksums. One line each: ok, or "
@@ -330,12 +325,10 @@ def parser() -> argparse.ArgumentParser:
                     "that made the seeds (a rerun here may then differ; the cache stays "
                     "usable). Exit status 1 if any fails.")
     v.add_argument("names", nargs="*", metavar="NAME", help="experiments (default: all)")
-    v.add_argument("--out", default=None,
-                   help="parent folder of the results (default: $HRL_DATA_DIR, else the "
-                        "repository's data/)")
     v.set_defaults(func=_verify)
     c = sub.add_parser(
-        "recertify", help="show by an exact rerun that cached seeds hold for the current code",
+        "recertify", parents=[out, work],
+        help="show by an exact rerun that cached seeds hold for the current code",
         description="For each named experiment or measurement whose cached seeds were made by "
                     "other code (a changed module it imports), rerun under the current code "
                     "every such seed whole (where that costs at most "
@@ -358,15 +351,10 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--whole", action="store_true",
                    help="rerun every seed whole, however long it takes (a certification by a "
                         "sample says which seeds and runs it compared)")
-    c.add_argument("--jobs", type=_jobs, default=1, help="parallel processes (default 1)")
-    c.add_argument("--out", default=None,
-                   help="parent folder of the results (default: $HRL_DATA_DIR, else the "
-                        "repository's data/)")
     c.add_argument("--baseline", metavar="COMMIT", default=None,
                    help="compare with the reruns of the code at this git commit (the code that "
                         "made the seeds) on this machine, not with the cache: for a cache made "
                         "on another machine that this one cannot reproduce even with that code")
-    c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(func=_recertify)
     return p
 

@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from hrl.engine import identity, runner, store
+from hrl.engine import executors, identity, runner, store
 from hrl.jobs import Job
 
 #: Runs of every stale seed rerun by default: 15. The first sub-goal of three in four discovery
@@ -195,7 +195,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
         if baseline is not None and len(set(stale.values())) > 1:
             raise NotCertified(f"{job.name}: its seeds were made by several earlier codes; "
                                "one --baseline cannot have made them all")
-        with runner._signals():
+        with runner.signals():
             try:
                 method = {"against": "cache"}
                 if baseline is None:
@@ -209,7 +209,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                               "baseline_wall_seconds": round(seconds, 3)}
                 wall, cpu = _rerun(job, todo, jobs, expected, out, current, progress,
                                    "the cache" if baseline is None else f"the code at {baseline}")
-            except runner._Signal as sig:
+            except runner.Signal as sig:
                 raise runner.Interrupted(sig.signum, folder, job.name, [],
                                          [s for s, _ in todo], command="hrl recertify") from None
         common = {"to": current, "runs": unit_runs, **method, "date": store.now(),
@@ -316,7 +316,7 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
     wall = cpu = 0.0
     try:
         job.prepare()  # once here; forked workers inherit it
-        for unit in runner.results(job, todo, jobs):
+        for unit in executors.results(job, todo, jobs):
             seed, rows, arrays = unit.seed, unit.rows, unit.arrays
             k = runs_of[seed]
             want_rows, want_arrays = expected[seed]

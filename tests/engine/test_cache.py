@@ -202,8 +202,8 @@ def test_stray_temporary_files_are_removed(cache, capsys):
 
 
 def test_a_folder_removed_while_writing_stops_the_run(tmp_path, monkeypatch):
-    import hrl.engine.runner as runner
-    real = runner._Writer.add
+    import hrl.engine.writer as writer
+    real = writer.Writer.add
     calls = []
 
     def add(self, *result):
@@ -213,7 +213,7 @@ def test_a_folder_removed_while_writing_stops_the_run(tmp_path, monkeypatch):
             shutil.rmtree(self.folder)
             self.folder.mkdir()
         return real(self, *result)
-    monkeypatch.setattr(runner._Writer, "add", add)
+    monkeypatch.setattr(writer.Writer, "add", add)
     with pytest.raises(store.CacheError, match="was removed while this run wrote to it"):
         run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
 

@@ -14,8 +14,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hrl.engine import identity, runner, store
-from hrl.engine.runner import ForeignWorker, WorkerLost, run
+from hrl.engine import executors, identity, store
+from hrl.engine.executors import ForeignWorker, WorkerLost
+from hrl.engine.runner import run
 from hrl.jobs.measurement import Measurement
 from hrl.registry import get
 
@@ -96,7 +97,7 @@ def test_a_killed_worker_is_survived_and_a_second_death_named(tmp_path, executor
 def test_a_worker_with_other_code_is_refused(tmp_path, executor, monkeypatch):
     job = get("2d-flat-wa")
     real = identity.identity(job)
-    monkeypatch.setattr(runner.identity, "identity", lambda j: "0" * 64 if j is job else real)
+    monkeypatch.setattr(executors.identity, "identity", lambda j: "0" * 64 if j is job else real)
     with pytest.raises(ForeignWorker, match=r"worker \S+:\d+ ran 2d-flat-wa with other code "
                                             r"\(identity [0-9a-f]{12}, here 000000000000\)"):
         run(job, [0], out=tmp_path, progress=False, executor=executor)
@@ -107,7 +108,7 @@ def test_other_package_versions_are_refused():
     job = get("2d-flat-wa")
     said = {"identity": "a" * 64, "packages": {"numpy": "1.0"}}
     with pytest.raises(ForeignWorker, match="numpy 1.0 \\(here 2"):
-        runner._check_worker(job, said, "a" * 64, store.package_versions(), "w:1")
+        executors.check_worker(job, said, "a" * 64, store.package_versions(), "w:1")
 
 
 def test_no_scheduler_is_a_clear_error(monkeypatch):
@@ -118,7 +119,7 @@ def test_no_scheduler_is_a_clear_error(monkeypatch):
                         lambda address, **kwargs: client(address, **{**kwargs, "timeout": "1s"}))
     with pytest.raises(ValueError, match="no dask scheduler answers at --scheduler "
                                          "tcp://127.0.0.1:9"):
-        runner.cluster_executor("tcp://127.0.0.1:9")
+        executors.cluster_executor("tcp://127.0.0.1:9")
 
 
 def test_sigterm_cancels_the_cluster_run_and_keeps_what_was_written(tmp_path, executor):
@@ -233,7 +234,7 @@ def test_a_scheduler_that_stops_mid_run_ends_it_in_one_line_keeping_the_seeds(tm
     stopper = threading.Thread(target=stop_after_the_first_seed)
     stopper.start()
     try:
-        with pytest.raises(runner.SchedulerLost, match=r"^the cluster stopped answering "
+        with pytest.raises(executors.SchedulerLost, match=r"^the cluster stopped answering "
                                                        r"\(its scheduler ended\?\) while seed"):
             run(slow, list(range(6)), out=tmp_path, progress=False,
                 executor=client.get_executor(pure=False))

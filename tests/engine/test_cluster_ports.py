@@ -292,7 +292,7 @@ def test_the_readme_tls_cluster_lets_in_its_certificate_only(tmp_path, processes
         if argv[0] == "export":
             env.update(a.split("=", 1) for a in argv[1:])
     assert {k for k in env if k.startswith("DASK_")}, "the README exports no DASK_ variable"
-    code = ("import sys, os; from hrl.engine.runner import cluster_executor; "
+    code = ("import sys, os; from hrl.engine.executors import cluster_executor; "
             "ex = cluster_executor(sys.argv[1]); print(ex.submit(os.getpid).result(timeout=20)); "
             "ex.client.close()")
     done = subprocess.run([sys.executable, "-c", code, address], cwd=certs, env=env,

@@ -19,7 +19,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from hrl.engine import runner, store
+from hrl.engine import runner, store, writer
 from hrl.engine.cli import main
 from hrl.engine.runner import Interrupted, run
 from hrl.registry import get
@@ -291,12 +291,12 @@ def test_ctrl_c_during_start_up_is_one_line(capsys, monkeypatch):
 
 
 def test_a_signal_during_the_last_write_counts_that_seed_as_kept(tmp_path, monkeypatch):
-    add = runner._Writer.add
+    add = writer.Writer.add
 
     def add_then_signal(self, seed, *rest):
         os.kill(os.getpid(), signal.SIGTERM)  # arrives while the seed is being written
         add(self, seed, *rest)
-    monkeypatch.setattr(runner._Writer, "add", add_then_signal)
+    monkeypatch.setattr(writer.Writer, "add", add_then_signal)
     with pytest.raises(Interrupted) as caught:
         run(SMALL, [0, 1], out=tmp_path, progress=False)
     assert caught.value.kept == [0] and caught.value.todo == [1]

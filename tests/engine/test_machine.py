@@ -12,7 +12,7 @@ import threading
 
 import pytest
 
-from hrl.engine import recertify, runner, store
+from hrl.engine import executors, recertify, store
 from hrl.engine.cli import main
 from hrl.engine.runner import run
 from hrl.engine.store import isa_level, replay_class, replay_note
@@ -119,7 +119,7 @@ def test_a_cluster_unit_records_the_level_of_the_worker_that_ran_it(tmp_path, mo
         worker = threading.current_thread() is not threading.main_thread()
         return {**here, "isa": "aarch64" if worker else "x86-64-v3"}
     monkeypatch.setattr(store, "machine", machine)
-    monkeypatch.setattr(runner, "_PREPARED", {})
+    monkeypatch.setattr(executors, "_PREPARED", {})
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
         run(SMALL, [0], out=tmp_path, progress=False, executor=pool)
     manifest = store.load_manifest(SMALL.name, tmp_path)

@@ -14,7 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from hrl.engine import identity, recertify, runner, store
+from hrl.engine import executors, identity, recertify, runner, store
 from hrl.engine.runner import run
 from hrl.envs import two_room
 from hrl.registry import get
@@ -159,7 +159,7 @@ def test_a_damaged_cache_is_not_recertified(cache, tree):
 def test_an_interrupted_recertification_leaves_the_manifest(cache, tree, monkeypatch):
     edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
     before = manifest_bytes(cache)
-    real, calls = runner._unit, []
+    real, calls = executors.run_unit, []
 
     def unit(job, task):  # Ctrl-C while the second seed reruns
         calls.append(task)
@@ -167,7 +167,7 @@ def test_an_interrupted_recertification_leaves_the_manifest(cache, tree, monkeyp
             os.kill(os.getpid(), signal.SIGINT)
         return real(job, task)
 
-    monkeypatch.setattr(runner, "_unit", unit)
+    monkeypatch.setattr(executors, "run_unit", unit)
     with pytest.raises(runner.Interrupted) as stop:
         recertify.recertify(SMALL, runs=2, out=cache, progress=False)
     assert stop.value.exit_code == 130 and "nothing done" in stop.value.message()
