@@ -1,7 +1,7 @@
 """The thesis's Appendix A: sines (eqs. A.1–A.6), distances (A.7–A.10) and kernels (A.11–A.12).
 
 Pure numpy; the figures of Appendix A are drawn from these. The Gaussian kernel is HEDGER's own
-(:func:`hrl.core.hedger.gaussian_weights`), so that the figure shows the weights the agent uses.
+(:func:`hrl.core.reference.gaussian_weights`), so that the figure shows the weights the agent uses.
 
 Eq. A.6 of the thesis, which writes the sum of two sines of one period as a single sine, is kept
 here as printed (:func:`sine_sum_as_printed`) beside the identity that holds
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hrl.core.hedger import gaussian_weights
+from hrl.core.reference import gaussian_weights
 
 
 def sine_wave(t, amplitude: float, period: float, phase: float, offset: float) -> np.ndarray:
@@ -113,7 +113,7 @@ def triangular_kernel(distance, h: float) -> np.ndarray:
 
 
 def gaussian_kernel(distance, h: float) -> np.ndarray:
-    """Eq. A.12: ``exp(−dist² / h²)``; HEDGER's weights (``hrl.core.hedger.gaussian_weights``)."""
+    """Eq. A.12: ``exp(−dist² / h²)``, HEDGER's weights (``reference.gaussian_weights``)."""
     if not h > 0:
         raise ValueError(f"bandwidth h must be > 0, got {h}")
     return gaussian_weights(np.asarray(distance, float), h)

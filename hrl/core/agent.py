@@ -169,6 +169,22 @@ class Learner:
         self._stack.extend(experiences)
         self.replay()
 
+    def learn_trajectory(self, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
+                         discounts: np.ndarray) -> None:
+        """:meth:`learn` for one trajectory given as arrays, oldest step first.
+
+        ``states`` (k+1, dim) are s_0..s_k, ``actions``, ``rewards`` and ``discounts`` (k,) the
+        steps' a_t, r_t and factors; every next state may take every choice.
+        """
+        k = len(actions)
+        if self._stack:  # the stack's experiences come after these: learn's own order
+            self.learn([Experience(states[t], int(actions[t]), float(rewards[t]), states[t + 1],
+                                   float(discounts[t])) for t in range(k)])
+            return
+        newest = slice(k - 1, None, -1)
+        self.q.train_batch(states[:k][newest], actions[newest], rewards[newest],
+                           states[1:][newest], discounts[newest])
+
     def _train(self, e: Experience) -> None:
         self.q.train(e.state, e.action, e.reward, e.next_state, e.discount, e.next_available)
 
@@ -220,6 +236,12 @@ class Agent:
     def available(self, state: np.ndarray) -> np.ndarray | None:
         """The options whose initiation set holds ``state`` (None: all, as with primitives)."""
         return self.choices(state)[0]
+
+    def available_all(self, states: np.ndarray) -> np.ndarray | None:
+        """:meth:`available` for each of ``states``: (n, options) booleans (None: all)."""
+        if self.everywhere:
+            return None
+        return np.column_stack([o.available_all(states) for o in self.options])
 
     def choices(self, state: np.ndarray) -> tuple[np.ndarray | None, bool]:
         """``available(state)``, and whether a non-primitive option is among them."""

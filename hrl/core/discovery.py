@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from hrl.core import checks
-from hrl.core.agent import AgentParams, Experience, smdp_return
+from hrl.core.agent import AgentParams, smdp_return
 from hrl.core.hedger import HedgerParams
 from hrl.core.options import Subgoal, SubgoalOption, check_space, gauss
 
@@ -217,10 +217,9 @@ def teach(option: Subgoal, cut: list[Cut], gamma: float) -> None:
     step of each is terminal.
     """
     for states, actions, rewards, _ in reversed(cut):
-        k = len(actions)
-        option.learner.learn([Experience(states[t], int(actions[t]), float(rewards[t]),
-                                         states[t + 1], 0.0 if t == k - 1 else gamma)
-                              for t in range(k)])
+        discounts = np.full(len(actions), gamma)
+        discounts[-1] = 0.0
+        option.learner.learn_trajectory(states, actions, rewards, discounts)
 
 
 # -- the discoverer ----------------------------------------------------------------------------

@@ -1,10 +1,11 @@
 """HEDGER's hot path, compiled with numba: the sample index, Algorithm 1 and Algorithm 2.
 
-Everything here computes what the pure numpy functions of :mod:`hrl.core.hedger` compute
-(:func:`~hrl.core.hedger.nearest`, :func:`~hrl.core.hedger.hull_inside`,
-:func:`~hrl.core.hedger.weighted_average`, :func:`~hrl.core.hedger.local_regression`), one query
-at a time and without the overhead of small numpy calls; ``tests/core/test_kernels.py`` checks
-that the two agree. :class:`hrl.core.hedger.QFunction` owns the arrays and calls these kernels.
+Everything here computes what the pure numpy functions of :mod:`hrl.core.reference` compute
+(:func:`~hrl.core.reference.nearest`, :func:`~hrl.core.reference.hull_inside`,
+:func:`~hrl.core.reference.weighted_average`, :func:`~hrl.core.reference.local_regression`),
+one query at a time and without the overhead of small numpy calls;
+``tests/core/test_kernels.py`` checks that the two agree. :class:`hrl.core.hedger.QFunction`
+owns the arrays and calls these kernels.
 
 **The index.** Each action's samples sit in their own bucket kd-tree that grows with every
 insert, as the thesis's kd-tree does: an insert walks down to a leaf and joins its bucket; a
@@ -37,7 +38,7 @@ condition number, so that every eigenvalue is above twice ``RANK_RTOL`` times th
 pseudo-inverse is the inverse), it is solved by Cholesky; otherwise (rank-deficient
 neighbourhoods: collinear lattice states) by cyclic Jacobi rotations, with eigenvalues at or
 below ``RANK_RTOL`` times the largest (for LWR: times the trace of the whole design's Gram
-matrix, if that is larger) taken as zero, as :mod:`hrl.core.hedger` does.
+matrix, if that is larger) taken as zero, as :mod:`hrl.core.reference` does.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 from numba import njit
+
+from hrl.core import reference
 
 if numba.config.USING_SVML:
     raise ImportError("numba was imported before hrl with Intel's SVML switched on, and SVML's "
@@ -584,25 +587,9 @@ def action_values(x, available, cfg, points, values, tree):
     return q
 
 
-def learning_rule(q_t, reward, discount, q_next, alpha):
-    """Algorithm 2's rule, written once: the new sample's value from the prediction ``q_t``.
-
-    q_new = q_t + α(r + discount · q_next − q_t). :meth:`hrl.core.hedger.QFunction.train`'s
-    numpy reference calls it as it stands; :func:`train` calls it compiled.
-    """
-    return q_t + alpha * (reward + discount * q_next - q_t)
-
-
-def neighbour_rule(q_i, w_i, q_new, alpha):
-    """Algorithm 2's rule for a neighbour i used for q_t: q_i + α w_i (q_new − q_i).
-
-    Scalars or arrays alike; called as :func:`learning_rule` is.
-    """
-    return q_i + alpha * w_i * (q_new - q_i)
-
-
-_learning_rule = njit(cache=True, inline="always")(learning_rule)
-_neighbour_rule = njit(cache=True, inline="always")(neighbour_rule)
+#: Algorithm 2's rule, compiled from the reference's own functions (written once).
+_learning_rule = njit(cache=True, inline="always")(reference.learning_rule)
+_neighbour_rule = njit(cache=True, inline="always")(reference.neighbour_rule)
 
 
 @njit(cache=True)

@@ -106,6 +106,20 @@ def inside(state, bounds: tuple[Bound, ...]) -> bool:
     return True
 
 
+def inside_all(points: np.ndarray, bounds: tuple[Bound, ...]) -> np.ndarray:
+    """:func:`inside` for every row of ``points`` (n, d) at once, as (n,) booleans."""
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != len(bounds):
+        raise ValueError(f"points must be (n, {len(bounds)}), got shape {points.shape}")
+    keep = np.ones(len(points), dtype=bool)
+    for i, (low, high) in enumerate(bounds):  # as inside's tests, negated: the same for any value
+        if low is not None:
+            keep &= ~(points[:, i] < low)
+        if high is not None:
+            keep &= ~(points[:, i] >= high)
+    return keep
+
+
 def gauss(state, centre, h: float) -> float:
     """The Gaussian kernel of eq. 2.24 at ``state`` around ``centre``: exp(−(|s − c| / h)²)."""
     d2 = sum((s - c) ** 2 for s, c in zip(_values(state), centre, strict=True))
@@ -124,6 +138,10 @@ class Primitive:
     def available(self, state) -> bool:
         """I = S: always."""
         return True
+
+    def available_all(self, states: np.ndarray) -> np.ndarray:
+        """:meth:`available` for each of ``states``: all True."""
+        return np.ones(len(states), dtype=bool)
 
     def termination(self, state) -> float:
         """β = 1."""
@@ -179,6 +197,12 @@ class Subgoal:
     def available(self, state: np.ndarray) -> bool:
         """S ∈ I."""
         return inside(self.point(state), self.spec.initiation)
+
+    def available_all(self, states: np.ndarray) -> np.ndarray:
+        """:meth:`available` for each of ``states`` (n, state_dim), as (n,) booleans."""
+        if self.project is not None:
+            return np.array([self.available(s) for s in states], dtype=bool)
+        return inside_all(states, self.spec.initiation)
 
     def termination(self, state: np.ndarray) -> float:
         """β(s): gauss(s, c, h) inside I, 1 outside."""

@@ -150,10 +150,12 @@ def greedy_map(q: QFunction, states: np.ndarray, available: np.ndarray | None = 
     where nothing is available (``available``: (n, n_actions) booleans, all by default).
     """
     n = len(states)
-    values = q.predict(np.repeat(states, q.n_actions, axis=0),
-                       np.tile(np.arange(q.n_actions), n)).q.reshape(n, q.n_actions)
-    if available is not None:
-        values = np.where(available, values, -np.inf)
+    if available is None:
+        rows, acts = np.repeat(np.arange(n), q.n_actions), np.tile(np.arange(q.n_actions), n)
+    else:
+        rows, acts = np.nonzero(available)  # nothing predicted where it is not available
+    values = np.full((n, q.n_actions), -np.inf)
+    values[rows, acts] = q.predict(states[rows], acts).q
     best = values.argmax(axis=1)
     top = values[np.arange(n), best][:, None]
     choices = np.full(n, q.n_actions) if available is None else available.sum(axis=1)
@@ -206,15 +208,14 @@ def option_map(option: Subgoal, states: np.ndarray, inside: np.ndarray | None = 
     ``inside``: whether each state lies in I, if already known.
     """
     if inside is None:
-        inside = np.array([option.available(s) for s in states])
+        inside = option.available_all(states)
     return greedy_map(option.learner.q, states,
                       np.repeat(inside[:, None], option.learner.q.n_actions, axis=1))
 
 
 def policy_maps(agent: Agent, states: np.ndarray, label: str) -> dict[str, np.ndarray]:
     """The top level's greedy option and each sub-goal option's greedy action on ``states``."""
-    masks = [agent.available(s) for s in states]
-    available = None if masks[0] is None else np.array(masks)
+    available = agent.available_all(states)
     maps = {f"policy_{label}": greedy_map(agent.q, states, available)}
     for i, option in enumerate(agent.options):
         if not option.primitive:
@@ -223,8 +224,10 @@ def policy_maps(agent: Agent, states: np.ndarray, label: str) -> dict[str, np.nd
 
 
 def episode(env: dm_env.Environment, agent: Agent) -> RunResult:
-    """One run of ``agent`` in ``env``: the world's own compiled run where it offers one for this
-    agent (``env.run_agent(agent)``, the same numbers), else :func:`hrl.core.agent.run_episode`."""
+    """One run of ``agent`` in ``env``, compiled where the world offers it.
+
+    That is ``env.run_agent(agent)`` (the same numbers), else :func:`hrl.core.agent.run_episode`.
+    """
     compiled = getattr(env, "run_agent", None)
     result = None if compiled is None else compiled(agent)
     return run_episode(env, agent) if result is None else result

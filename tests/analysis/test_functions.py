@@ -6,7 +6,7 @@ import pytest
 
 from hrl.analysis import functions as fn
 from hrl.analysis import thesis
-from hrl.core import hedger
+from hrl.core import reference
 
 
 def test_sine_wave_is_eq_a4_at_hand_worked_points():
@@ -82,7 +82,7 @@ def test_metrics_by_hand_and_as_limits():
     # the Euclidean distance is HEDGER's search metric
     rng = np.random.default_rng(0)
     states, x = rng.uniform(0, 50, (40, 2)), rng.uniform(0, 50, 2)
-    idx, dist = hedger.nearest(states, x, 40, np.inf)
+    idx, dist = reference.nearest(states, x, 40, np.inf)
     assert np.allclose(fn.euclidean(states[idx], x), dist, rtol=1e-15)
     with pytest.raises(ValueError, match="p >= 1"):
         fn.minkowski(a, b, 0.5)
@@ -92,7 +92,7 @@ def test_kernels_by_hand():
     d = np.array([0.0, 5.0, 10.0, 15.0])
     assert fn.triangular_kernel(d, 10.0).tolist() == [1.0, 0.5, 0.0, 0.0]
     assert fn.gaussian_kernel(d, 10.0) == pytest.approx(np.exp([0.0, -0.25, -1.0, -2.25]))
-    assert np.array_equal(fn.gaussian_kernel(d, 10.0), hedger.gaussian_weights(d, 10.0))
+    assert np.array_equal(fn.gaussian_kernel(d, 10.0), reference.gaussian_weights(d, 10.0))
     assert fn.uniform_kernel(d).tolist() == [1.0] * 4
     for kernel in (fn.triangular_kernel, fn.gaussian_kernel):
         with pytest.raises(ValueError, match="bandwidth"):

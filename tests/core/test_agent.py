@@ -161,3 +161,27 @@ NAN, INF = float("nan"), float("inf")
 def test_agent_params_check_every_field(kwargs, field, shown, raises_naming):
     with raises_naming("AgentParams", field, shown):
         AgentParams(**kwargs)
+
+
+@pytest.mark.parametrize("stacked", [0, 3])
+def test_a_trajectory_learned_from_arrays_is_learned_as_its_experiences(stacked):
+    # learn_trajectory gives the samples, values and order of learn on the same experiences,
+    # with and without experiences already on the stack (they are replayed after, as learn does)
+    rng = np.random.default_rng(5)
+    states = rng.uniform(0, 30, (9, 2))
+    actions, rewards = rng.integers(0, 4, 8), np.r_[np.zeros(7), 1000.0]
+    discounts = np.r_[np.full(7, 0.99), 0.0]
+    before = [Experience(rng.uniform(0, 30, 2), 1, 0.0, rng.uniform(0, 30, 2), 0.99)
+              for _ in range(stacked)]
+    learners = [Learner(4, 2, HedgerParams(k_min=1), AgentParams(), rng) for _ in range(2)]
+    for learner in learners:
+        learner._stack.extend(before)
+    learners[0].learn([Experience(states[t], int(actions[t]), float(rewards[t]), states[t + 1],
+                                  float(discounts[t])) for t in range(8)])
+    learners[1].learn_trajectory(states, actions, rewards, discounts)
+    a, b = (learner.q for learner in learners)
+    assert len(a) == len(b) == 8 + stacked
+    np.testing.assert_array_equal(a.states, b.states)
+    np.testing.assert_array_equal(a.values, b.values)
+    np.testing.assert_array_equal(a.actions, b.actions)
+    assert a.values.max() > 0  # the reward was learned

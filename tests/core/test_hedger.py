@@ -11,10 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from hrl.core.hedger import (
+from hrl.core.hedger import HedgerParams, QFunction
+from hrl.core.reference import (
     RANK_RTOL,
-    HedgerParams,
-    QFunction,
     gaussian_weights,
     hull_inside,
     local_regression,

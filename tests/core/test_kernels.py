@@ -16,6 +16,7 @@ import pytest
 
 from hrl.core import hedger as H
 from hrl.core import kernels as K
+from hrl.core import reference as R
 from hrl.core.hedger import HedgerParams, QFunction
 
 
@@ -65,7 +66,7 @@ def test_search_equals_brute_force(dim, kind, k_max, d_max):
         idx, dist = qf.neighbours(queries, q_actions)
         for row, (x, a) in enumerate(zip(queries, q_actions, strict=True)):
             own = np.flatnonzero(actions[: i + 1] == a)
-            found, d = H.nearest(states[own], x, k_max, d_max)
+            found, d = R.nearest(states[own], x, k_max, d_max)
             m = len(found)
             np.testing.assert_array_equal(idx[row, :m], own[found])  # ties: the lower index
             np.testing.assert_array_equal(dist[row, :m], d)
@@ -127,8 +128,8 @@ def neighbourhoods(rng, dim):
 def test_hull_equals_reference(dim, intercept):
     rng = np.random.default_rng(dim + 10 * intercept)
     for rows, x in neighbourhoods(rng, dim):
-        ref = H.hull_inside(rows[None], np.ones((1, len(rows)), bool), x[None], intercept)[0]
-        got = K.hull_inside(rows, x, intercept, H.RANK_RTOL, H.HULL_RTOL)
+        ref = R.hull_inside(rows[None], np.ones((1, len(rows)), bool), x[None], intercept)[0]
+        got = K.hull_inside(rows, x, intercept, R.RANK_RTOL, R.HULL_RTOL)
         assert got == ref, (rows, x)
 
 
@@ -139,9 +140,9 @@ def test_local_regression_equals_reference(dim, fit):
     code = H.LWR_FITS.index(fit)
     for rows, x in neighbourhoods(rng, dim):
         values = rng.uniform(0, 1000, len(rows))
-        w = H.gaussian_weights(np.sqrt(((rows - x) ** 2).sum(1)), 10.0) + 1e-3
-        ref = H.local_regression(rows[None], values[None], w[None], x[None], fit, 0.01)[0]
-        got = K.local_regression(rows, values, w, x, H.RANK_RTOL, code, 0.01)
+        w = R.gaussian_weights(np.sqrt(((rows - x) ** 2).sum(1)), 10.0) + 1e-3
+        ref = R.local_regression(rows[None], values[None], w[None], x[None], fit, 0.01)[0]
+        got = K.local_regression(rows, values, w, x, R.RANK_RTOL, code, 0.01)
         # lstsq works in field coordinates, where a fit far from the origin loses digits
         assert got == pytest.approx(ref, rel=1e-12 if fit != "lstsq" else 1e-9, abs=1e-9), (
             rows, x)
@@ -153,15 +154,15 @@ def test_lwr_fits_by_hand():
     # both) without a ridge, 1 with λ = 2; lstsq fits the same line: 0.
     rows, values, w, x = np.array([[1.0], [3.0]]), np.array([1.0, 3.0]), np.ones(2), np.zeros(1)
     for fit, ridge, want in (("minnorm", 0.0, 0.0), ("ridge", 2.0, 1.0), ("lstsq", 0.0, 0.0)):
-        got = K.local_regression(rows, values, w, x, H.RANK_RTOL, H.LWR_FITS.index(fit), ridge)
+        got = K.local_regression(rows, values, w, x, R.RANK_RTOL, H.LWR_FITS.index(fit), ridge)
         assert got == pytest.approx(want, abs=1e-12), fit
-        ref = H.local_regression(rows[None], values[None], w[None], x[None], fit, ridge)[0]
+        ref = R.local_regression(rows[None], values[None], w[None], x[None], fit, ridge)[0]
         assert ref == pytest.approx(want, abs=1e-12), fit
     # identical states: lstsq's joint minimum norm is not the weighted mean (it spreads the fit
     # over slope and intercept in field coordinates), the other two are
     rows = np.full((3, 1), 10.0)
     values, w = np.array([2.0, 2.0, 2.0]), np.ones(3)
-    lstsq = K.local_regression(rows, values, w, np.array([20.0]), H.RANK_RTOL, H.LWR_FITS.index(
+    lstsq = K.local_regression(rows, values, w, np.array([20.0]), R.RANK_RTOL, H.LWR_FITS.index(
         "lstsq"), 0.0)
     # min |β|² with 10 β₁ + β₀ = 2: β = (2/101)(10, 1), so at x = 20 the fit is 2 · 201 / 101
     assert lstsq == pytest.approx(2.0 * 201.0 / 101.0, rel=1e-12)
@@ -173,8 +174,8 @@ def test_local_regression_of_identical_states_is_their_weighted_mean():
     rows = np.full((4, 2), [81.00442996436777, 0.991648870983596])
     values, w = np.array([3.0, 7.0, 7.0, 7.0]), np.array([0.5, 0.5, 0.5, 0.5])
     x = np.array([81.00442996436777, 5.991648870983596])
-    assert K.local_regression(rows, values, w, x, H.RANK_RTOL) == pytest.approx(6.0, rel=1e-14)
-    assert H.local_regression(rows[None], values[None], w[None], x[None])[0] == pytest.approx(
+    assert K.local_regression(rows, values, w, x, R.RANK_RTOL) == pytest.approx(6.0, rel=1e-14)
+    assert R.local_regression(rows[None], values[None], w[None], x[None])[0] == pytest.approx(
         6.0, rel=1e-14)
 
 
@@ -221,8 +222,8 @@ def test_predict_equals_reference(dim, method, hull, kind):
     if (method, hull) == ("lwr", "none"):
         # without the hull test LWR also extrapolates far beyond its neighbours (-2.5e6 from
         # values in [0, 1000)), where rounding is amplified by the distance (to ~1e-8)
-        inside = np.array([K.hull_inside(ref.states[i[i >= 0]], x, True, H.RANK_RTOL,
-                                         H.HULL_RTOL) if k else True
+        inside = np.array([K.hull_inside(ref.states[i[i >= 0]], x, True, R.RANK_RTOL,
+                                         R.HULL_RTOL) if k else True
                            for i, x, k in zip(want.neighbours, queries, want.known, strict=True)])
         rtol[~inside] = 1e-6
     np.testing.assert_array_less(np.abs(got.q - want.q), rtol * np.abs(want.q) + 1e-9)

@@ -6,7 +6,15 @@ import pytest
 
 from hrl.core.agent import Agent, AgentParams, Learner, run_episode, smdp_return
 from hrl.core.hedger import HedgerParams
-from hrl.core.options import Subgoal, SubgoalOption, gauss, inside, pretrain, primitives
+from hrl.core.options import (
+    Subgoal,
+    SubgoalOption,
+    gauss,
+    inside,
+    inside_all,
+    pretrain,
+    primitives,
+)
 from hrl.envs.two_room import RIGHT, UP, TwoRoom, TwoRoomConfig
 from hrl.jobs.learning import run_seed
 from hrl.registry import FIELD3D_FLAT, TO_DOOR_INITIATION, get, to_door
@@ -257,3 +265,26 @@ def test_subgoal_option_checks_every_field(kwargs, field, shown, raises_naming):
 
 def test_subgoal_option_accepts_numpy_numbers():
     SubgoalOption("x", (np.float64(1.0),), ((np.int64(0), 50.0),), pretrain_runs=np.int64(3))
+
+
+def test_availability_of_many_states_is_each_states_own():
+    # the boxes' edges, inside and out, and unbounded sides: inside_all agrees with inside
+    rng = np.random.default_rng(3)
+    env = TwoRoom(seed=0)
+    states = np.vstack([rng.uniform(-10, 110, (300, 2)), [[50.0, 25.0], [0.0, 0.0]],
+                        np.array(TO_DOOR_INITIATION, dtype=float).T])
+    hedger, params = HedgerParams(), AgentParams()
+    half = SubgoalOption("half", (50.0, 25.0), ((None, 50.0), (25.0, None)))
+    options = primitives(env.action_names) + [
+        Subgoal(spec, 4, hedger, params, rng, 2) for spec in (to_door(), half)]
+    for option in options:
+        np.testing.assert_array_equal(option.available_all(states),
+                                      [option.available(s) for s in states])
+    assert inside_all(states, half.initiation).sum() not in (0, len(states))
+    agent = Agent(options, 2, hedger, params, rng)
+    np.testing.assert_array_equal(agent.available_all(states),
+                                  [agent.available(s) for s in states])
+    assert Agent(primitives(env.action_names), 2, hedger, params, rng).available_all(
+        states) is None
+    with pytest.raises(ValueError, match=r"points must be \(n, 2\), got shape \(3,\)"):
+        inside_all(np.zeros(3), half.initiation)

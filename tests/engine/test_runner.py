@@ -15,7 +15,8 @@ from hrl.analysis import common
 from hrl.core.hedger import HedgerParams, QFunction
 from hrl.engine import identity, store
 from hrl.engine.cli import main
-from hrl.engine.runner import WorkerLost, parse_seeds, run
+from hrl.engine.executors import WorkerLost
+from hrl.engine.runner import parse_seeds, run
 from hrl.engine.store import rows_equal
 from hrl.jobs.learning import greedy_map, run_seed
 from hrl.jobs.measurement import Measurement
@@ -326,3 +327,22 @@ def test_a_run_says_when_everything_was_cached_already(tmp_path, capsys):
     assert "nothing ran" not in capsys.readouterr().out
     assert main(argv) == 0
     assert capsys.readouterr().out.strip().endswith("(already cached: nothing ran)")
+
+
+def test_greedy_map_predicts_only_what_is_available_and_chooses_as_a_full_prediction():
+    # the brute-force oracle: every value predicted, the unavailable ones then set to -inf
+    rng = np.random.default_rng(8)
+    q = QFunction(3, 2, HedgerParams(k_min=2))
+    for _ in range(120):
+        q.add(rng.uniform(0, 40, 2), int(rng.integers(3)), float(rng.normal(0, 10)))
+    states = rng.uniform(0, 40, (200, 2))
+    available = rng.random((200, 3)) < 0.6
+    values = q.predict(np.repeat(states, 3, axis=0), np.tile(np.arange(3), 200)).q.reshape(200, 3)
+    values = np.where(available, values, -np.inf)
+    got = greedy_map(q, states, available)
+    defined = available.any(axis=1)
+    top = values.max(axis=1)
+    single = defined & ((values == top[:, None]).sum(axis=1) < available.sum(axis=1))
+    single |= defined & (available.sum(axis=1) == 1)
+    np.testing.assert_array_equal(got[single], values[single].argmax(axis=1))
+    assert (got[~defined] == -2).all() and 0 < single.sum() < 200
