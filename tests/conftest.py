@@ -40,6 +40,17 @@ def raises_naming():
     return _raises_naming
 
 
+@pytest.fixture
+def tree(tmp_path, monkeypatch):
+    """A copy of the library's sources, which code identities are then computed from."""
+    from hrl.engine import identity
+
+    copy = tmp_path / "src" / "hrl"
+    shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
+    return copy
+
+
 @pytest.fixture(scope="session")
 def cached_scorecard():
     """Every claim's result computed from the cache, once per test process.

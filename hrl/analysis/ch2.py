@@ -1,28 +1,21 @@
-"""What chapter 2 computes from the cached runs.
+"""What chapter 2 computes from the cached runs of its 2D learners, WA and LWR.
 
-Tables 2.1-2.3, the Welch tests of §2.5, the run-0 table, the compiled core against the
-previous implementation, the benchmark, and the humanoid's flat learner (its costs and the
-shortest way through the field).
+Table 2.3 and the Welch tests of §2.5 with what they say in words, the run-0 table, Table 2.F
+(the thesis's results beside ours), the compiled core against the previous implementation
+(Table 2.A), the LWR fits (Table 2.C) and the benchmark (Table 2.B). The parameter tables
+(2.1, 2.2) are in
+:mod:`hrl.analysis.ch2_parameters`, the humanoid's flat learner in
+:mod:`hrl.analysis.ch2_field`.
 """
 
 from __future__ import annotations
-
-from operator import attrgetter
 
 import numpy as np
 import pandas as pd
 
 from hrl.analysis import stats, thesis
-from hrl.analysis.common import (
-    _window,
-    cumulative,
-    cut_share,
-    label,
-    learned_after,
-    window_mean,
-)
-from hrl.analysis.tables import MISSING, p_value, plain, sig, whole
-from hrl.envs.field3d import geometry
+from hrl.analysis.common import cut_share, label, learned_after, window_mean, window_runs
+from hrl.analysis.tables import MISSING, p_value, sig, whole
 
 
 def step_time(runs: pd.DataFrame) -> float:
@@ -61,7 +54,7 @@ def late_runs(runs: pd.DataFrame, start: int = 20) -> dict:
     of those that reached the goal; ``stuck``: the number of experiments in which more than half
     of them were cut.
     """
-    late = _window(runs, start)
+    late = window_runs(runs, start)
     reached = late[late.reached_goal]
     per_seed_cut = 1.0 - late.groupby("seed").reached_goal.mean()
     return {"cut": cut_share(runs, start), "reached_mean": float(reached.steps.mean()),
@@ -88,99 +81,6 @@ def run1_outcomes(runs: pd.DataFrame) -> tuple[list[int], list[int]]:
     found = first_two[first_two[0].astype(bool)].sort_index()
     ok = found[1].astype(bool)
     return [int(s) for s in found.index[ok]], [int(s) for s in found.index[~ok]]
-
-
-#: The learning rows that Tables 2.1 and 2.2 share: key of thesis.TABLE_2_1 / TABLE_2_2 →
-#: (reader's label, where the experiment holds it).
-_LEARNING_ROWS = {
-    "alpha": ("Learning rate α", attrgetter("hedger.alpha")),
-    "gamma": ("Discount factor γ", attrgetter("hedger.gamma")),
-    "epsilon": ("Exploration rate ε", attrgetter("agent.epsilon")),
-    "k_min": ("Min. nearest neighbours k_min", attrgetter("hedger.k_min")),
-    "k_max": ("Max. nearest neighbours k_max", attrgetter("hedger.k_max")),
-    "d_max": ("Max. neighbour distance d_max (m)", attrgetter("hedger.d_max")),
-    "h": ("Bandwidth h (m)", attrgetter("hedger.h")),
-}
-
-
-_Q_DEFAULT_ROW = {"q_default": ("Default value of an unknown prediction q_default",
-                                attrgetter("hedger.q_default"))}
-
-
-#: Table 2.1's rows, in the 2D world; q_default is not in the thesis.
-TABLE_2_1_ROWS = {
-    **_LEARNING_ROWS,
-    "goal_reward": ("Reward at the goal", attrgetter("env.goal_reward")),
-    "goal_radius": ("Goal radius: reward if dist(s, g) < this (m)", attrgetter("env.goal_radius")),
-    **_Q_DEFAULT_ROW,
-}
-
-
-def _field3d_goal_reward(_experiment) -> float:
-    """The field task's reward at the goal (a constant of the task, not of its configuration)."""
-    return geometry.GOAL_REWARD
-
-
-#: Table 2.2's rows, in the humanoid field: the goal reward is the field task's constant, the
-#: goal radius the field's; the time limit is from §2.3.2's text, q_default not in the thesis.
-TABLE_2_2_ROWS = {
-    **_LEARNING_ROWS,
-    "goal_reward": ("Reward at the goal", _field3d_goal_reward),
-    "goal_radius": ("Goal radius: reward if |f₂| < this (m)",
-                    attrgetter("env.field.goal_radius")),
-    "time_limit": ("Run cut after (simulated s)", attrgetter("env.time_limit")),
-    **_Q_DEFAULT_ROW,
-}
-
-
-def parameter_values(experiment, rows, printed) -> list[tuple[str, float, float | None]]:
-    """(label, ours, thesis's) for each of ``rows``: key → (label, value in an experiment).
-
-    Ours are read from ``experiment``'s configuration, the thesis's from ``printed`` (key →
-    value); a key that ``printed`` lacks has None, a value the thesis does not state.
-    """
-    return [(text, value(experiment), printed.get(key)) for key, (text, value) in rows.items()]
-
-
-def parameter_table(values, source: str) -> pd.DataFrame:
-    """A parameter table for reading: parameter, ours, the thesis's ("not stated" where none).
-
-    ``values`` come from :func:`parameter_values`; ``source`` names the thesis's table.
-    """
-    return pd.DataFrame(
-        [(text, plain(ours), "not stated" if theirs is None else plain(theirs))
-         for text, ours, theirs in values],
-        columns=["Parameter", "Ours", f"Thesis ({source})"])
-
-
-def table_2_1_values(experiment) -> list[tuple[str, float, float | None]]:
-    """(label, ours, thesis's) for each parameter of Table 2.1, the 2D experiments'.
-
-    Ours are read from ``experiment``'s configuration; a last row gives the default value of an
-    unknown prediction, which the thesis does not state (None).
-    """
-    return parameter_values(experiment, TABLE_2_1_ROWS, thesis.TABLE_2_1)
-
-
-def table_2_1(experiment) -> pd.DataFrame:
-    """Table 2.1 for reading: parameter, ours, the thesis's ("not stated" where it has none)."""
-    return parameter_table(table_2_1_values(experiment), "Table 2.1")
-
-
-def table_2_2_values(experiment) -> list[tuple[str, float, float | None]]:
-    """(label, ours, thesis's) for each parameter of Table 2.2, the 3D experiments'.
-
-    Ours are read from ``experiment``'s configuration; the last two rows give the time limit of
-    a run (the thesis's from §2.3.2's text) and the default value of an unknown prediction,
-    which the thesis does not state (None).
-    """
-    return parameter_values(experiment, TABLE_2_2_ROWS,
-                            {**thesis.TABLE_2_2, "time_limit": thesis.TIME_LIMIT_3D})
-
-
-def table_2_2(experiment) -> pd.DataFrame:
-    """Table 2.2 for reading: parameter, ours, the thesis's ("not stated" where it has none)."""
-    return parameter_table(table_2_2_values(experiment), "Table 2.2")
 
 
 #: Table 2.3's measures: column of stats.per_experiment → (its part and name, unit, scale from
@@ -443,162 +343,6 @@ def benchmark_table(bench: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=[
         "State", "Method", "Samples", "Query (µs)", "Agent step (µs)",
         "Previous: step (µs)", "Reference: step (µs)"])
-
-
-def real_time_factor(runs: pd.DataFrame) -> float:
-    """Simulated seconds per wall-clock second over all of an experiment's runs."""
-    return float(runs.sim_seconds.sum() / runs.seconds.sum())
-
-
-def _crosses(a: np.ndarray, b: np.ndarray, boxes) -> bool:
-    """Whether the segment a→b passes through the inside of any box (x0, x1, y0, y1).
-
-    Liang–Barsky clipping against each open box: running along an edge or touching a corner
-    does not count.
-    """
-    d = b - a
-    for x0, x1, y0, y1 in boxes:
-        lo, hi = 0.0, 1.0
-        for p, q in ((-d[0], a[0] - x0), (d[0], x1 - a[0]), (-d[1], a[1] - y0), (d[1], y1 - a[1])):
-            if p == 0:
-                if q <= 0:  # parallel to this side and not strictly inside its slab
-                    break
-            elif p < 0:
-                lo = max(lo, q / p)
-            else:
-                hi = min(hi, q / p)
-        else:
-            if lo < hi - 1e-9:
-                return True
-    return False
-
-
-def field_shortest_way(field, start=None) -> float:
-    """The shortest way (m) of a point from ``start`` (x, y) to the goal area, round the obstacles.
-
-    A taut string bends only at the obstacles' free corners (not those against the outer
-    walls), so the way is the shortest path over the start and those corners (each leg clear
-    of the obstacles), then straight towards the goal corner as far as the goal circle. The
-    robot's width is left out, so a real walk is longer. ``start`` is the start area's centre
-    by default.
-    """
-    if start is None:
-        x0, x1, y0, y1 = field.start_area
-        start = ((x0 + x1) / 2, (y0 + y1) / 2)
-    goal, radius = np.asarray(field.corner_f2, dtype=float), field.goal_radius
-    boxes = field.obstacles
-    nodes = [np.asarray(start, dtype=float)] + [  # corners against the outer walls are shut
-        np.array([x, y]) for x0, x1, y0, y1 in boxes for x in (x0, x1) for y in (y0, y1)
-        if 0 < x < field.size and 0 < y < field.size]
-
-    def to_goal(p):
-        d = float(np.linalg.norm(p - goal))
-        if d <= radius:
-            return 0.0
-        edge = goal + radius * (p - goal) / d
-        return np.inf if _crosses(p, edge, boxes) else d - radius
-
-    # Dijkstra over the few nodes
-    best, left = [0.0] + [np.inf] * (len(nodes) - 1), set(range(len(nodes)))
-    while left:
-        i = min(left, key=best.__getitem__)
-        left.remove(i)
-        for j in left:
-            if not _crosses(nodes[i], nodes[j], boxes):
-                best[j] = min(best[j], best[i] + float(np.linalg.norm(nodes[j] - nodes[i])))
-    return min(b + to_goal(p) for b, p in zip(best, nodes, strict=True))
-
-
-def field_start_ways(field, step: float = 0.05) -> np.ndarray:
-    """:func:`field_shortest_way` from each point of a grid of ``step`` m over the start area."""
-    x0, x1, y0, y1 = field.start_area
-    xs = np.linspace(x0, x1, max(2, round((x1 - x0) / step) + 1))
-    ys = np.linspace(y0, y1, max(2, round((y1 - y0) / step) + 1))
-    return np.array([field_shortest_way(field, (x, y)) for x in xs for y in ys])
-
-
-def option_distance(options: pd.DataFrame) -> float:
-    """How far one primitive option moves the robot (m), over the options that did not fall.
-
-    The mean over the four gaits of each gait's mean distance along its direction.
-
-    ``options``: one row per option, with columns ``gait``, ``along`` and ``fell``.
-    """
-    kept = options[~options.fell.astype(bool)]
-    return float(kept.groupby("gait").along.mean().mean())
-
-
-def humanoid_summary(runs: pd.DataFrame) -> dict:
-    """The humanoid flat learner's numbers for chapter 2's text (Fig. 2.7).
-
-    Mean simulated seconds of runs 0–9 and 90–99 and their ratio; the % of those runs cut; the
-    mean options of runs 90–99; the fastest run that reached the goal (its seconds and
-    options); and the mean cumulative simulated hours of an experiment.
-    """
-    early = window_mean(runs, 0, 10, "sim_seconds")
-    late = window_mean(runs, 90, None, "sim_seconds")
-    reached = runs[runs.reached_goal.astype(bool)]
-    best = reached.loc[reached.sim_seconds.idxmin()]
-    return {"early": early, "late": late, "ratio": early / late,
-            "cut_early": cut_share(runs, 0, 10), "cut_late": cut_share(runs, 90),
-            "options_late": window_mean(runs, 90), "best_seconds": float(best.sim_seconds),
-            "best_options": int(best.steps),
-            "hours": float(cumulative(runs).sim_seconds.mean() / 3600)}
-
-
-def gait_reach(field, open_ground: pd.DataFrame, best_options: int) -> dict:
-    """How far the gait carries the robot against the field's ways (chapter 2's text).
-
-    ``open_ground``: the task's gait on open ground, one row per option (``gait``, ``along``,
-    ``fell``). Returns the shortest way from the start to the goal (m), one option's distance
-    (:func:`option_distance`), the options that way takes at the thesis's 0.5 m and at ours and
-    their ratio, the shortest way from any start and the options it takes at the fastest gait's
-    mean step, that gait and its mean step, the longest single option, and the % of starts
-    from which ``best_options`` options of that longest length could reach the goal.
-    """
-    path = field_shortest_way(field)
-    step = option_distance(open_ground)
-    walked = open_ground[~open_ground.fell.astype(bool)]
-    gait_steps = walked.groupby("gait").along.mean()
-    ways = field_start_ways(field)
-    top = float(walked.along.max())
-    return {"path": path, "step": step, "options_thesis": path / thesis.OPTION_DISTANCE_ABOUT,
-            "options_ours": path / step, "ratio": thesis.OPTION_DISTANCE_ABOUT / step,
-            "way_min": float(ways.min()),
-            "way_min_options": float(np.ceil(ways.min() / gait_steps.max())),
-            "step_max": float(gait_steps.max()), "step_max_gait": str(gait_steps.idxmax()),
-            "step_top": top, "reach_share": float(100 * (ways <= best_options * top).mean())}
-
-
-def field_cost_values(runs: dict) -> pd.DataFrame:
-    """What each humanoid experiment cost, and how often the robot fell.
-
-    Experiments, simulated and wall-clock hours and their ratio, falls per 100 options and the
-    share of falls that needed an assisted stand-up.
-
-    ``runs``: key → runs table of a 3D experiment.
-    """
-    rows = {}
-    for key, r in runs.items():
-        falls = r.falls.sum()
-        rows[key] = (r.seed.nunique(), r.sim_seconds.sum() / 3600, r.seconds.sum() / 3600,
-                     real_time_factor(r), 100 * falls / r.steps.sum(),
-                     100 * r.assisted_standups.sum() / falls if falls else float("nan"))
-    return pd.DataFrame.from_dict(rows, orient="index", columns=[
-        "n", "sim_hours", "wall_hours", "ratio", "falls_per_100", "assisted_share"])
-
-
-def field_cost_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """The humanoid experiments' cost for reading: one row per learner, one column per measure."""
-    return pd.DataFrame({
-        "Learner": [labels[k] for k in values.index],
-        "n": [whole(v) for v in values.n],
-        "Simulated hours": [whole(v) for v in values.sim_hours],
-        "Computing hours": [sig(v) for v in values.wall_hours],
-        "Simulated per computing hour": [whole(v) for v in values.ratio],
-        "Falls per 100 options": [sig(v) for v in values.falls_per_100],
-        "Falls needing an assisted stand-up": [f"{sig(v)}%" for v in values.assisted_share],
-    })
 
 
 # --- What §2.5's three tests say, in words (the chapter's verdicts on WA against LWR) --------

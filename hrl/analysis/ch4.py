@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from hrl.analysis.common import option_use
+from hrl.analysis.learners import option_use
 from hrl.analysis.tables import MISSING, p_value, sig, whole
 
 #: Chapter 4's learners, in the order of Table 4.2, then McGovern's method (ours).

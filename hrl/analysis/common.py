@@ -1,24 +1,23 @@
-"""What several chapters compute from cached runs.
+"""What several chapters read from the cached runs: labels, windows of runs, settling, loaders.
 
-Labels, pooled runs, the comparisons of learners (chapters 3 and 4, in 2D and on the humanoid)
-and the loaders that check the cache.
-
-Functions named ``*_table`` return a frame of text ready for
-:func:`hrl.analysis.tables.markdown`, with readable labels (never an experiment's identifier or
-a column name) and numbers printed as the thesis prints them; the others return numbers, which
-the tests check. A runs table has one row per run, as :func:`hrl.engine.store.load_runs` gives
-it.
+The reader's label of each experiment (:func:`label`), means and cut shares over a window of
+runs, the book's settling rule (:func:`learned_after`), cumulative measures per experiment and
+the loaders that check the cache (:func:`load_humanoid`, :func:`load_subgoals`). The comparisons
+of learners are in :mod:`hrl.analysis.learners`, how the caches stand to the code in
+:mod:`hrl.analysis.provenance`. A runs table has one row per run, as
+:func:`hrl.engine.store.load_runs` gives it.
 """
 
 from __future__ import annotations
 
-import re
+import dataclasses
 
 import numpy as np
 import pandas as pd
 
 from hrl.analysis import stats
-from hrl.analysis.tables import p_value, sig, whole
+from hrl.engine import store
+from hrl.registry import get
 
 #: A reader's label for each experiment of the registry (``hrl list`` gives their identifiers).
 LABELS = {
@@ -87,7 +86,11 @@ def label(name: str) -> str:
                        "hrl.analysis.common.LABELS") from None
 
 
-def _window(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> pd.DataFrame:
+def window_runs(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> pd.DataFrame:
+    """The runs ``start <= run < stop`` of all experiments (to the last if ``stop`` is None).
+
+    A ValueError if there are none.
+    """
     keep = runs.run >= start
     if stop is not None:
         keep &= runs.run < stop
@@ -100,12 +103,12 @@ def _window(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> pd.D
 def window_mean(runs: pd.DataFrame, start: int = 0, stop: int | None = None,
                 column: str = "steps") -> float:
     """Mean of ``column`` over the runs ``start <= run < stop`` of all experiments."""
-    return float(_window(runs, start, stop)[column].mean())
+    return float(window_runs(runs, start, stop)[column].mean())
 
 
 def cut_share(runs: pd.DataFrame, start: int = 0, stop: int | None = None) -> float:
     """Percentage of the runs ``start <= run < stop`` that were cut (did not reach the goal)."""
-    return float(100.0 * (1.0 - _window(runs, start, stop).reached_goal.mean()))
+    return float(100.0 * (1.0 - window_runs(runs, start, stop).reached_goal.mean()))
 
 
 def cut_share_per_run(runs: pd.DataFrame) -> pd.Series:
@@ -175,9 +178,6 @@ def standard_error(values) -> float:
     return float(values.std(ddof=1) / np.sqrt(len(values)))
 
 
-SIDES = {"greater": ">", "less": "<", "two-sided": "≠"}
-
-
 def cumulative(runs: pd.DataFrame) -> pd.DataFrame:
     """Per experiment: cumulative steps, decisions, option calls and steps inside options.
 
@@ -192,80 +192,6 @@ def cumulative(runs: pd.DataFrame) -> pd.DataFrame:
     return per
 
 
-def learner_table_values(per: dict, printed: dict) -> pd.DataFrame:
-    """Tables 3.3 and 4.2's numbers: mean and variance of cumulative steps and of decisions.
-
-    One row per learner, beside the thesis's (NaN where the thesis has none). ``per``: key →
-    :func:`cumulative`.
-    """
-    rows = {}
-    for key, p in per.items():
-        s_mean, s_var = stats.mean_variance(p.steps)
-        d_mean, d_var = stats.mean_variance(p.decisions)
-        t_mean, t_var = printed.get(key, (float("nan"), float("nan")))
-        rows[key] = (s_mean, s_var, d_mean, d_var, t_mean, t_var)
-    return pd.DataFrame.from_dict(rows, orient="index", columns=[
-        "steps_mean", "steps_var", "decisions_mean", "decisions_var", "thesis_mean",
-        "thesis_var"])
-
-
-def learner_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """Table 3.3 or 4.2 for reading: means as whole numbers (1280), variances to 3 figures."""
-    return pd.DataFrame({
-        "Learner": [labels[k] for k in values.index],
-        "X̄, primitive steps": [whole(v) for v in values.steps_mean],
-        "s², primitive steps": [sig(v) for v in values.steps_var],
-        "X̄, decisions": [whole(v) for v in values.decisions_mean],
-        "s², decisions": [sig(v) for v in values.decisions_var],
-        "X̄, thesis": [whole(v) for v in values.thesis_mean],
-        "s², thesis": [sig(v) for v in values.thesis_var],
-    })
-
-
-def learner_welch_tests(per: dict, printed) -> pd.DataFrame:
-    """§3.5's or §4.5's Welch tests on Table 3.3's or 4.2's distributions, in both units.
-
-    With the thesis's sidedness and p-values. Columns: ``a``, ``b``, ``alternative`` (for μ_a
-    against μ_b), ``p_steps``, ``p_decisions``, ``p_thesis``.
-    """
-    return _welch_tests(per, printed, "steps").rename(
-        columns={"p_value": "p_steps", "thesis": "p_thesis"})
-
-
-def _welch_tests(per: dict, pairs, column: str) -> pd.DataFrame:
-    """Welch's tests of ``column`` and of the decisions, one row per (a, b, alternative, thesis).
-
-    Columns: ``a``, ``b``, ``alternative``, ``p_value`` (of ``column``), ``p_decisions``,
-    ``thesis`` (what the thesis printed or said, passed through).
-    """
-    rows = [(a, b, alternative, stats.welch(per[a][column], per[b][column], alternative),
-             stats.welch(per[a].decisions, per[b].decisions, alternative), thesis)
-            for a, b, alternative, thesis in pairs]
-    return pd.DataFrame(rows, columns=["a", "b", "alternative", "p_value", "p_decisions",
-                                       "thesis"])
-
-
-def learner_welch_table(tests: pd.DataFrame, section: str) -> pd.DataFrame:
-    """The tests for reading: H₁ and the p-values, ours in both units and the thesis's."""
-    return pd.DataFrame({
-        "H₁ (H₀: equal means)": [f"μ_{a} {SIDES[alt]} μ_{b}"
-                                 for a, b, alt in zip(tests.a, tests.b, tests.alternative,
-                                                      strict=True)],
-        "p, primitive steps (ours)": [p_value(p) for p in tests.p_steps],
-        "p, decisions (ours)": [p_value(p) for p in tests.p_decisions],
-        f"p, thesis ({section})": [p_value(p) for p in tests.p_thesis],
-    })
-
-
-def option_use(per: pd.DataFrame, runs: int) -> tuple[float, float]:
-    """Option calls per run, and primitive steps per call, over all experiments.
-
-    ``per``: :func:`cumulative`; ``runs``: runs per experiment.
-    """
-    calls = per.option_calls.sum()
-    return float(calls / (runs * len(per))), float(per.option_steps.sum() / calls)
-
-
 def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
     """The checked ``subgoals.csv`` of a discovery experiment (its name, or itself).
 
@@ -273,10 +199,6 @@ def load_subgoals(name, minimum: int | None = None) -> pd.DataFrame:
     4D state (f1x, f1y, f2x, f2y) and heading_deg. ``minimum``: accept a humanoid cache with
     at least this many finished seeds (as :func:`load_humanoid`).
     """
-    import dataclasses
-
-    from hrl.engine import store
-    from hrl.registry import get
     experiment = get(name) if isinstance(name, str) else name
     if minimum is not None:
         experiment = dataclasses.replace(experiment,
@@ -295,88 +217,13 @@ def identical_experiments(a: pd.DataFrame, b: pd.DataFrame, columns=("steps",)) 
     records beside them), compared as the cache's checks compare a rerun
     (:func:`hrl.engine.store.first_difference`).
     """
-    from hrl.engine import store
-
     keep = ["seed", "run", *columns]
     return sum(store.first_difference(a.loc[a.seed == s, keep], b.loc[b.seed == s, keep])
                is None for s in sorted(set(a.seed) & set(b.seed)))
 
 
-def field_table_values(per: dict) -> pd.DataFrame:
-    """Cumulative simulated time after all runs (hours), decisions and falls, per learner.
-
-    ``per``: key → :func:`cumulative` of a 3D experiment. Columns: ``n`` (experiments),
-    ``hours_mean``, ``hours_var``, ``decisions_mean``, ``decisions_var``, ``falls_mean``.
-    """
-    rows = {}
-    for key, p in per.items():
-        h_mean, h_var = stats.mean_variance(p.sim_seconds / 3600.0)
-        d_mean, d_var = stats.mean_variance(p.decisions)
-        rows[key] = (len(p), h_mean, h_var, d_mean, d_var, float(p.falls.mean()))
-    return pd.DataFrame.from_dict(rows, orient="index", columns=[
-        "n", "hours_mean", "hours_var", "decisions_mean", "decisions_var", "falls_mean"])
-
-
-def field_table(values: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """The 3D learners' cumulative time, decisions and falls for reading."""
-    return pd.DataFrame({
-        "Learner": [labels[k] for k in values.index],
-        "Experiments": [whole(v) for v in values.n],
-        "X̄ (h)": [sig(v) for v in values.hours_mean],
-        "s² (h²)": [sig(v) for v in values.hours_var],
-        "X̄ decisions": [whole(v) for v in values.decisions_mean],
-        "s² decisions": [sig(v) for v in values.decisions_var],
-        "Falls": [sig(v) for v in values.falls_mean],
-    })
-
-
-def field_welch_tests(per: dict, tests) -> pd.DataFrame:
-    """The 3D learners compared on cumulative simulated time after all runs, seed for seed.
-
-    ``per``: key → :func:`cumulative` of a 3D experiment (indexed by seed); ``tests``: (a, b,
-    alternative for μ_a against μ_b, the thesis's statement) tuples. Each pair is compared on
-    the experiments both have (experiment k of every condition starts its runs where the
-    others' do, so pairing them is valid): ``n`` of them, the difference ``hours`` = a − b with
-    Welch's 95% interval ``hours_lo``/``hours_hi``, Welch's ``p_time`` (the alternative given)
-    and ``p_decisions``, and the paired t-test's two-sided ``p_paired`` with its interval
-    ``paired_lo``/``paired_hi``.
-    """
-    rows = []
-    for a, b, alternative, thesis in tests:
-        seeds = stats.common_seeds(per[a].sim_seconds, per[b].sim_seconds)
-        x, y = per[a].loc[seeds], per[b].loc[seeds]
-        interval = stats.welch_interval(x.sim_seconds / 3600.0, y.sim_seconds / 3600.0)
-        pair = stats.paired(x.sim_seconds / 3600.0, y.sim_seconds / 3600.0)
-        rows.append({"a": a, "b": b, "alternative": alternative, "n": len(seeds),
-                     "hours": interval.diff, "hours_lo": interval.low,
-                     "hours_hi": interval.high,
-                     "p_time": stats.welch(x.sim_seconds, y.sim_seconds, alternative),
-                     "p_decisions": stats.welch(x.decisions, y.decisions, alternative),
-                     "p_paired": pair.p, "paired_lo": pair.low, "paired_hi": pair.high,
-                     "thesis": thesis})
-    return pd.DataFrame(rows)
-
-
-def field_welch_table(tests: pd.DataFrame, labels: dict) -> pd.DataFrame:
-    """The 3D tests for reading: H₁, the experiments compared, the difference and the p-values."""
-    return pd.DataFrame({
-        "H₁ (H₀: equal means)": [f"μ({labels[a]}) {SIDES[alt]} μ({labels[b]})"
-                                 for a, b, alt in zip(tests.a, tests.b, tests.alternative,
-                                                      strict=True)],
-        "n": [whole(n) for n in tests.n],
-        "First − second (h), 95%": [f"{sig(d)} ({sig(lo)} to {sig(hi)})" for d, lo, hi in
-                                zip(tests.hours, tests.hours_lo, tests.hours_hi, strict=True)],
-        "p, Welch": [p_value(p) for p in tests.p_time],
-        "p, paired": [p_value(p) for p in tests.p_paired],
-        "p, decisions": [p_value(p) for p in tests.p_decisions],
-        "Thesis": list(tests.thesis),
-    })
-
-
 def split_cached(experiments) -> tuple[list, list]:
     """``experiments`` split into those with a cache (a manifest under ``data/``) and the rest."""
-    from hrl.engine import store
-
     have = [e for e in experiments if (store.experiment_dir(e.name) / store.MANIFEST).exists()]
     return have, [e for e in experiments if e not in have]
 
@@ -388,145 +235,9 @@ def load_humanoid(name: str, minimum: int = 2) -> pd.DataFrame:
     than the experiment's ``required_seeds`` (but at least ``minimum``), while its later
     seeds are still being run; :func:`humanoid_note` then says so beside the results.
     """
-    import dataclasses
-
-    from hrl.engine import store
-    from hrl.registry import get
     experiment = get(name)
     return store.load_runs(dataclasses.replace(
         experiment, required_seeds=min(minimum, experiment.seeds)))
-
-
-def cache_status(name: str) -> str:
-    """How experiment or measurement ``name``'s cached seeds stand to the current code.
-
-    "made by the current code", or how they were certified for it (which runs of which seeds
-    were rerun exactly, against the cache or against the earlier code), as
-    :func:`hrl.engine.store.provenance` says it.
-    """
-    from hrl.engine import identity, store
-    from hrl.registry import get
-
-    job = get(name)
-    return store.provenance(store.load_manifest(name), identity.identity(job),
-                            "unit" if job.runs is None else "seed")
-
-
-def cache_brief(names) -> str:
-    """In a few words, how the caches ``names`` stand to the current code (the index's column).
-
-    "current code", or "certified" with how: "every seed rerun" or "a sample rerun" (the first
-    runs of every seed and one whole, the humanoid's), "as cached" or "as the earlier code
-    reruns it" (a cache this machine could not reproduce); several at once are joined.
-    """
-    from hrl.engine import identity, store
-    from hrl.registry import get
-
-    said = []
-    for name in names:
-        used = store.certifications_used(store.load_manifest(name),
-                                         identity.identity(get(name)))
-        ways = ["current code"] if used is None else sorted({
-            "certified: " + ("a sample rerun" if c.get("runs") else "every seed rerun") + ", "
-            + ("as cached" if c.get("against", "cache") == "cache" else
-               "as the earlier code reruns it") for c in used})
-        said += [way for way in ways if way not in said]
-    return "; ".join(said) if said else "–"
-
-
-def cache_table(names) -> pd.DataFrame:
-    """A table for reading: each cache a page shows, its seeds, and how its code stands.
-
-    ``names``: the experiments and measurements, in the order the page shows them.
-    """
-    from hrl.engine import store
-    from hrl.registry import sweeps
-
-    rows, grouped = [], {}
-    for name in names:
-        sweep = sweeps.sweep_of(name)
-        if sweep is not None:  # a sweep's points: one row for all of them
-            grouped.setdefault(sweep, []).append(name)
-            continue
-        seeds = len(store.load_manifest(name)["seeds"])
-        rows.append({"Results": label(name), "Experiments (units)": str(seeds),
-                     "The code that made them": cache_status(name)})
-    for sweep, points in grouped.items():
-        s = sweeps.SWEEPS[sweep]
-        over = ", ".join(PARAMETERS.get(k.split(".")[-1], k).removesuffix(" (m)")
-                         for k, _ in s.grid)
-        seeds = sum(len(store.load_manifest(n)["seeds"]) for n in points)
-        status = sorted({cache_status(n) for n in points})
-        rows.append({"Results": f"{label(s.base)}: {len(points)} points of the sweep over "
-                                f"{over}", "Experiments (units)": str(seeds),
-                     "The code that made them": "; ".join(status)})
-    return pd.DataFrame(rows)
-
-
-def processor_name(cpu: str | None) -> str:
-    """A processor's name as a page prints it: "Intel(R) Xeon(R) Processor" is "Intel Xeon".
-
-    Its model name without (R), (TM), "CPU" or "Processor"; "unknown" where there is none.
-    """
-    if not cpu:
-        return "unknown"
-    name = re.sub(r"\((R|TM)\)", "", cpu, flags=re.IGNORECASE)
-    name = re.sub(r"\b(CPU|Processor)\b", "", name, flags=re.IGNORECASE)
-    return " ".join(name.split()) or cpu
-
-
-def made_on_counts(manifests: dict[str, dict]) -> pd.DataFrame:
-    """How many seeds of each cache were made on each processor, at each level.
-
-    ``manifests``: experiment name → its manifest. One row per experiment, processor (``cpu``:
-    the seed's record's, older records the manifest's machine's) and level (``isa``: the
-    record's, None where it does not name it), with ``seeds``, the count; in the order given,
-    then most seeds first.
-    """
-    from hrl.engine import store
-
-    rows = []
-    for name, manifest in manifests.items():
-        counts: dict[tuple, int] = {}
-        for record in manifest["seeds"].values():
-            made = store.seed_machine(manifest, record)
-            key = (made["cpu"], made["isa"])
-            counts[key] = counts.get(key, 0) + 1
-        for (cpu, isa), n in sorted(counts.items(),
-                                    key=lambda c: (-c[1], c[0][0] or "", c[0][1] or "")):
-            rows.append({"experiment": name, "cpu": cpu, "isa": isa, "seeds": n})
-    frame = pd.DataFrame(rows, columns=["experiment", "cpu", "isa", "seeds"], dtype=object)
-    frame["seeds"] = frame.seeds.astype(int)
-    return frame.astype({"cpu": object, "isa": object}).where(frame.notna(), None)
-
-
-def made_on_table(names, labels: dict | None = None) -> pd.DataFrame:
-    """A table for reading: each cache's seeds by the processor and level that made them.
-
-    As :func:`made_on_counts` counts them from the seeds' records (the level: the processor's
-    instruction-set level, :func:`hrl.engine.store.isa_level`). One row per cache (``labels``
-    its names' labels, by default :func:`label`), its seeds in all, and one column per
-    processor and level, "–" where none.
-    """
-    from hrl.engine import store
-
-    labels = labels or {}
-    counts = made_on_counts({n: store.load_manifest(n) for n in names})
-    where = (counts.groupby(["cpu", "isa"], dropna=False, sort=False).seeds.sum()
-             .sort_values(ascending=False, kind="stable"))
-    columns = {key: f"{processor_name(key[0])}, "
-                    + (key[1] if isinstance(key[1], str) else "level not recorded")
-               for key in where.index}
-    rows = []
-    for name in names:
-        mine = counts[counts.experiment == name]
-        row = {"Results": labels.get(name, label(name)), "Experiments": whole(mine.seeds.sum())}
-        for (cpu, isa), column in columns.items():
-            n = mine[(mine.cpu == cpu) & ((mine.isa == isa) if isinstance(isa, str)
-                                          else mine.isa.isna())].seeds.sum()
-            row[column] = whole(n) if n else "–"
-        rows.append(row)
-    return pd.DataFrame(rows, columns=["Results", "Experiments", *columns.values()])
 
 
 def humanoid_note(counts: dict, required: int) -> str:

@@ -129,7 +129,7 @@ def replayable(made: dict[int, dict | str], there: dict | str) -> str:
     in both ways, "all 12: 2 made on an x86-64 processor at level x86-64-v3 or above, 10 on an
     AMD EPYC before seed records named the level".
     """
-    from hrl.analysis.common import processor_name
+    from hrl.analysis.provenance import processor_name
 
     here = sorted(s for s, m in made.items() if replays_on(m, there))
     if not here:

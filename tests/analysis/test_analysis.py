@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from hrl.analysis import ch2, ch3, ch4, common, stats, thesis
+from hrl.analysis import ch2, ch2_field, ch2_parameters, ch3, ch4, common, learners, stats, thesis
 from hrl.analysis.tables import MISSING, markdown, p_value
 from hrl.envs.field3d import geometry
 from hrl.registry import EXPERIMENTS, get, measurements
@@ -145,10 +145,10 @@ def test_step_times_and_standard_error():
 
 
 def test_table_2_1_is_the_thesis_s():
-    rows = ch2.table_2_1_values(get("2d-flat-wa"))
+    rows = ch2_parameters.table_2_1_values(get("2d-flat-wa"))
     assert all(ours == theirs for _, ours, theirs in rows[:-1])
     assert rows[-1][2] is None
-    table = ch2.table_2_1(get("2d-flat-wa"))
+    table = ch2_parameters.table_2_1(get("2d-flat-wa"))
     assert table.Ours.tolist()[:3] == ["0.2", "0.99", "0.1"]
     assert table["Thesis (Table 2.1)"].iloc[-1] == "not stated"
     markdown(table)
@@ -157,7 +157,8 @@ def test_table_2_1_is_the_thesis_s():
 def test_table_2_2_is_the_thesis_s_and_follows_the_config():
     from hrl.registry import FIELD3D_FLAT
 
-    rows = {text: (ours, theirs) for text, ours, theirs in ch2.table_2_2_values(FIELD3D_FLAT)}
+    rows = {text: (ours, theirs)
+            for text, ours, theirs in ch2_parameters.table_2_2_values(FIELD3D_FLAT)}
     assert rows["Max. neighbour distance d_max (m)"] == (5.0, 5.0)
     assert rows["Bandwidth h (m)"] == (2.5, 2.5)
     assert rows["Reward at the goal"] == (geometry.GOAL_REWARD, 1000.0)
@@ -166,7 +167,7 @@ def test_table_2_2_is_the_thesis_s_and_follows_the_config():
     assert rows["Default value of an unknown prediction q_default"][1] is None
     assert all(ours == theirs for ours, theirs in rows.values() if theirs is not None)
     # only d_max and h differ from Table 2.1's
-    t21 = {text: theirs for text, _, theirs in ch2.table_2_1_values(get("2d-flat-wa"))}
+    t21 = {text: theirs for text, _, theirs in ch2_parameters.table_2_1_values(get("2d-flat-wa"))}
     assert {t for t, (_, theirs) in rows.items() if t21.get(t, theirs) != theirs} == {
         "Max. neighbour distance d_max (m)", "Bandwidth h (m)"}
     # a changed configuration shows up in "Ours", not in the thesis's column
@@ -174,7 +175,7 @@ def test_table_2_2_is_the_thesis_s_and_follows_the_config():
         FIELD3D_FLAT, hedger=dataclasses.replace(FIELD3D_FLAT.hedger, h=3.0),
         env=dataclasses.replace(FIELD3D_FLAT.env, time_limit=1800.0, field=dataclasses.replace(
             FIELD3D_FLAT.env.field, goal_radius=1.5)))
-    table = ch2.table_2_2(changed).set_index("Parameter")
+    table = ch2_parameters.table_2_2(changed).set_index("Parameter")
     assert table.loc["Bandwidth h (m)"].tolist() == ["3", "2.5"]
     assert table.loc["Goal radius: reward if |f₂| < this (m)"].tolist() == ["1.5", "2"]
     assert table.loc["Run cut after (simulated s)"].tolist() == ["1800", "3600"]
@@ -338,23 +339,23 @@ def test_table_3_3_and_welch_3_5_hand_worked():
                                                     [2, 2, 1, 1], [42, 42, 51, 51])),
            "uninit": common.cumulative(_option_runs([300, 300, 300, 500], [200, 200, 250, 350],
                                                       [1, 1, 1, 1], [101, 101, 51, 151]))}
-    values = common.learner_table_values(per, thesis.TABLE_3_3)
+    values = learners.learner_table_values(per, thesis.TABLE_3_3)
     # init: cumulative steps 200 and 400: mean 300, variance 20000; decisions 120, 300
     assert values.loc["init"].tolist()[:4] == [300.0, 20000.0, 210.0, 16200.0]
     assert values.loc["init", "thesis_mean"] == 1280.0
-    table = common.learner_table(values, {"flat": "Flat", "init": "Init", "uninit": "Uninit"})
+    table = learners.learner_table(values, {"flat": "Flat", "init": "Init", "uninit": "Uninit"})
     assert table.iloc[1].tolist() == ["Init", "300", "2.00·10⁴", "210", "1.62·10⁴", "1280",
                                       "5.21·10⁵"]
-    tests = common.learner_welch_tests(per, thesis.WELCH_3_5)
+    tests = learners.learner_welch_tests(per, thesis.WELCH_3_5)
     assert tests[["a", "b", "alternative"]].values.tolist() == [
         ["flat", "init", "greater"], ["flat", "uninit", "greater"], ["init", "uninit", "less"]]
     expected = sps.ttest_ind([1000, 1400], [200, 400], equal_var=False,
                              alternative="greater").pvalue
     assert tests.p_steps[0] == pytest.approx(expected, rel=1e-12)
     assert tests.p_thesis.tolist() == [6.5e-6, 0.020, 1.1e-6]
-    assert common.learner_welch_table(tests, "§3.5").iloc[0, 0] == "μ_flat > μ_init"
+    assert learners.learner_welch_table(tests, "§3.5").iloc[0, 0] == "μ_flat > μ_init"
     # init calls: 4 + 2 = 6 over 2 experiments x 2 runs; 84 + 102 = 186 steps in 6 calls
-    assert common.option_use(per["init"], 2) == (1.5, 31.0)
+    assert learners.option_use(per["init"], 2) == (1.5, 31.0)
 
 
 def test_pretraining_runs_table():
@@ -414,10 +415,10 @@ def _field_runs(hours_by_seed, decisions=10, falls=1, spread=0):
 def test_field_table_values_by_hand():
     per = {"flat": common.cumulative(_field_runs([1.0, 3.0])),
            "to-door": common.cumulative(_field_runs([1.0, 1.0, 1.0], decisions=5))}
-    v = common.field_table_values(per)
+    v = learners.field_table_values(per)
     assert v.loc["flat"].tolist() == [2, 2.0, 2.0, 20.0, 0.0, 2.0]
     assert v.loc["to-door", "hours_var"] == 0.0 and v.loc["to-door", "decisions_mean"] == 10.0
-    table = common.field_table(v, {"flat": "Flat", "to-door": "To-door"})
+    table = learners.field_table(v, {"flat": "Flat", "to-door": "To-door"})
     assert table["X̄ (h)"].tolist() == ["2.00", "1.00"]
 
 
@@ -426,7 +427,7 @@ def test_field_welch_tests_compare_the_common_seeds_against_scipy():
     a, b = rng.normal(18, 3, 12), rng.normal(15, 2, 10)
     per = {"flat": common.cumulative(_field_runs(a, spread=1)),
            "opt": common.cumulative(_field_runs(b, spread=2))}
-    t = common.field_welch_tests(per, [("flat", "opt", "greater", "about 3 h faster")])
+    t = learners.field_welch_tests(per, [("flat", "opt", "greater", "about 3 h faster")])
     on = a[:10]  # seeds 0-9: the ones both have
     assert t.n[0] == 10
     assert t.p_time[0] == pytest.approx(
@@ -441,14 +442,14 @@ def test_field_welch_tests_compare_the_common_seeds_against_scipy():
     decisions = [10 + s for s in range(10)], [10 + 2 * s for s in range(10)]
     assert t.p_decisions[0] == pytest.approx(sps.ttest_ind(
         *(np.array(d) * 2 for d in decisions), equal_var=False, alternative="greater").pvalue)
-    table = common.field_welch_table(t, {"flat": "Flat", "opt": "To-door"})
+    table = learners.field_welch_table(t, {"flat": "Flat", "opt": "To-door"})
     assert table.iloc[0, 0] == "μ(Flat) > μ(To-door)" and table.n[0] == "10"
     assert table.iloc[0, -1] == "about 3 h faster"
 
 
 def test_real_time_factor_and_heading_spread():
     runs = pd.DataFrame({"sim_seconds": [300.0, 900.0], "seconds": [1.0, 3.0]})
-    assert ch2.real_time_factor(runs) == 300.0
+    assert ch2_field.real_time_factor(runs) == 300.0
     same = pd.DataFrame({"heading_deg": [30.0, 30.0, 30.0]})
     assert ch4.headings_spread(same) == pytest.approx(0.0, abs=1e-6)
     # two headings 90 degrees apart: R = cos 45 deg, spread = sqrt(-2 ln R) rad
@@ -464,20 +465,20 @@ def test_field_shortest_way_by_hand():
     # obstacles at x in [2.45, 2.55] below y = 5/3 and above y = 10/3; goal circle r = 2 at (5, 5)
     # From (2.05, 2.9) the line to (5, 5) is at y = 3.18 and 3.26 on the obstacles' faces:
     # straight through the doorway.
-    assert ch2.field_shortest_way(field, (2.05, 2.9)) == pytest.approx(
+    assert ch2_field.field_shortest_way(field, (2.05, 2.9)) == pytest.approx(
         np.hypot(2.95, 2.1) - 2.0)
     # From the start area's centre (1.225, 2.5) the straight line leaves the doorway at
     # y = 3.377 > 10/3: the way bends round the upper obstacle's far corner (2.55, 10/3).
     corner = np.array([2.55, 10 / 3])
     expected = np.hypot(*(corner - (1.225, 2.5))) + np.hypot(*(corner - (5, 5))) - 2.0
-    assert ch2.field_shortest_way(field) == pytest.approx(expected)
+    assert ch2_field.field_shortest_way(field) == pytest.approx(expected)
     # From high up in the left room: down to the near corner, along the obstacle's end to the
     # far one, then on.
     near = np.array([2.45, 10 / 3])
     expected = np.hypot(*(near - (2.0, 4.5))) + 0.1 + np.hypot(*(corner - (5, 5))) - 2.0
-    assert ch2.field_shortest_way(field, (2.0, 4.5)) == pytest.approx(expected)
+    assert ch2_field.field_shortest_way(field, (2.0, 4.5)) == pytest.approx(expected)
     # inside the goal circle: no way left
-    assert ch2.field_shortest_way(field, (4.0, 4.0)) == 0.0
+    assert ch2_field.field_shortest_way(field, (4.0, 4.0)) == 0.0
 
 
 def test_field_shortest_way_against_a_grid_search():
@@ -503,7 +504,7 @@ def test_field_shortest_way_against_a_grid_search():
             continue
         for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
             m = index.get((i + di, j + dj))
-            if m is not None and not inside[m] and not ch2._crosses(
+            if m is not None and not inside[m] and not ch2_field.crosses(
                     points[k], points[m], field.obstacles):
                 graph[k, m] = graph[m, k] = step * np.hypot(di, dj)
         d = np.hypot(*(points[k] - (5, 5)))
@@ -511,7 +512,7 @@ def test_field_shortest_way_against_a_grid_search():
             graph[k, goal] = 1e-12
     grid = dijkstra(graph.tocsr(), directed=False, indices=goal)
     for start in [(0.4, 0.4), (1.2, 2.5), (2.05, 4.6), (2.0, 1.0), (0.5, 4.5), (2.0, 4.5)]:
-        ours = ch2.field_shortest_way(field, start)
+        ours = ch2_field.field_shortest_way(field, start)
         theirs = grid[index[(round(start[0] / step), round(start[1] / step))]]
         assert ours <= theirs + 1e-9
         assert theirs <= 1.09 * ours + step
@@ -520,27 +521,27 @@ def test_field_shortest_way_against_a_grid_search():
 def test_field_start_ways_cover_the_start_area():
     from hrl.envs.field3d.geometry import FieldConfig
     field = FieldConfig()
-    ways = ch2.field_start_ways(field, step=0.05)
+    ways = ch2_field.field_start_ways(field, step=0.05)
     assert len(ways) == 34 * 85  # x 0.4..2.05 and y 0.4..4.6 in steps of 0.05, ends included
     # the nearest start: on the start area's right edge, level with the doorway's upper end
-    assert ways.min() == pytest.approx(min(ch2.field_shortest_way(field, (2.05, y))
+    assert ways.min() == pytest.approx(min(ch2_field.field_shortest_way(field, (2.05, y))
                                            for y in np.linspace(0.4, 4.6, 85)))
-    assert ways.max() == pytest.approx(ch2.field_shortest_way(field, (0.4, 0.4)))
+    assert ways.max() == pytest.approx(ch2_field.field_shortest_way(field, (0.4, 0.4)))
 
 
 def test_option_distance_by_hand():
     options = pd.DataFrame({"gait": ["forward", "forward", "left", "left", "left"],
                             "along": [0.2, 0.4, 0.1, 0.3, 5.0], "fell": [0, 0, 0, 0, 1]})
-    assert ch2.option_distance(options) == pytest.approx((0.3 + 0.2) / 2)
+    assert ch2_field.option_distance(options) == pytest.approx((0.3 + 0.2) / 2)
 
 
 def test_field_cost_values_by_hand():
     r = pd.DataFrame({"seed": [0, 0, 1], "steps": [10, 20, 20], "seconds": [1.0, 1.0, 2.0],
                       "sim_seconds": [1800.0, 3600.0, 1800.0], "falls": [1, 1, 2],
                       "assisted_standups": [0, 1, 0]})
-    v = ch2.field_cost_values({"flat": r}).loc["flat"]
+    v = ch2_field.field_cost_values({"flat": r}).loc["flat"]
     assert v.tolist() == pytest.approx([2, 2.0, 4 / 3600, 1800.0, 8.0, 25.0])
-    table = ch2.field_cost_table(ch2.field_cost_values({"flat": r}), {"flat": "Flat"})
+    table = ch2_field.field_cost_table(ch2_field.field_cost_values({"flat": r}), {"flat": "Flat"})
     assert table.iloc[0].tolist() == ["Flat", "2", "2", "1.11·10⁻³", "1800", "8.00", "25.0%"]
 
 
@@ -629,7 +630,6 @@ def test_the_verdicts_on_wa_against_lwr_in_words():
 
 
 def test_the_humanoids_summary_and_the_gaits_reach_by_hand():
-    from hrl.analysis import ch2
     from hrl.envs.field3d.geometry import FieldConfig
     # two experiments of 100 runs: runs 0-9 take 600 s and are cut every other run; later
     # runs take 100 s in 10 options; the fastest reached run is experiment 1's run 50, 40 s
@@ -642,7 +642,7 @@ def test_the_humanoids_summary_and_the_gaits_reach_by_hand():
                          "reached_goal": not (early and run % 2 == 0), "seconds": 1.0})
     runs = pd.DataFrame(rows)
     runs.loc[(runs.seed == 1) & (runs.run == 50), ["sim_seconds", "steps"]] = [40.0, 4]
-    got = ch2.humanoid_summary(runs)
+    got = ch2_field.humanoid_summary(runs)
     assert got["early"] == 600.0 and got["late"] == 100.0 and got["ratio"] == 6.0
     assert got["cut_early"] == 50.0 and got["cut_late"] == 0.0 and got["options_late"] == 10.0
     assert (got["best_seconds"], got["best_options"]) == (40.0, 4)
@@ -654,14 +654,14 @@ def test_the_humanoids_summary_and_the_gaits_reach_by_hand():
                            "fell": [False, False, False, False, False, True]})
     ground.loc[4, "along"] = 0.5
     field = FieldConfig()
-    reach = ch2.gait_reach(field, ground, best_options=10**6)
+    reach = ch2_field.gait_reach(field, ground, best_options=10**6)
     assert reach["step"] == pytest.approx((0.375 + 0.25 * 3) / 4)
     assert reach["ratio"] == pytest.approx(0.5 / reach["step"])
     assert reach["options_thesis"] == pytest.approx(reach["path"] / 0.5)
     assert (reach["step_max_gait"], reach["step_max"], reach["step_top"]) == ("forward", 0.375,
                                                                               0.5)
     assert reach["reach_share"] == 100.0                    # a million options reach anywhere
-    assert ch2.gait_reach(field, ground, best_options=0)["reach_share"] == 0.0
+    assert ch2_field.gait_reach(field, ground, best_options=0)["reach_share"] == 0.0
 
 
 def _tests3(p_init, p_uninit, p_between):
@@ -768,7 +768,7 @@ def test_the_humanoids_discovery_summary_by_hand():
     got = ch4.field_discovery_summary(subgoals, per, runs, 2, (2.5, 2.5), 1.0)
     assert got["count"] == 1.5 and got["near"] == pytest.approx(200 / 3)
     assert got["facing"] == pytest.approx(100 / 3) and got["hours"] == pytest.approx(3.0)
-    assert (got["calls"], got["length"]) == common.option_use(per, 2)
+    assert (got["calls"], got["length"]) == learners.option_use(per, 2)
     none = ch4.field_discovery_summary(subgoals.iloc[:0], per, runs, 2, (2.5, 2.5), 1.0)
     assert none["count"] == 0 and math.isnan(none["near"]) and math.isnan(none["facing"])
     flat = _pose_runs([2.0, 4.0])

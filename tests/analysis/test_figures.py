@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from hrl.analysis import ch4, figures  # noqa: E402
+from hrl.analysis import appendix_figures, ch4, figures  # noqa: E402
 from hrl.envs.field3d.geometry import FieldConfig  # noqa: E402
 from hrl.envs.two_room import ACTION_NAMES, TwoRoomConfig  # noqa: E402
 
@@ -75,15 +75,15 @@ def _drawings():
         "field sub-goals": lambda: figures.field_subgoal_map(
             field, {"Discovery, filter (3D):\n2 sub-goals": field_goals,
                     "Discovery, filter, concepts in field pose (3D):\n2 sub-goals": field_goals}),
-        "sine": lambda: figures.sine_figure(t, 2 * np.sin(2 * np.pi * t / 3 + np.pi / 4) + 1,
-                                            2.0, 3.0, np.pi / 4, 1.0),
-        "sine sum": lambda: figures.sine_sum_figure(
+        "sine": lambda: appendix_figures.sine_figure(
+            t, 2 * np.sin(2 * np.pi * t / 3 + np.pi / 4) + 1, 2.0, 3.0, np.pi / 4, 1.0),
+        "sine sum": lambda: appendix_figures.sine_sum_figure(
             t, {"y₁(t)": np.sin(t), "y₂(t)": np.cos(t)}, np.sin(t) + np.cos(t),
             printed=np.zeros_like(t)),
-        "metrics": lambda: figures.metrics_figure(
+        "metrics": lambda: appendix_figures.metrics_figure(
             (1, 1), (6, 4), {"Manhattan": 8.0, "Euclidean": 5.83, "Chebyshev": 5.0},
             {"Manhattan (p = 1)": ring, "Euclidean (p = 2)": ring, "Chebyshev (p = ∞)": ring}),
-        "kernels": lambda: figures.kernels_figure(
+        "kernels": lambda: appendix_figures.kernels_figure(
             d, {"Triangular (eq. A.11)": {h: np.clip(1 - d / h, 0, 1) for h in (2.5, 10)},
                 "Gaussian (eq. A.12)": {h: np.exp(-(d / h) ** 2) for h in (2.5, 10)}}),
     }

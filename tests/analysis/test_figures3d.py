@@ -9,7 +9,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from dm_control import mjcf  # noqa: E402
 
-from hrl.analysis import ch1 as summary  # noqa: E402
+from hrl.analysis import ch1_figures  # noqa: E402
 from hrl.envs.field3d import arena, gait, sim, walker  # noqa: E402
 
 
@@ -77,7 +77,7 @@ def test_football_config_rejects_bad_sizes():
 
 
 def test_fig_1_3_labels_every_joint_once():
-    groups = summary.robot_label_groups("LR")
+    groups = ch1_figures.robot_label_groups("LR")
     joints = [j for names, _ in groups for j in names]
     assert sorted(joints) == sorted(walker.JOINT_NAMES)
     # joints in one label share an anchor in the model
@@ -87,15 +87,15 @@ def test_fig_1_3_labels_every_joint_once():
     for names, _ in groups:
         anchors = [data.xanchor[model.joint("nao/" + n).id] for n in names]
         np.testing.assert_allclose(anchors, [anchors[0]] * len(anchors), atol=1e-9)
-    assert summary.short_names(["RLEG1", "RLEG2", "RLEG3"]) == "RLEG1, 2, 3"
+    assert ch1_figures.short_names(["RLEG1", "RLEG2", "RLEG3"]) == "RLEG1, 2, 3"
 
 
 def test_label_spread_keeps_gaps_and_bounds():
     rng = np.random.default_rng(1)
     for _ in range(50):
         wanted = sorted(rng.uniform(0, 100, size=6))
-        out = summary.spread(wanted, gap=12.0, low=5.0, high=95.0)
+        out = ch1_figures.spread(wanted, gap=12.0, low=5.0, high=95.0)
         assert np.all(np.diff(out) >= 12.0 - 1e-9)
         assert out[0] >= 5.0 - 1e-9 and out[-1] <= 95.0 + 1e-9
     # labels already far apart stay where their anchors are
-    assert summary.spread([10.0, 50.0, 90.0], 12.0, 0.0, 100.0) == [10.0, 50.0, 90.0]
+    assert ch1_figures.spread([10.0, 50.0, 90.0], 12.0, 0.0, 100.0) == [10.0, 50.0, 90.0]

@@ -5,13 +5,8 @@ from collections import deque
 import numpy as np
 import pytest
 
-from hrl.analysis.lattice import (
-    epsilon_greedy_floor,
-    lattice_chain,
-    optimal_policy,
-    random_walk_on_chain,
-    random_walk_stats,
-)
+from hrl.analysis.lattice import epsilon_greedy_floor, random_walk_stats
+from hrl.analysis.markov import lattice_chain, optimal_policy, random_walk_on_chain
 from hrl.envs.two_room import LEFT, RIGHT, TwoRoom, TwoRoomConfig, in_goal, next_position
 
 DEFAULT = TwoRoomConfig()

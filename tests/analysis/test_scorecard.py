@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hrl.analysis import common, stats
 from hrl.analysis import scorecard as sc
-from hrl.analysis import stats
 from hrl.analysis.tables import markdown
 
 
@@ -162,7 +162,7 @@ def test_the_grid_holds_every_conclusion_once_grouped_by_chapter(cached_scorecar
     for c in sc.CLAIMS:
         if c.kind != sc.CONCLUSION:
             assert f'data-claim="{c.key}"' not in html
-    assert [g for g, _ in sc.groups(results)] == list(sc._GROUPS.values())
+    assert [g for g, _ in sc.groups(results)] == list(sc.GROUPS.values())
     assert set(sc.SHORT) == {c.key for c in sc.CLAIMS}
 
 
@@ -268,11 +268,11 @@ def test_a_claim_of_the_run_from_which_a_learner_has_learned():
         return _runs_source(pd.DataFrame(rows))
 
     def claim(runs):
-        return sc._settled("s", "§0", "learned after about n runs", "a", runs, "x", "2")
+        return sc.settled_claim("s", "§0", "learned after about n runs", "a", runs, "x", "2")
     early = source({s: 15 + s % 5 for s in range(30)})     # every experiment by run 19
     result = sc.evaluate(claim(20), early)
     steps = early.runs("a").pivot(index="seed", columns="run", values="steps")
-    assert result.diff + 20 == sc.common.settled_run(steps.mean().to_numpy())
+    assert result.diff + 20 == common.settled_run(steps.mean().to_numpy())
     assert (result.verdict, result.size) == (stats.REPRODUCED, stats.CONSISTENT)
     assert result.p == pytest.approx(2 / (sc.BOOTSTRAP_RESAMPLES + 1))   # never: no draw
     result = sc.evaluate(claim(5), early)                    # settled long after run 10

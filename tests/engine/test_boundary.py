@@ -7,7 +7,6 @@ through unchanged: nothing outside the experiment's folder is written, moved or 
 nothing but a regular file is opened.
 """
 
-import dataclasses
 import os
 import re
 import signal
@@ -15,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cases import small
 
 from hrl.engine import store
 from hrl.engine.runner import run
-from hrl.registry import get
 
-SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=3, seeds=3)
+SMALL = small(runs=3)
 
 
 @pytest.fixture

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from cases import small
 
 from hrl.engine import identity, store
 from hrl.engine.cli import main
@@ -19,7 +20,7 @@ from hrl.engine.runner import Interrupted, parse_seeds, run
 from hrl.engine.store import rows_equal
 from hrl.registry import get
 
-SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
+SMALL = small(runs=5)
 
 
 @pytest.fixture

@@ -5,7 +5,6 @@ survived; a worker that runs other code is refused.
 """
 
 import dataclasses
-import os
 import signal
 import time
 from pathlib import Path
@@ -13,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from cases import DyingTask
 
 from hrl.engine import executors, identity, store
 from hrl.engine.executors import ForeignWorker, WorkerLost
@@ -61,21 +61,6 @@ def test_a_cluster_gives_the_cached_rows(tmp_path, executor, name, seeds, runs):
             assert arrays.keys() == kept.keys()
         for key in ("trajectory_0", "trajectory_1", "policy_after_0"):  # of the first runs
             np.testing.assert_array_equal(arrays[key], kept[key])
-
-
-@dataclasses.dataclass(frozen=True)
-class DyingTask:
-    """A task whose worker process is killed in unit 1, ``deaths`` times (marks in files)."""
-
-    marks: str
-    deaths: int
-    units: int = 3
-
-    def run(self, unit):
-        if unit == 1 and len(list(Path(self.marks).glob("*"))) < self.deaths:
-            (Path(self.marks) / f"{os.getpid()}").write_text("died")
-            os.kill(os.getpid(), signal.SIGKILL)
-        return pd.DataFrame({"square": [unit * unit]}), {}
 
 
 def test_a_killed_worker_is_survived_and_a_second_death_named(tmp_path, executor, capsys):

@@ -18,13 +18,14 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from cases import small
 
 from hrl.engine import runner, store, writer
 from hrl.engine.cli import main
 from hrl.engine.runner import Interrupted, run
 from hrl.registry import get
 
-SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=3, seeds=3)
+SMALL = small(runs=3)
 
 
 def folder(out: Path) -> Path:

@@ -11,25 +11,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from cases import edit
 
 from hrl.engine import identity
 from hrl.jobs.measurement import Measurement
 from hrl.registry import get
-
-
-@pytest.fixture
-def tree(tmp_path, monkeypatch):
-    """A copy of the library's sources, which identities are then computed from."""
-    copy = tmp_path / "hrl"
-    shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
-    monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
-    return copy
-
-
-def edit(path, old, new):
-    text = path.read_text()
-    assert old in text, f"{old!r} not in {path}"
-    path.write_text(text.replace(old, new, 1))
 
 
 def test_docstrings_comments_and_formatting_leave_a_digest_unchanged(tree):

@@ -6,19 +6,18 @@ other level or architecture on its own) with the same packages: each seed record
 """
 
 import concurrent.futures
-import dataclasses
 import json
 import threading
 
 import pytest
+from cases import small
 
 from hrl.engine import executors, recertify, store
 from hrl.engine.cli import main
 from hrl.engine.runner import run
 from hrl.engine.store import isa_level, replay_class, replay_note
-from hrl.registry import get
 
-SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
+SMALL = small(runs=5)
 
 BASE = {"fpu", "cmov", "cx8", "fxsr", "mmx", "sse", "sse2", "syscall", "lm"}
 V2 = BASE | {"cx16", "lahf_lm", "popcnt", "pni", "sse4_1", "sse4_2", "ssse3"}

@@ -13,40 +13,20 @@ import subprocess
 
 import numpy as np
 import pytest
+from cases import edit, small
 
 from hrl.engine import executors, identity, recertify, runner, store
 from hrl.engine.runner import run
 from hrl.envs import two_room
 from hrl.registry import get
 
-SMALL = dataclasses.replace(get("2d-flat-wa"), name="small", runs=5, seeds=3)
+SMALL = small(runs=5)
 
 
 @pytest.fixture
 def cache(tmp_path, sound_cache):
     """A sound cache of SMALL (3 seeds x 5 runs) in ``tmp_path``."""
     return sound_cache(SMALL, [0, 1, 2], tmp_path)
-
-
-@pytest.fixture
-def tree(tmp_path, monkeypatch):
-    copy = tmp_path / "src" / "hrl"
-    shutil.copytree(identity.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
-    monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
-    return copy
-
-
-def edit(path, old, new):
-    """Edits a source file of the copy as if before this process started (its time set back).
-
-    The process runs the code it loaded, so a file changed after it started would be refused
-    (:func:`hrl.engine.identity.loaded_modules`); each test makes what runs what the edit says
-    (a monkeypatch), or the edit changes no behaviour.
-    """
-    text = path.read_text()
-    assert old in text
-    path.write_text(text.replace(old, new, 1))
-    os.utime(path, ns=(0, 0))
 
 
 def manifest_bytes(out):

@@ -1,15 +1,13 @@
 import dataclasses
 import json
-import os
-import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from cases import DyingTask
 
 from hrl.analysis import common
 from hrl.core.hedger import HedgerParams, QFunction
@@ -264,29 +262,11 @@ def test_rows_are_compared_as_text_where_they_are_text():
     assert store.rows_equal(a, a.iloc[::-1])
 
 
-@dataclasses.dataclass(frozen=True)
-class DyingTask:
-    """A measurement's task whose worker is killed (as by the out-of-memory killer) in unit 1.
-
-    ``deaths``: how many times unit 1 dies before it succeeds; counted in files under ``marks``.
-    """
-
-    marks: str
-    deaths: int
-    units: int = 4
-
-    def run(self, unit):
-        if unit == 1 and len(list(Path(self.marks).glob("*"))) < self.deaths:
-            (Path(self.marks) / f"{os.getpid()}").write_text("died")
-            os.kill(os.getpid(), signal.SIGKILL)
-        time.sleep(0.2)
-        return pd.DataFrame({"square": [unit * unit]}), {}
-
-
 def test_a_killed_worker_has_its_seed_run_again(tmp_path, capsys):
     marks = tmp_path / "marks"
     marks.mkdir()
-    m = Measurement("dying", "a worker killed once", DyingTask(str(marks), deaths=1))
+    m = Measurement("dying", "a worker killed once", DyingTask(str(marks), deaths=1, units=4,
+                                                                 pause=0.2))
     folder = run(m, [0, 1, 2, 3], jobs=2, out=tmp_path / "out", progress=False)
     assert store.verify(m, tmp_path / "out") == []
     assert sorted(pd.read_csv(folder / "runs.csv").square) == [0, 1, 4, 9]
@@ -297,7 +277,8 @@ def test_a_killed_worker_has_its_seed_run_again(tmp_path, capsys):
 def test_a_seed_whose_worker_dies_twice_is_named(tmp_path):
     marks = tmp_path / "marks"
     marks.mkdir()
-    m = Measurement("dying", "a worker killed twice", DyingTask(str(marks), deaths=2))
+    m = Measurement("dying", "a worker killed twice", DyingTask(str(marks), deaths=2, units=4,
+                                                                 pause=0.2))
     start = time.monotonic()
     with pytest.raises(WorkerLost, match="the worker running seed 1 of dying died twice"):
         run(m, [0, 1, 2, 3], jobs=2, out=tmp_path / "out", progress=False)

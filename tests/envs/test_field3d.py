@@ -409,9 +409,23 @@ def test_football_config_checks_every_field(kwargs, field, shown, raises_naming)
         arena.FootballConfig(**kwargs)
 
 
-def test_presets_still_construct():
-    for name in walker.WALKER_PRESETS:
-        dataclasses.replace(walker.WALKER_PRESETS[name])
-    for name in gait.GAIT_PRESETS:
-        dataclasses.replace(gait.GAIT_PRESETS[name])
-    arena.FootballConfig()
+def _changed(preset, default) -> set[str]:
+    return {f.name for f in dataclasses.fields(default)
+            if getattr(preset, f.name) != getattr(default, f.name)}
+
+
+def test_the_named_presets_are_the_literal_ones_and_the_calibrations_choices():
+    # 'literal' is the published body and gait; 'calibrated' changes only what the
+    # calibration chose (its chain of choices is checked against the cached stages elsewhere)
+    assert walker.walker_config("literal") == walker.WalkerConfig()
+    assert gait.gait_parameters("literal") == gait.GaitParameters()
+    assert _changed(walker.walker_config("calibrated"), walker.WalkerConfig()) == {
+        "foot_scale", "servo_gain", "timestep"}
+    assert _changed(gait.gait_parameters("calibrated"), gait.GaitParameters()) == {
+        "step_scale", "sagittal_scale", "lateral_scale", "lateral_hip_pitch_offset"}
+    with pytest.raises(ValueError, match=r"unknown walker variant 'x'; expected one of "
+                                         r"\['literal', 'calibrated'\]"):
+        walker.walker_config("x")
+    with pytest.raises(ValueError, match=r"unknown gait parameter set 'x'; expected one of "
+                                         r"\['literal', 'calibrated'\]"):
+        gait.gait_parameters("x")

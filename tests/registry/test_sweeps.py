@@ -43,8 +43,9 @@ def test_changes_equal_to_the_base_are_dropped():
                                    "'2d-flat-wa\\+k_max=20'"),
 ])
 def test_bad_names_are_refused_in_one_line(name, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=message) as refused:
         get(name)
+    assert "\n" not in str(refused.value)
 
 
 def test_a_misspelt_name_gets_the_nearest_names():
