@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from hrl.engine import store
+from hrl.engine import machines
 
 
 def _replays_here() -> None:
@@ -16,8 +16,8 @@ def _replays_here() -> None:
     (README, "Which machines replay the cache"); elsewhere the last digits differ, and then,
     the physics being chaotic, whole walks.
     """
-    level = store.machine()["isa"]
-    if store.replay_class(level) != store.REPLAY_V3[0]:
+    level = machines.machine()["isa"]
+    if machines.replay_class(level) != machines.REPLAY_V3[0]:
         pytest.skip(f"this machine is {level}; the humanoid's caches replay bit for bit on "
                     f"x86-64-v3 and above only")
 

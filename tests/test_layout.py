@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hrl.engine import identity, store
+from hrl.engine import identity, seedfiles, store
 
 ROLES = ("core", "envs", "jobs", "registry", "engine", "analysis")
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,7 +90,7 @@ def test_2d_runs_without_the_3d_extra(tmp_path):
     assert ran.returncode == 0, ran.stderr
     rows = pd.read_csv(tmp_path / "2d-flat-wa" / "runs.csv")
     cached = store.load_runs("2d-flat-wa")
-    assert store.first_difference(cached[cached.seed == 0], rows) is None
+    assert seedfiles.first_difference(cached[cached.seed == 0], rows) is None
     refused = without_3d("run", "3d-flat", "--seeds", "0", "--out", str(tmp_path))
     assert refused.returncode == 2
     assert refused.stderr.strip().splitlines() == [

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from hrl.analysis import stats
-from hrl.engine import store
+from hrl.engine import disk, seedfiles, store
 from hrl.registry import get
 
 #: A reader's label for each experiment of the registry (``hrl list`` gives their identifiers).
@@ -215,16 +215,16 @@ def identical_experiments(a: pd.DataFrame, b: pd.DataFrame, columns=("steps",)) 
 
     In ``columns`` (the steps of every run by default: the same walks, whatever a learner
     records beside them), compared as the cache's checks compare a rerun
-    (:func:`hrl.engine.store.first_difference`).
+    (:func:`hrl.engine.seedfiles.first_difference`).
     """
     keep = ["seed", "run", *columns]
-    return sum(store.first_difference(a.loc[a.seed == s, keep], b.loc[b.seed == s, keep])
+    return sum(seedfiles.first_difference(a.loc[a.seed == s, keep], b.loc[b.seed == s, keep])
                is None for s in sorted(set(a.seed) & set(b.seed)))
 
 
 def split_cached(experiments) -> tuple[list, list]:
     """``experiments`` split into those with a cache (a manifest under ``data/``) and the rest."""
-    have = [e for e in experiments if (store.experiment_dir(e.name) / store.MANIFEST).exists()]
+    have = [e for e in experiments if (disk.experiment_dir(e.name) / disk.MANIFEST).exists()]
     return have, [e for e in experiments if e not in have]
 
 

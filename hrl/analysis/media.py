@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hrl.engine import store
+from hrl.engine import disk, manifests, store
+from hrl.engine.machines import REPLAY_V3, replay_class
 
 #: The book's configuration, at its root: the folder :func:`static_folder` looks for.
 CONFIG = "_config.yml"
@@ -68,7 +69,7 @@ def video_files(arrays: dict[str, np.ndarray], video: str, folder: Path | None =
     for path, content in zip(paths, (arrays[f"{video}_mp4"].tobytes(),
                                      png(arrays[f"{video}_poster"])), strict=True):
         if not path.exists() or path.read_bytes() != content:
-            store.atomic_write(path, lambda tmp, c=content: Path(tmp).write_bytes(c))
+            disk.atomic_write(path, lambda tmp, c=content: Path(tmp).write_bytes(c))
     return paths
 
 
@@ -92,7 +93,7 @@ def machines(manifest: dict) -> dict[int, dict]:
     ``cpu``: its processor (older records: the manifest's machine's); ``isa``: its
     instruction-set level, None where the record does not name it (made before records held it).
     """
-    return {int(s): store.seed_machine(manifest, record)
+    return {int(s): manifests.seed_machine(manifest, record)
             for s, record in manifest["seeds"].items()}
 
 
@@ -105,14 +106,14 @@ def replays_on(made: dict | str, there: dict | str) -> bool:
     """Whether a seed made on machine ``made`` replays bit for bit on machine ``there``.
 
     Each: a seed's machine (:func:`machines`) or a processor's name. Where both name their
-    level, when the levels are of one class (:func:`hrl.engine.store.replay_class`: x86-64-v3
+    level, when the levels are of one class (:func:`hrl.engine.machines.replay_class`: x86-64-v3
     and v4 replay each other, no numpy function that picks its code by processor being on the
     simulation's path); where either does not (a seed from before records named it, made by
     code that had such functions on its path), only on the processor that made it.
     """
     made, there = _machine(made), _machine(there)
     if made.get("isa") and there.get("isa"):
-        return store.replay_class(made["isa"]) == store.replay_class(there["isa"])
+        return replay_class(made["isa"]) == replay_class(there["isa"])
     return made["cpu"] == there["cpu"]
 
 
@@ -139,10 +140,10 @@ def replayable(made: dict[int, dict | str], there: dict | str) -> str:
     by_cpu = f"on {'an' if name[:1].upper() in 'AEIOU' else 'a'} {name}"
     ways: dict[str, int] = {}
     for s in here:
-        level = _machine(made[s]).get("isa") and there.get("isa") and store.replay_class(
+        level = _machine(made[s]).get("isa") and there.get("isa") and replay_class(
             _machine(made[s])["isa"])
         way = (by_cpu if not level else
-               f"on an x86-64 processor at level {level} or above" if level == store.REPLAY_V3[0]
+               f"on an x86-64 processor at level {level} or above" if level == REPLAY_V3[0]
                else f"at level {level}")
         ways[way] = ways.get(way, 0) + 1
     if len(ways) == 1:

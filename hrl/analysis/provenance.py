@@ -1,7 +1,7 @@
 """How the caches a page shows stand: the code that made them and the processors it ran on.
 
 :func:`cache_table` and :func:`cache_brief` (made by the current code, or certified for it, as
-:func:`hrl.engine.store.provenance` says), and :func:`made_on_table` (each cache's seeds by the
+:func:`hrl.engine.manifests.provenance` says), and :func:`made_on_table` (each cache's seeds by the
 processor and instruction-set level that made them).
 """
 
@@ -13,7 +13,7 @@ import pandas as pd
 
 from hrl.analysis.common import PARAMETERS, label
 from hrl.analysis.tables import whole
-from hrl.engine import identity, store
+from hrl.engine import identity, manifests, store
 from hrl.registry import get, sweeps
 
 
@@ -22,10 +22,10 @@ def cache_status(name: str) -> str:
 
     "made by the current code", or how they were certified for it (which runs of which seeds
     were rerun exactly, against the cache or against the earlier code), as
-    :func:`hrl.engine.store.provenance` says it.
+    :func:`hrl.engine.manifests.provenance` says it.
     """
     job = get(name)
-    return store.provenance(store.load_manifest(name), identity.identity(job),
+    return manifests.provenance(store.load_manifest(name), identity.identity(job),
                             "unit" if job.runs is None else "seed")
 
 
@@ -38,7 +38,7 @@ def cache_brief(names) -> str:
     """
     said = []
     for name in names:
-        used = store.certifications_used(store.load_manifest(name),
+        used = manifests.certifications_used(store.load_manifest(name),
                                          identity.identity(get(name)))
         ways = ["current code"] if used is None else sorted({
             "certified: " + ("a sample rerun" if c.get("runs") else "every seed rerun") + ", "
@@ -86,19 +86,19 @@ def processor_name(cpu: str | None) -> str:
     return " ".join(name.split()) or cpu
 
 
-def made_on_counts(manifests: dict[str, dict]) -> pd.DataFrame:
+def made_on_counts(by_name: dict[str, dict]) -> pd.DataFrame:
     """How many seeds of each cache were made on each processor, at each level.
 
-    ``manifests``: experiment name → its manifest. One row per experiment, processor (``cpu``:
+    ``by_name``: experiment name → its manifest. One row per experiment, processor (``cpu``:
     the seed's record's, older records the manifest's machine's) and level (``isa``: the
     record's, None where it does not name it), with ``seeds``, the count; in the order given,
     then most seeds first.
     """
     rows = []
-    for name, manifest in manifests.items():
+    for name, manifest in by_name.items():
         counts: dict[tuple, int] = {}
         for record in manifest["seeds"].values():
-            made = store.seed_machine(manifest, record)
+            made = manifests.seed_machine(manifest, record)
             key = (made["cpu"], made["isa"])
             counts[key] = counts.get(key, 0) + 1
         for (cpu, isa), n in sorted(counts.items(),
@@ -113,7 +113,7 @@ def made_on_table(names, labels: dict | None = None) -> pd.DataFrame:
     """A table for reading: each cache's seeds by the processor and level that made them.
 
     As :func:`made_on_counts` counts them from the seeds' records (the level: the processor's
-    instruction-set level, :func:`hrl.engine.store.isa_level`). One row per cache (``labels``
+    instruction-set level, :func:`hrl.engine.machines.isa_level`). One row per cache (``labels``
     its names' labels, by default :func:`label`), its seeds in all, and one column per
     processor and level, "–" where none.
     """

@@ -1,5 +1,10 @@
-"""The engine that runs every job.
+"""The engine that runs every job, and the cache it writes under ``data/``.
 
-The runner, the cache under ``data/`` (manifests, code identity, verification,
-recertification) and the command line.
+Running: ``runner`` (which seeds, resume, signals), ``executors`` (where units run: here, local
+workers, a dask cluster), ``writer`` (each finished seed into its folder). The cache: ``disk``
+(its files, read and written safely), ``machines`` (where a result was made), ``manifests``
+(their schema and the certification graph), ``seedfiles`` (rows and seed files),
+``quarantines`` (what is set aside), ``admission`` (whether a cache may be used; ``verify``),
+``store`` (the chapters' loaders). Code identity (``identity``), recertification
+(``recertify``) and the command line (``cli``).
 """

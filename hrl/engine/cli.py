@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from hrl.engine import identity, recertify, store
+from hrl.engine import admission, disk, identity, machines, manifests, quarantines, recertify, store
 from hrl.engine.executors import ForeignWorker, SchedulerLost, WorkerLost, cluster_executor
 from hrl.engine.runner import Interrupted, check_out, parse_seeds, run
 from hrl.jobs.learning import Experiment
@@ -37,16 +37,16 @@ def _size(e, finished: int | None = None) -> str:
 def _cached(e, out) -> str:
     """How many of the declared seeds (or units) the cache under ``out`` holds."""
     try:
-        listed = store.sound_records(store.load_manifest(e.name, out))
-    except (FileNotFoundError, store.CacheError):
+        listed = manifests.sound_records(store.load_manifest(e.name, out))
+    except (FileNotFoundError, disk.CacheError):
         listed = {}
     return f"{len(set(listed) & set(range(e.seeds)))} cached"
 
 
 def _derived(out) -> list[str]:
     """The experiments derived by --set or hrl sweep that are cached under ``out``."""
-    return sorted(p.name for p in (out or store.DATA_DIR).glob("*+*")
-                  if (p / store.MANIFEST).exists())
+    return sorted(p.name for p in (out or disk.DATA_DIR).glob("*+*")
+                  if (p / disk.MANIFEST).exists())
 
 
 def _list(args) -> int:
@@ -115,12 +115,12 @@ def _run(args) -> int:
         if executor is not None:
             executor.client.close()
     if set(drop) & had:
-        print(f"{experiment.name}: {store.seeds_named(sorted(set(drop) & had))} set aside from "
+        print(f"{experiment.name}: {manifests.seeds_named(sorted(set(drop) & had))} set aside from "
               f"{folder}")
     if seeds:
         after = _records(experiment.name, args.out)
         ran = [s for s in seeds if after.get(s) != before.get(s)]
-        print(f"{experiment.name}: {store.seeds_named(seeds)} in {folder}"
+        print(f"{experiment.name}: {manifests.seeds_named(seeds)} in {folder}"
               + ("" if ran else " (already cached: nothing ran)"))
     return 0
 
@@ -128,8 +128,8 @@ def _run(args) -> int:
 def _records(name: str, out) -> dict[int, dict]:
     """The cached seeds' records of experiment ``name`` under ``out`` (none if not cached)."""
     try:
-        return store.sound_records(store.load_manifest(name, out))
-    except (FileNotFoundError, store.CacheError):
+        return manifests.sound_records(store.load_manifest(name, out))
+    except (FileNotFoundError, disk.CacheError):
         return {}
 
 
@@ -157,25 +157,25 @@ def _sweep(args) -> int:
     finally:
         if executor is not None:
             executor.client.close()
-    print(f"{sweep.name}: {len(points)} points, {store.seeds_named(seeds)} each")
+    print(f"{sweep.name}: {len(points)} points, {manifests.seeds_named(seeds)} each")
     return 0
 
 
 def _replay_note(name: str, out, isa: str, versions: dict) -> str | None:
     """:func:`store.replay_note` for a cache under ``out``; None for an archive or no manifest."""
-    if store._archived(store.experiment_dir(name, out)):
+    if quarantines.archived(disk.experiment_dir(name, out)):
         return None
     try:
         manifest = store.load_manifest(name, out)
-    except (FileNotFoundError, store.CacheError):
+    except (FileNotFoundError, disk.CacheError):
         return None
-    return store.replay_note(manifest, name, isa, versions)
+    return manifests.replay_note(manifest, name, isa, versions)
 
 
 def _verify(args) -> int:
     out = check_out(args.out, create=False)
     names = args.names or [*_everything(), *_derived(out)]
-    isa, versions = store.machine()["isa"], store.package_versions()
+    isa, versions = machines.machine()["isa"], machines.package_versions()
     failed = 0
     for name in names:
         try:
@@ -184,7 +184,7 @@ def _verify(args) -> int:
             failed += 1
             print(f"FAIL  {name}\n      {err}")
             continue
-        problems = store.verify(experiment, out)
+        problems = admission.verify(experiment, out)
         if problems:
             failed += 1
             print(f"FAIL  {name}")
@@ -192,13 +192,13 @@ def _verify(args) -> int:
                 print(f"      {problem}")
         else:
             manifest = store.load_manifest(name, out)
-            if store._archived(store.experiment_dir(name, out)):
+            if quarantines.archived(disk.experiment_dir(name, out)):
                 print(f"ok    {name}  ({len(manifest['seeds'])} seeds; an archive of earlier "
                       "code, whole as its own manifest lists it)")
                 continue
             current = identity.identity(experiment)
             print(f"ok    {name}  ({_size(experiment, len(manifest['seeds']))}; "
-                  f"{store.provenance(manifest, current, _unit(experiment))}; identity "
+                  f"{manifests.provenance(manifest, current, _unit(experiment))}; identity "
                   f"{current[:12]})")
         note = _replay_note(name, out, isa, versions)
         if note:
@@ -222,7 +222,7 @@ def _recertify(args) -> int:
             against = ("as cached" if r["against"] == "cache"
                        else f"as the code at {r['baseline_commit'][:7]} reruns them here")
             print(f"{name}: certified {r['from'][:12]} -> {r['to'][:12]} by "
-                  f"{store.certified_by(r, _unit(job))}, exactly {against} "
+                  f"{manifests.certified_by(r, _unit(job))}, exactly {against} "
                   f"({r['cpu_seconds']:.0f} CPU seconds)")
     return 0
 
@@ -363,8 +363,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``hrl`` command."""
     try:
         args = parser().parse_args(argv)
-        if store.DATA_DIR_PROBLEM and getattr(args, "out", None) is None:
-            raise ValueError(store.DATA_DIR_PROBLEM)
+        if disk.DATA_DIR_PROBLEM and getattr(args, "out", None) is None:
+            raise ValueError(disk.DATA_DIR_PROBLEM)
         return args.func(args)
     except KeyboardInterrupt:
         print("hrl: interrupted by SIGINT before any seed started; nothing changed",

@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import pandas as pd
 
-from hrl.engine import identity, store
+from hrl.engine import identity, machines
 from hrl.jobs import Job
 
 
@@ -39,10 +39,10 @@ class Unit(NamedTuple):
     cpu: str
     """The processor it ran on (the model name)."""
     isa: str | None = None
-    """Its instruction-set level (:func:`hrl.engine.store.isa_level`): results replay bit for bit
-    only within a class of levels (:func:`hrl.engine.store.replay_class`)."""
+    """Its instruction-set level (:func:`hrl.engine.machines.isa_level`): results replay bit for bit
+    only within a class of levels (:func:`hrl.engine.machines.replay_class`)."""
     packages: dict | None = None
-    """The package versions it ran with (:func:`hrl.engine.store.package_versions`)."""
+    """The package versions it ran with (:func:`hrl.engine.machines.package_versions`)."""
 
 
 def run_unit(job: Job, task: tuple[int, int | None]) -> Unit:
@@ -51,9 +51,9 @@ def run_unit(job: Job, task: tuple[int, int | None]) -> Unit:
     start, load, cpu_start = time.perf_counter(), os.getloadavg()[0], time.process_time()
     rows, arrays = job.run(seed, runs)
     wall, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
-    here = store.machine()
+    here = machines.machine()
     return Unit(seed, rows, arrays, wall, (load + os.getloadavg()[0]) / 2, cpu_seconds,
-                here["cpu"], here.get("isa"), store.package_versions())
+                here["cpu"], here.get("isa"), machines.package_versions())
 
 
 class ForeignWorker(RuntimeError):
@@ -81,7 +81,7 @@ def remote_unit(job: Job, task: tuple[int, int | None]) -> tuple[Unit, dict]:
         raise identity.CodeChanged(f"worker {worker}: {err}; nothing of it written") from None
     if job.name not in _PREPARED:
         job.prepare()
-        _PREPARED[job.name] = {"identity": loaded, "packages": store.package_versions(),
+        _PREPARED[job.name] = {"identity": loaded, "packages": machines.package_versions(),
                                "host": socket.gethostname(), "pid": os.getpid()}
     if loaded != _PREPARED[job.name]["identity"]:
         raise identity.CodeChanged(f"worker {worker}: the code of {job.name} on disk is not "
@@ -239,7 +239,7 @@ def _died(err: BaseException) -> bool:
 
 def _executor_results(job: Job, todo: list[tuple[int, int | None]],
                       executor: concurrent.futures.Executor):
-    current, versions = identity.identity(job), store.package_versions()
+    current, versions = identity.identity(job), machines.package_versions()
     pending = {executor.submit(remote_unit, job, task): task for task in todo}
     deaths = _Deaths(job)
     try:

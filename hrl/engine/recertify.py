@@ -39,7 +39,17 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from hrl.engine import executors, identity, runner, store
+from hrl.engine import (
+    admission,
+    disk,
+    executors,
+    identity,
+    machines,
+    manifests,
+    quarantines,
+    runner,
+    seedfiles,
+)
 from hrl.jobs import Job
 
 #: Runs of every stale seed rerun by default: 15. The first sub-goal of three in four discovery
@@ -55,7 +65,7 @@ WHOLE_SECONDS = 600.0
 REPOSITORY = Path(__file__).resolve().parents[2]
 
 
-class NotCertified(store.CacheError):
+class NotCertified(disk.CacheError):
     """A rerun under the current code differs from the cache: nothing was certified."""
 
 
@@ -64,7 +74,7 @@ def _prefix_arrays(arrays: dict, runs: int | None) -> dict:
     if runs is None:
         return arrays
     out = dict(arrays)
-    for key in store.DERIVED.values():
+    for key in seedfiles.DERIVED.values():
         if key in out:
             out[key] = out[key][out[key][:, 0] < runs]
     return out
@@ -90,7 +100,7 @@ def array_difference(cached: dict, rerun: dict, runs: int | None) -> str | None:
 
 def _cached_rows(folder: Path) -> dict[int, pd.DataFrame]:
     """Each seed's rows in runs.csv, every field as the text it holds."""
-    frame = pd.read_csv(folder / store.RUNS, dtype=str, na_filter=False)
+    frame = pd.read_csv(folder / disk.RUNS, dtype=str, na_filter=False)
     return {int(s): rows for s, rows in frame.groupby(frame["seed"].astype(int))}
 
 
@@ -166,28 +176,29 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
     if baseline is not None:
         resolve_commit(baseline)  # refused at once, whether or not any seed needs it
     runner.check_extra(job)
-    folder = store.experiment_dir(job.name, runner.check_out(out, create=False))
-    if store._archived(folder):
+    folder = disk.experiment_dir(job.name, runner.check_out(out, create=False))
+    if quarantines.archived(folder):
         raise ValueError(f"{folder} is an archive of earlier code's results: it is not "
                          "recertified (its README says how it was made)")
-    if not (folder / store.MANIFEST).exists():
-        raise store.CacheError(f"{folder}: no cached results to recertify; make them with "
-                               f"`{store._command(job.name, out)}`")
-    with store.exclusive(folder):
-        manifest = store.read_manifest(folder / store.MANIFEST)
+    if not (folder / disk.MANIFEST).exists():
+        raise disk.CacheError(f"{folder}: no cached results to recertify; make them with "
+                               f"`{admission.command(job.name, out)}`")
+    with disk.exclusive(folder):
+        manifest = manifests.read_manifest(folder / disk.MANIFEST)
         modules = identity.loaded_modules(job)  # the code this process reruns them with
         current = identity.of(modules)
-        stale = store.stale_seeds(manifest, current)
-        added = store.config_additions(manifest.get("config"), job.config())
+        stale = manifests.stale_seeds(manifest, current)
+        added = manifests.config_additions(manifest.get("config"), job.config())
         if whole or added:  # every seed not the current code's own, however it was certified;
             # every seed if the configuration gained fields since they were made
-            stale = {s: store.seed_identity(r) for s, r in store.sound_records(manifest).items()
-                     if added or store.seed_identity(r) != current}
+            stale = {s: manifests.seed_identity(r)
+                     for s, r in manifests.sound_records(manifest).items()
+                     if added or manifests.seed_identity(r) != current}
         if not stale:
             return []
-        other = store.verify(job, out, code=False, complete=False)
+        other = admission.verify(job, out, code=False, complete=False)
         if other:
-            raise store.CacheError("the cache must be sound before it can be recertified:\n  "
+            raise disk.CacheError("the cache must be sound before it can be recertified:\n  "
                                    + "\n  ".join(other))
         unit_runs = (None if job.runs is None or runs >= job.runs or whole
                      or rerun_whole(manifest, stale) else runs)
@@ -204,7 +215,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
                     made = set(stale.values())
                     expected, commit, seconds = _from_baseline(
                         job, todo, jobs, baseline, made, progress,
-                        lambda code: made <= store.certified(manifest, code))
+                        lambda code: made <= manifests.certified(manifest, code))
                     method = {"against": "earlier code", "baseline_commit": commit,
                               "baseline_wall_seconds": round(seconds, 3)}
                 wall, cpu = _rerun(job, todo, jobs, expected, out, current, progress,
@@ -212,9 +223,9 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
             except runner.Signal as sig:
                 raise runner.Interrupted(sig.signum, folder, job.name, [],
                                          [s for s, _ in todo], command="hrl recertify") from None
-        common = {"to": current, "runs": unit_runs, **method, "date": store.now(),
-                  "machine": store.machine(), "packages": store.package_versions(),
-                  "code": store.git_version(),
+        common = {"to": current, "runs": unit_runs, **method, "date": disk.now(),
+                  "machine": machines.machine(), "packages": machines.package_versions(),
+                  "code": machines.git_version(),
                   "wall_seconds": round(wall, 3), "cpu_seconds": round(cpu, 3)}
         records = [{"from": made, **common,
                     "seeds": sorted(s for s, h in stale.items() if h == made),
@@ -226,7 +237,7 @@ def recertify(job: Job, runs: int = RUNS, jobs: int = 1, out: Path | None = None
             manifest["config"] = job.config()
         manifest.setdefault("certifications", []).extend(records)
         manifest.setdefault("identities", {})[current] = modules
-        store.write_json(folder / store.MANIFEST, manifest)
+        disk.write_json(folder / disk.MANIFEST, manifest)
         return records
 
 
@@ -234,7 +245,7 @@ def _from_cache(folder: Path, todo) -> dict:
     """What each unit of ``todo`` must give: its cached rows (as text) and arrays."""
     full = _cached_rows(folder)
     return {seed: (full[seed] if k is None else full[seed][full[seed]["run"].astype(int) < k],
-                   store.read_arrays(store.seed_path(folder, seed)))
+                   disk.read_arrays(disk.seed_path(folder, seed)))
             for seed, k in todo}
 
 
@@ -263,7 +274,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progr
         tree = Path(tmp) / "tree"
         subprocess.run(["git", "worktree", "add", "--detach", "--quiet", str(tree), sha],
                        cwd=REPOSITORY, check=True, capture_output=True)
-        env = dict(os.environ, PYTHONPATH=str(tree), HRL_DATA_DIR=str(store.DATA_DIR))
+        env = dict(os.environ, PYTHONPATH=str(tree), HRL_DATA_DIR=str(disk.DATA_DIR))
 
         def one(seed, runs):
             rows_path, arrays_path = Path(tmp) / f"{seed}.csv", Path(tmp) / f"{seed}.npz"
@@ -277,7 +288,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progr
                 raise NotCertified(f"{job.name}: seed {seed} under the code at {commit} "
                                    f"failed: {last}")
             said = json.loads(done.stdout.strip().splitlines()[-1])
-            if store.config_additions(said["config"], job.config()) is None:
+            if manifests.config_additions(said["config"], job.config()) is None:
                 raise NotCertified(f"{job.name}: the code at {commit} configures it otherwise "
                                    "than the registry; nothing to compare")
             if said["identity"] not in made and not stands_for(said["identity"]):
@@ -289,7 +300,7 @@ def _from_baseline(job: Job, todo, jobs: int, commit: str, made: set[str], progr
             if seed == "identity":
                 return None
             rows = pd.read_csv(rows_path, dtype=str, na_filter=False)
-            return seed, rows, store.read_arrays(arrays_path), time.perf_counter() - start
+            return seed, rows, disk.read_arrays(arrays_path), time.perf_counter() - start
 
         try:
             one("identity", None)
@@ -320,13 +331,13 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
             seed, rows, arrays = unit.seed, unit.rows, unit.arrays
             k = runs_of[seed]
             want_rows, want_arrays = expected[seed]
-            difference = (store.first_difference(want_rows, rows)
+            difference = (seedfiles.first_difference(want_rows, rows)
                           or array_difference(want_arrays, arrays, k))
             if difference is not None:
                 raise NotCertified(
                     f"{job.name}: seed {seed} rerun under the current code ({current[:12]}) "
                     f"differs from {against}: {difference}; nothing certified, the manifest "
-                    f"unchanged. Remake it with `{store._command(job.name, out, '--fresh')}` "
+                    f"unchanged. Remake it with `{admission.command(job.name, out, '--fresh')}` "
                     "if the change is meant")
             wall += unit.wall_seconds
             cpu += unit.cpu_seconds

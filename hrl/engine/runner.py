@@ -21,7 +21,17 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from hrl.engine import executors, identity, store, writer
+from hrl.engine import (
+    admission,
+    disk,
+    executors,
+    identity,
+    machines,
+    manifests,
+    quarantines,
+    seedfiles,
+    writer,
+)
 from hrl.jobs import Job
 
 #: The modules each optional dependency group (``pip install -e '.[EXTRA]'``) provides.
@@ -40,8 +50,8 @@ def parse_seeds(text: str) -> list[int]:
     for part in text.split(","):
         match = re.fullmatch(r"\s*([0-9]{1,10})(?:\s*-\s*([0-9]{1,10}))?\s*", part)
         lo, hi = (int(match[1]), int(match[2] or match[1])) if match else (0, -1)
-        if hi < lo or hi > store.MAX_SEED:
-            raise ValueError(f"bad seed range {text!r}: {allowed}, at most {store.MAX_SEED}")
+        if hi < lo or hi > manifests.MAX_SEED:
+            raise ValueError(f"bad seed range {text!r}: {allowed}, at most {manifests.MAX_SEED}")
         ranges.append((lo, hi))
     if sum(hi - lo + 1 for lo, hi in ranges) > MAX_SEEDS:
         raise ValueError(f"too many seeds in {text!r}: at most {MAX_SEEDS} in one run")
@@ -68,7 +78,7 @@ class Interrupted(Exception):
         if self.command != "hrl run":
             return (f"interrupted by {what}: nothing done to {self.folder}; run the same "
                     f"`{self.command}` command again")
-        kept = store.seeds_named(self.kept) if self.kept else "no new seed"
+        kept = manifests.seeds_named(self.kept) if self.kept else "no new seed"
         return (f"interrupted by {what}: {self.name} kept {kept} in {self.folder}; "
                 f"{len(self.todo)} left, resume with the same `{self.command}` command")
 
@@ -120,8 +130,8 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     duplicated or altered, a seed file missing or altered, its record malformed) is run again,
     and said so. Each finished seed is written at once, atomically, so an interrupted run
     resumes where it stopped. Nothing is ever deleted: what a repair cannot vouch for is set
-    aside in ``NAME/quarantine/`` (:class:`hrl.engine.store.Quarantine`), and a damaged manifest
-    is rebuilt from the last commit's, keeping every seed that still checks out.
+    aside in ``NAME/quarantine/`` (:class:`hrl.engine.quarantines.Quarantine`), and a damaged
+    manifest is rebuilt from the last commit's, keeping every seed that still checks out.
 
     Results of another configuration or other code are refused; ``fresh`` remakes ``seeds``
     (setting their cached results aside), and, where ``seeds`` covers every cached seed, the
@@ -130,7 +140,7 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     seeds elsewhere (:func:`results`); this process stays the only writer. ``labels`` are
     fields for the manifest beyond the config (the ``sweep`` a derived experiment is a point
     of), written with the manifest's first seeds (a run that makes none changes no file).
-    Archives (:data:`hrl.engine.store.ARCHIVES`) are refused. A signal (Ctrl-C, SIGTERM) stops
+    Archives (:data:`hrl.engine.quarantines.ARCHIVES`) are refused. A signal (Ctrl-C, SIGTERM) stops
     the workers and raises :class:`Interrupted`, keeping every finished seed. Returns the folder.
     """
     if jobs < 1:
@@ -138,25 +148,25 @@ def run(experiment: Job, seeds: list[int], jobs: int = 1, out: Path | None = Non
     if not seeds and not drop:
         raise ValueError("no seeds to run")
     check_extra(experiment)
-    problem = store.config_problem(experiment.config())
+    problem = disk.config_problem(experiment.config())
     if problem:
         raise ValueError(f"{experiment.name}: its configuration cannot be recorded in a "
                          f"manifest: {problem}")
     beyond = [s for s in seeds if not 0 <= s < experiment.seeds]
     if beyond and not beyond_declared:
         verb = "lies" if len(beyond) == 1 else "lie"
-        raise ValueError(f"{store.seeds_named(beyond)} {verb} beyond {experiment.name}'s "
+        raise ValueError(f"{manifests.seeds_named(beyond)} {verb} beyond {experiment.name}'s "
                          f"declared 0-{experiment.seeds - 1}; the chapters use only those "
                          "(--beyond-declared runs them all the same)")
-    folder = store.experiment_dir(experiment.name, check_out(out))
-    if store._archived(folder):
+    folder = disk.experiment_dir(experiment.name, check_out(out))
+    if quarantines.archived(folder):
         raise ValueError(f"{folder} is an archive of earlier code's results, read-only to the "
                          "runner (its README says how it was made); write elsewhere with --out")
-    unmovable = store.unmovable_problem(folder)
+    unmovable = quarantines.unmovable_problem(folder)
     if unmovable:
-        raise store.CacheError(unmovable)
+        raise disk.CacheError(unmovable)
     folder.mkdir(parents=True, exist_ok=True)
-    with store.exclusive(folder):
+    with disk.exclusive(folder):
         return _run_locked(experiment, seeds, jobs, folder, progress, fresh, list(drop),
                            executor, labels or {})
 
@@ -185,41 +195,32 @@ def _say(text: str) -> None:
 
 def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor,
                 labels) -> Path:
-    quarantine = store.Quarantine(folder)
-    for p, kind in store.set_aside_strange(folder, quarantine).items():
-        _say(f"{p} is {store.said(kind)}: set aside in {quarantine.path}, unopened")
-    for p in store.remove_temporary(folder):
+    quarantine = quarantines.Quarantine(folder)
+    for p, kind in quarantines.set_aside_strange(folder, quarantine).items():
+        _say(f"{p} is {disk.said(kind)}: set aside in {quarantine.path}, unopened")
+    for p in quarantines.remove_temporary(folder):
         _say(f"removed {p}, left by an interrupted write")
-    manifest_path, runs_path = folder / store.MANIFEST, folder / store.RUNS
+    manifest_path, runs_path = folder / disk.MANIFEST, folder / disk.RUNS
     config = experiment.config()
     modules = identity.loaded_modules(experiment)
     current = identity.of(modules)
-    code = {"identity": current, **store.git_version()}
+    code = {"identity": current, **machines.git_version()}
     manifest = writer.read_manifest(folder, quarantine)
-    listed = {store.seed_key(k) for k in (manifest or {}).get("seeds", {})} - {None}
+    listed = {manifests.seed_key(k) for k in (manifest or {}).get("seeds", {})} - {None}
     if fresh and manifest is not None and listed & set(range(experiment.seeds)) <= set(seeds):
-        for p in [manifest_path, runs_path, *(folder / n for n in store.DERIVED),
-                  *sorted((folder / store.SEEDS).glob("*.npz"))]:
+        for p in [manifest_path, runs_path, *(folder / n for n in seedfiles.DERIVED),
+                  *sorted((folder / disk.SEEDS).glob("*.npz"))]:
             if p.exists():
                 quarantine.keep(p, "set aside by --fresh")
         _say(f"--fresh: the cached results of {experiment.name} are set aside in "
              f"{quarantine.path}")
         manifest, listed = None, set()
-    if manifest is not None:
-        others = store.seeds_named(listed - set(seeds)) if listed - set(seeds) else ""
-        if manifest.get("experiment", experiment.name) != experiment.name:
-            raise store.CacheError(f"{manifest_path}: field 'experiment' is "
-                                   f"{manifest['experiment']!r}, not {experiment.name!r}; "
-                                   "choose another --out")
-        added = store.config_additions(manifest["config"], config)
-        if added:  # even with --fresh --seeds: the seeds it keeps were made without them
-            raise store.CacheError(store.additions_problem(experiment, folder, added,
-                                                           folder.parent))
-        if added is None:
-            raise store.CacheError(
-                f"{folder} holds results of another configuration of {experiment.name}"
-                + (f" ({others} among them, which --fresh --seeds keeps)" if fresh else "")
-                + "; remake them all with --fresh (without --seeds), or choose another --out")
+    if manifest is not None:  # the one admission policy (hrl.engine.admission), as verify's
+        problem = (admission.foreign_problem(experiment, folder, manifest, folder.parent)
+                   or admission.code_problem(experiment, folder, manifest, current,
+                                             folder.parent, set(seeds) if fresh else ()))
+        if problem:
+            raise disk.CacheError(problem)
     if manifest is None:
         manifest = {"seeds": {}}
     if not manifest["seeds"]:  # labelled as first made: a sweep of cached points changes no file
@@ -227,27 +228,20 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
             manifest.setdefault(field, value)
     manifest.update(experiment=experiment.name, description=experiment.description,
                     config=config)
-    stale = store.stale_seeds(manifest, current)
-    if fresh:
-        stale = {s: h for s, h in stale.items() if s not in seeds}
-    if stale:
-        raise store.CacheError(store.stale_problem(experiment, folder, stale, current,
-                                                   folder.parent)
-                               + (" (without --seeds, to remake them all)" if fresh else ""))
     try:
-        text = store.read_text(runs_path) if runs_path.exists() else ""
-    except store.Unreadable:
+        text = disk.read_text(runs_path) if runs_path.exists() else ""
+    except disk.Unreadable:
         raise
-    except (OSError, UnicodeDecodeError, store.CacheError) as err:
+    except (OSError, UnicodeDecodeError, disk.CacheError) as err:
         kept = quarantine.keep(runs_path, f"unreadable ({err})")
         _say(f"{runs_path} cannot be read ({err}): set aside as {kept}, its seeds run again")
         text = ""
-    header, lines, junk = store.split_rows(text)
+    header, lines, junk = seedfiles.split_rows(text)
     if manifest["seeds"]:
-        mismatch = store.columns_mismatch(folder, manifest, header)
+        mismatch = seedfiles.columns_mismatch(folder, manifest, header)
         if mismatch:
-            raise store.CacheError(mismatch)
-    for seed in sorted(set(drop) - {store.seed_key(k) for k in manifest["seeds"]}):
+            raise disk.CacheError(mismatch)
+    for seed in sorted(set(drop) - {manifests.seed_key(k) for k in manifest["seeds"]}):
         _say(f"seed {seed} of {experiment.name} is not cached in {folder}: nothing to set aside")
     repaired = writer.repair(experiment, folder, manifest, lines, junk, quarantine,
                        set(drop) | (set(seeds) if fresh else set()))
@@ -287,7 +281,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
         except Signal as sig:
             if bar is not None:
                 bar.close()
-            store.remove_temporary(folder)
+            quarantines.remove_temporary(folder)
             raise Interrupted(sig.signum, folder, experiment.name, kept,
                               sorted(set(todo) - set(kept))) from None
     bar.close()

@@ -165,6 +165,8 @@ class TwoRoom(dm_env.Environment):
     """
 
     action_names = ACTION_NAMES
+    directions = DIRECTIONS
+    """Each action's unit displacement (:data:`DIRECTIONS`)."""
 
     def __init__(self, seed: int | np.random.SeedSequence | np.random.Generator | None = None,
                  config: TwoRoomConfig | None = None):

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -34,7 +35,9 @@ from numba.typed import List
 from hrl.core import kernels
 from hrl.core.agent import REPLAYS, TIES, Agent, RunResult
 from hrl.core.options import REWARDS, Primitive, Subgoal
-from hrl.envs.two_room import DIRECTIONS, TwoRoom
+
+if TYPE_CHECKING:  # the world's own module imports this one (TwoRoom.run_agent)
+    from hrl.envs.two_room import TwoRoom
 
 #: How the world's step ended (the second value of :func:`step`).
 MOVED, GOAL, CUT = 0, 1, 2
@@ -58,7 +61,7 @@ def world(env: TwoRoom) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     params[[X0, X1, Y0, Y1]] = c.start_area
     params[TWO] = 2.0  # the exponent of gauss's squares, unknown to the compiler
     obstacles = np.array(c.obstacles, dtype=float).reshape(-1, 4)
-    return params, obstacles, np.ascontiguousarray(DIRECTIONS, dtype=float)
+    return params, obstacles, np.ascontiguousarray(env.directions, dtype=float)
 
 
 @njit(cache=True)
@@ -347,7 +350,9 @@ def supports(env, agent) -> bool:
     It can for the 2D world, primitive and sub-goal options in its own states, and one
     generator for the agent and all its learners.
     """
-    if type(env) is not TwoRoom or not isinstance(agent, Agent):
+    world_type = type(env)  # the world itself, not a subclass that may step otherwise
+    if (world_type.__module__, world_type.__qualname__) != ("hrl.envs.two_room", "TwoRoom") \
+            or not isinstance(agent, Agent):
         return False
     for option in agent.options:
         if isinstance(option, Subgoal):

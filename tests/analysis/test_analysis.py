@@ -595,8 +595,8 @@ def test_pose_sweep_compares_each_width_with_flat_on_the_same_experiments():
 def test_split_cached_keeps_the_order_and_finds_a_manifest(tmp_path, monkeypatch):
     from types import SimpleNamespace
 
-    from hrl.engine import store
-    monkeypatch.setattr(store, "DATA_DIR", tmp_path)
+    from hrl.engine import disk
+    monkeypatch.setattr(disk, "DATA_DIR", tmp_path)
     (tmp_path / "b").mkdir()
     (tmp_path / "b" / "manifest.json").write_text("{}")
     (tmp_path / "c").mkdir()                                     # a folder without a manifest

@@ -176,7 +176,7 @@ def test_bad_discovery_params():
 def test_subgoals_csv_is_derived_from_the_seed_files(tmp_path):
     import dataclasses
 
-    from hrl.engine import store
+    from hrl.engine import admission, store
     from hrl.engine.runner import run
     small = dataclasses.replace(get("2d-discovery-filter"), name="disc", runs=15, seeds=2)
     run(small, [0, 1], out=tmp_path, progress=False)
@@ -185,9 +185,9 @@ def test_subgoals_csv_is_derived_from_the_seed_files(tmp_path):
     assert table[0] == "seed,run,x,y"
     made = {s: store.load_seed(small, s, tmp_path)["subgoals"] for s in (0, 1)}
     assert len(table) - 1 == sum(len(m) for m in made.values())
-    assert store.verify(small, tmp_path) == []
+    assert admission.verify(small, tmp_path) == []
     path.write_text(table[0] + "\n")          # damaged: verify says so, a rerun rewrites it
-    assert any("subgoals.csv differs" in p for p in store.verify(small, tmp_path))
+    assert any("subgoals.csv differs" in p for p in admission.verify(small, tmp_path))
     run(small, [0, 1], out=tmp_path, progress=False)
     assert path.read_text().splitlines() == table
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from cases import small
 
-from hrl.engine import store
+from hrl.engine import admission, disk, manifests, quarantines, seedfiles, store
 from hrl.engine.runner import run
 
 SMALL = small(runs=3)
@@ -59,26 +59,26 @@ def test_seeds_linked_outside_are_set_aside_as_a_link_and_the_outside_kept(cache
     before = contents(canary)
     (base / "seeds").rename(base / "seeds-real")
     (base / "seeds").symlink_to(canary)
-    assert named(store.verify(SMALL, out), base / "seeds", f"a symbolic link (to {canary})")
-    with pytest.raises(store.CacheError, match="symbolic link"):
+    assert named(admission.verify(SMALL, out), base / "seeds", f"a symbolic link (to {canary})")
+    with pytest.raises(disk.CacheError, match="symbolic link"):
         store.load_seed(SMALL, 0, out)
     run(SMALL, [0, 1, 2], out=out, progress=False)
     assert contents(canary) == before
     kept = list((base / "quarantine").glob("*/seeds"))
     assert len(kept) == 1 and kept[0].is_symlink()      # the link itself, moved
-    assert store.verify(SMALL, out) == []                # its seeds run again
+    assert admission.verify(SMALL, out) == []                # its seeds run again
 
 
 def test_a_quarantine_linked_outside_is_refused_before_anything_is_written(cache):
     out, canary = cache
     base = out / SMALL.name
-    store.seed_path(base, 1).write_bytes(b"damaged")     # a repair would set it aside
+    disk.seed_path(base, 1).write_bytes(b"damaged")     # a repair would set it aside
     (base / "quarantine").symlink_to(canary)
     before, inside = contents(canary), contents(base / "seeds")
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert named(problems, base / "quarantine", "a symbolic link")
     assert "move it away yourself" in problems[0]
-    with pytest.raises(store.CacheError, match=r"quarantine is a symbolic link .* move it away"):
+    with pytest.raises(disk.CacheError, match=r"quarantine is a symbolic link .* move it away"):
         run(SMALL, [0, 1, 2], out=out, progress=False)
     assert contents(canary) == before and contents(base / "seeds") == inside
 
@@ -88,10 +88,10 @@ def test_a_lock_linked_outside_is_refused_and_its_target_never_made(cache):
     base = out / SMALL.name
     (base / ".lock").unlink()
     (base / ".lock").symlink_to(canary / "made-by-the-lock")
-    with pytest.raises(store.CacheError, match=r"\.lock is a symbolic link"):
+    with pytest.raises(disk.CacheError, match=r"\.lock is a symbolic link"):
         run(SMALL, [0, 1, 2], out=out, progress=False)
-    with pytest.raises(store.CacheError, match=r"\.lock is a symbolic link"):
-        with store.exclusive(base):
+    with pytest.raises(disk.CacheError, match=r"\.lock is a symbolic link"):
+        with disk.exclusive(base):
             pass
     assert not (canary / "made-by-the-lock").exists()
 
@@ -101,8 +101,8 @@ def test_an_experiment_folder_linked_elsewhere_is_refused(cache, tmp_path):
     (out / SMALL.name).rename(tmp_path / "moved")
     (out / SMALL.name).symlink_to(tmp_path / "moved")
     before = {p: p.read_bytes() for p in (tmp_path / "moved").rglob("*") if p.is_file()}
-    assert named(store.verify(SMALL, out), out / SMALL.name, "a symbolic link")
-    with pytest.raises(store.CacheError, match="small is a symbolic link"):
+    assert named(admission.verify(SMALL, out), out / SMALL.name, "a symbolic link")
+    with pytest.raises(disk.CacheError, match="small is a symbolic link"):
         run(SMALL, [0, 1, 2], out=out, progress=False, fresh=True)
     assert {p: p.read_bytes() for p in (tmp_path / "moved").rglob("*") if p.is_file()} == before
 
@@ -115,15 +115,15 @@ def test_an_experiment_folder_linked_elsewhere_is_refused(cache, tmp_path):
 def test_a_seed_file_that_is_no_regular_file_is_named_unopened_and_run_again(cache, prompt,
                                                                                make, kind):
     out, _ = cache
-    path = store.seed_path(out / SMALL.name, 2)
+    path = disk.seed_path(out / SMALL.name, 2)
     path.unlink()
     make(path)
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert named(problems, path, kind) and "the runner sets it aside" in problems[0]
-    with pytest.raises(store.CacheError, match=kind.split(" (")[0]):
+    with pytest.raises(disk.CacheError, match=kind.split(" (")[0]):
         store.load_seed(SMALL, 2, out)
     run(SMALL, [0, 1, 2], out=out, progress=False)
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
     assert len(list((out / SMALL.name / "quarantine").glob("*/seeds/002.npz"))) == 1
 
 
@@ -134,14 +134,14 @@ def test_a_manifest_or_rows_linked_outside_are_set_aside_and_the_outside_kept(ca
         (base / name).rename(canary / name)
         (base / name).symlink_to(canary / name)
     before = contents(canary)
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert named(problems, base / "manifest.json", "a symbolic link")
     assert named(problems, base / "runs.csv", "a symbolic link")
-    with pytest.raises(store.CacheError):
+    with pytest.raises(disk.CacheError):
         store.load_runs(SMALL, out)
     run(SMALL, [0, 1, 2], out=out, progress=False)
     assert contents(canary) == before
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
 
 
 def test_rows_that_are_a_named_pipe_do_not_block_the_loaders(cache, prompt):
@@ -149,19 +149,19 @@ def test_rows_that_are_a_named_pipe_do_not_block_the_loaders(cache, prompt):
     path = out / SMALL.name / "runs.csv"
     path.unlink()
     os.mkfifo(path)
-    assert named(store.verify(SMALL, out), path, "a named pipe")
+    assert named(admission.verify(SMALL, out), path, "a named pipe")
     run(SMALL, [0, 1, 2], out=out, progress=False)
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
 
 
 def test_a_seed_file_past_its_recorded_size_is_refused_unread(cache):
     out, _ = cache
-    path = store.seed_path(out / SMALL.name, 0)
+    path = disk.seed_path(out / SMALL.name, 0)
     record = store.load_manifest(SMALL.name, out)["seeds"]["0"]
     assert record["npz_bytes"] == path.stat().st_size
     with open(path, "ab") as f:
         f.truncate(path.stat().st_size + 2**30)           # a sparse gigabyte more
-    problem = store.seed_file_problem(out / SMALL.name, 0, record)
+    problem = seedfiles.seed_file_problem(out / SMALL.name, 0, record)
     assert problem == (f"seeds/000.npz is damaged ({record['npz_bytes'] + 2**30} bytes, not the "
                        f"{record['npz_bytes']} the manifest records; it was not read)")
 
@@ -293,18 +293,18 @@ def test_a_seed_file_that_is_not_plain_bounded_arrays_is_named_and_run_again(cac
     """Its checksum holds (the manifest was forged too): its contents are refused unread."""
     out, _ = cache
     base = out / SMALL.name
-    path = store.seed_path(base, 1)
+    path = disk.seed_path(base, 1)
     make(path)
     manifest = store.load_manifest(SMALL.name, out)
-    manifest["seeds"]["1"].update(npz_sha256=store.sha256_file(path),
+    manifest["seeds"]["1"].update(npz_sha256=disk.sha256_file(path),
                                   npz_bytes=path.stat().st_size)
-    store.write_json(base / "manifest.json", manifest)
-    problems = store.verify(SMALL, out)
+    disk.write_json(base / "manifest.json", manifest)
+    problems = admission.verify(SMALL, out)
     assert len(problems) == 1 and said in problems[0], problems
-    with pytest.raises(store.CacheError, match=re.escape(said)):
+    with pytest.raises(disk.CacheError, match=re.escape(said)):
         store.load_seed(SMALL, 1, out)
     run(SMALL, [0, 1, 2], out=out, progress=False)
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
     assert set(store.load_seed(SMALL, 1, out)) == set(store.load_seed(SMALL, 0, out))
     assert list((base / "quarantine").glob("*/seeds/001.npz"))     # set aside, not deleted
 
@@ -319,7 +319,7 @@ def test_a_seed_file_name_that_is_no_utf8_is_set_aside_and_said(cache, capsys):
     assert len(kept) == 1 and kept[0].read_bytes() == b"someone's file"
     why = next((base / "quarantine").glob("*/WHY.txt")).read_text()
     assert "seeds/\\xff\\xfe.npz: no record of the manifest vouches for it" in why
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
 
 
 def test_a_named_pipe_is_never_opened(cache):
@@ -332,9 +332,9 @@ def test_a_named_pipe_is_never_opened(cache):
     os.mkfifo(pipe)
     writer = threading.Thread(target=lambda: open(pipe, "w").close(), daemon=True)
     writer.start()
-    with pytest.raises(store.CacheError, match="is a named pipe"):
-        store.read_text(pipe)
-    assert any("is a named pipe" in p for p in store.verify(SMALL, out))
+    with pytest.raises(disk.CacheError, match="is a named pipe"):
+        disk.read_text(pipe)
+    assert any("is a named pipe" in p for p in admission.verify(SMALL, out))
     writer.join(0.5)
     assert writer.is_alive()                  # never opened
     open(pipe).close()                   # release it
@@ -354,10 +354,10 @@ def test_a_dangling_link_in_the_quarantine_does_not_block_a_repair(cache, monkey
         @classmethod
         def now(cls, tz=None):
             return real(2030, 1, 1, tzinfo=tz)
-    monkeypatch.setattr(store, "datetime", Frozen)
-    store.seed_path(base, 2).write_bytes(b"damaged")
+    monkeypatch.setattr(quarantines, "datetime", Frozen)
+    disk.seed_path(base, 2).write_bytes(b"damaged")
     run(SMALL, [0, 1, 2], out=out, progress=False)
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
     assert os.path.islink(base / "quarantine" / stamp) and not (canary / "missing").exists()
     assert (base / "quarantine" / f"{stamp}-1" / "seeds" / "002.npz").read_bytes() == b"damaged"
 
@@ -371,10 +371,10 @@ def test_permissions_are_said_as_such_and_nothing_is_set_aside(cache, monkeypatc
         if str(path) == str(base / "manifest.json"):
             raise PermissionError(13, "Permission denied")
         return real_open(path, *args, **kwargs)
-    monkeypatch.setattr(store.os, "open", refuse)
-    problems = store.verify(SMALL, out)
+    monkeypatch.setattr(disk.os, "open", refuse)
+    problems = admission.verify(SMALL, out)
     assert len(problems) == 1 and "give yourself read access" in problems[0], problems
-    with pytest.raises(store.Unreadable, match="give yourself read access"):
+    with pytest.raises(disk.Unreadable, match="give yourself read access"):
         run(SMALL, [0, 1, 2], out=out, progress=False)
     assert not (base / "quarantine").exists()
 
@@ -389,7 +389,8 @@ def test_an_unreadable_seeds_folder_is_named_not_a_stop(cache, monkeypatch):
             raise PermissionError(13, "Permission denied")
         return real(self)
     monkeypatch.setattr(Path, "iterdir", refuse)
-    assert store.strange_entries(out / SMALL.name) == {seeds: "unreadable (Permission denied)"}
+    assert quarantines.strange_entries(out / SMALL.name) == {
+        seeds: "unreadable (Permission denied)"}
 
 
 def test_the_committed_manifest_is_read_as_strictly_as_the_working_one(tmp_path):
@@ -402,7 +403,7 @@ def test_the_committed_manifest_is_read_as_strictly_as_the_working_one(tmp_path)
         subprocess.run(["git", "-C", str(tmp_path), "add", "manifest.json"], check=True)
         subprocess.run(["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t",
                         "commit", "-qm", "m"], check=True)
-        assert store.committed_manifest(path) is None, text[:30]
+        assert manifests.committed_manifest(path) is None, text[:30]
 
 
 @pytest.mark.parametrize("line", ['0,1,' + "9" * 200_000 + "\n", '"\n'])
@@ -410,5 +411,5 @@ def test_a_line_the_parser_drops_is_counted_not_hidden(cache, line):
     out, _ = cache
     path = out / SMALL.name / "runs.csv"
     path.write_text(path.read_text() + line)
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert any("lines are not whole rows" in p for p in problems), problems

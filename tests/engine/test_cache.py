@@ -14,10 +14,10 @@ import pandas as pd
 import pytest
 from cases import small
 
-from hrl.engine import identity, store
+from hrl.engine import admission, disk, identity, store
 from hrl.engine.cli import main
 from hrl.engine.runner import Interrupted, parse_seeds, run
-from hrl.engine.store import rows_equal
+from hrl.engine.seedfiles import rows_equal
 from hrl.registry import get
 
 SMALL = small(runs=5)
@@ -40,13 +40,13 @@ def rerun(out, capsys=None):
 
 
 def assert_repaired(out, rows):
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
     assert rows_equal(store.load_runs(SMALL, out), rows)
 
 
 def test_a_sound_cache_verifies_and_loads(cache):
     out, rows = cache
-    assert store.verify(SMALL, out) == [] and len(rows) == 15
+    assert admission.verify(SMALL, out) == [] and len(rows) == 15
     manifest = store.load_manifest(SMALL.name, out)
     assert manifest["seeds"]["1"]["runs"] == 5 and len(manifest["seeds"]["1"]["npz_sha256"]) == 64
     assert manifest["columns"] == list(rows.columns)
@@ -61,9 +61,9 @@ def cut_runs(out, keep_lines):
 def test_runs_cut_at_a_row_boundary(cache, capsys):
     out, rows = cache
     cut_runs(out, 1 + 5 + 5 + 2)   # seed 2 keeps 2 of its 5 runs
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert any("seed 2: runs.csv holds 2 of its 5 runs" in p for p in problems)
-    with pytest.raises(store.CacheError, match="seed 2: runs.csv holds 2 of its 5 runs"):
+    with pytest.raises(disk.CacheError, match="seed 2: runs.csv holds 2 of its 5 runs"):
         store.load_runs(SMALL, out)
     assert "seed 2 of small is damaged (runs.csv holds 2 of its 5 runs)" in rerun(out, capsys)
     assert_repaired(out, rows)
@@ -74,7 +74,7 @@ def test_runs_cut_mid_line(cache, capsys):
     path = folder(out) / "runs.csv"
     text = path.read_text()
     path.write_text(text[: len(text) - 20])  # the last row loses its end
-    assert any("1 lines are not whole rows" in p for p in store.verify(SMALL, out))
+    assert any("1 lines are not whole rows" in p for p in admission.verify(SMALL, out))
     err = rerun(out, capsys)
     assert "1 lines are not whole rows; they are set aside" in err
     assert "seed 2 of small is damaged" in err
@@ -88,7 +88,7 @@ def test_duplicated_rows(cache, capsys):
     lines = path.read_text().splitlines(keepends=True)
     path.write_text("".join(lines + lines[1:3]))   # seed 0's first two runs again
     assert any("seed 0: runs.csv holds 7 rows for its 5 runs" in p
-               for p in store.verify(SMALL, out))
+               for p in admission.verify(SMALL, out))
     assert "seed 0 of small is damaged" in rerun(out, capsys)
     assert_repaired(out, rows)
 
@@ -97,14 +97,14 @@ def test_empty_runs_and_edited_rows(cache, capsys):
     out, rows = cache
     path = folder(out) / "runs.csv"
     path.write_text("")
-    assert len([p for p in store.verify(SMALL, out) if "holds 0 of its 5 runs" in p]) == 3
+    assert len([p for p in admission.verify(SMALL, out) if "holds 0 of its 5 runs" in p]) == 3
     rerun(out, capsys)
     assert_repaired(out, rows)
     lines = path.read_text().splitlines(keepends=True)
     lines[3] = lines[3].replace(",False,", ",True,") if ",False," in lines[3] else \
         lines[3].replace(",True,", ",False,")
     path.write_text("".join(lines))
-    assert any("seed 0: its rows in runs.csv differ" in p for p in store.verify(SMALL, out))
+    assert any("seed 0: its rows in runs.csv differ" in p for p in admission.verify(SMALL, out))
     rerun(out, capsys)
     assert_repaired(out, rows)
 
@@ -112,15 +112,15 @@ def test_empty_runs_and_edited_rows(cache, capsys):
 @pytest.mark.parametrize("damage", ["missing", "truncated", "garbage"])
 def test_seed_files_missing_or_damaged(cache, capsys, damage):
     out, rows = cache
-    path = store.seed_path(folder(out), 1)
+    path = disk.seed_path(folder(out), 1)
     before = path.read_bytes()
     if damage == "missing":
         path.unlink()
     else:
         path.write_bytes(before[:100] if damage == "truncated" else b"not a zip file")
     word = "missing" if damage == "missing" else "damaged"
-    assert any(f"seed 1: seeds/001.npz is {word}" in p for p in store.verify(SMALL, out))
-    with pytest.raises(store.CacheError, match=f"001.npz is {word}.*; the runner repairs it"):
+    assert any(f"seed 1: seeds/001.npz is {word}" in p for p in admission.verify(SMALL, out))
+    with pytest.raises(disk.CacheError, match=f"001.npz is {word}.*; the runner repairs it"):
         store.load_seed(SMALL, 1, out)
     assert "seed 1 of small is damaged" in rerun(out, capsys)
     assert path.read_bytes() == before
@@ -131,7 +131,7 @@ def test_invalid_manifest_is_named_and_repaired(cache, capsys):
     out, rows = cache
     path = folder(out) / "manifest.json"
     path.write_text('{"seeds": {"0": \x01}')
-    with pytest.raises(store.CacheError, match="manifest.json cannot be read as JSON"):
+    with pytest.raises(disk.CacheError, match="manifest.json cannot be read as JSON"):
         store.load_runs(SMALL, out)
     assert "nothing in" in rerun(out, capsys)
     assert_repaired(out, rows)
@@ -143,9 +143,10 @@ def test_edited_config_is_refused_until_fresh(cache):
     manifest = json.loads(path.read_text())
     manifest["config"]["hedger"]["alpha"] = 0.5
     path.write_text(json.dumps(manifest))
-    with pytest.raises(store.CacheError, match="another configuration of small"):
+    with pytest.raises(disk.CacheError, match="another configuration of small"):
         store.load_runs(SMALL, out)
-    with pytest.raises(store.CacheError, match=r"remake them all with --fresh \(without --seeds"):
+    with pytest.raises(disk.CacheError, match=r"remake it with `hrl run small .*--fresh` \(without "
+                                                r"--seeds\), or choose another --out"):
         rerun(out)
     run(SMALL, [0, 1, 2], out=out, progress=False, fresh=True)
     assert_repaired(out, rows)
@@ -157,26 +158,26 @@ def test_seeds_of_other_code_are_refused(cache):
     manifest = json.loads(path.read_text())
     manifest["seeds"]["2"]["code"]["identity"] = "0" * 64
     path.write_text(json.dumps(manifest))
-    with pytest.raises(store.CacheError, match="seed 2 made by other code \\(identity "
+    with pytest.raises(disk.CacheError, match="seed 2 made by other code \\(identity "
                                                "000000000000, now [0-9a-f]{12}\\) and not "
                                                "certified for it: `hrl recertify small"):
         store.load_runs(SMALL, out)
-    with pytest.raises(store.CacheError, match="not certified for it"):
+    with pytest.raises(disk.CacheError, match="not certified for it"):
         rerun(out)
-    with pytest.raises(store.CacheError, match="seed 2 made by other code"):
+    with pytest.raises(disk.CacheError, match="seed 2 made by other code"):
         store.load_seed(SMALL, 2, out)
     # a certification from that identity to the current one makes the seed acceptable again
     manifest["certifications"] = [{"from": "0" * 64, "to": "1" * 64},
                                   {"from": "1" * 64, "to": identity.identity(SMALL)}]
     path.write_text(json.dumps(manifest))
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
     assert len(store.load_runs(SMALL, out)) == 15 and store.load_seed(SMALL, 2, out)
     rerun(out)  # the runner accepts it too: nothing to do
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
     manifest = json.loads(path.read_text())
     manifest["certifications"] = [{"from": "0" * 64, "to": "1" * 64}]  # a chain that stops short
     path.write_text(json.dumps(manifest))
-    assert "seed 2 made by other code" in store.verify(SMALL, out)[0]
+    assert "seed 2 made by other code" in admission.verify(SMALL, out)[0]
     assert main(["verify", "2d-flat-wa", "--out", str(out)]) == 1  # not cached there at all
 
 
@@ -186,7 +187,7 @@ def test_missing_and_foreign_seeds(cache, capsys):
     manifest = json.loads(path.read_text())
     del manifest["seeds"]["1"]
     path.write_text(json.dumps(manifest))
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert any("seed 1 is not finished" in p for p in problems)
     assert any("rows of seeds the manifest does not vouch for (1)" in p for p in problems)
     assert "the rows of seed 1, which the manifest does not vouch for, are set aside" in rerun(
@@ -215,7 +216,7 @@ def test_a_folder_removed_while_writing_stops_the_run(tmp_path, monkeypatch):
             self.folder.mkdir()
         return real(self, *result)
     monkeypatch.setattr(writer.Writer, "add", add)
-    with pytest.raises(store.CacheError, match="was removed while this run wrote to it"):
+    with pytest.raises(disk.CacheError, match="was removed while this run wrote to it"):
         run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
 
 
@@ -252,7 +253,7 @@ def test_bad_input_on_the_command_line(tmp_path, capsys):
     with pytest.raises(ValueError, match="beyond small's declared"):
         run(SMALL, [3], out=tmp_path, progress=False)
     run(SMALL, [3], out=tmp_path, progress=False, beyond_declared=True)
-    assert any("beyond the declared 0-2 (3)" in p for p in store.verify(SMALL, tmp_path))
+    assert any("beyond the declared 0-2 (3)" in p for p in admission.verify(SMALL, tmp_path))
 
 
 def _children(pid):
@@ -331,11 +332,11 @@ def test_an_experiment_with_required_seeds_may_be_used_partly_finished(tmp_path)
     partial = dataclasses.replace(get("2d-flat-wa"), name="partial", runs=2, seeds=4,
                                   required_seeds=2)
     run(partial, [1], out=tmp_path, progress=False)
-    problems = store.verify(partial, tmp_path)
+    problems = admission.verify(partial, tmp_path)
     assert len(problems) == 1 and "seeds 0, 2-3 are not finished (at least 2 are needed)" in \
         problems[0]
     run(partial, [3], out=tmp_path, progress=False)
-    assert store.verify(partial, tmp_path) == []
+    assert admission.verify(partial, tmp_path) == []
     assert sorted(store.load_runs(partial, tmp_path).seed.unique()) == [1, 3]
     assert main(["verify", "2d-flat-wa", "--out", str(tmp_path)]) == 1  # not partial: refused
     with pytest.raises(ValueError, match=r"required_seeds must be an integer in \[1, 4\], got 5"):

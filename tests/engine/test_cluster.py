@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 from cases import DyingTask
 
-from hrl.engine import executors, identity, store
+from hrl.engine import admission, executors, identity, machines, seedfiles, store
 from hrl.engine.executors import ForeignWorker, WorkerLost
 from hrl.engine.runner import run
 from hrl.jobs.measurement import Measurement
@@ -51,7 +51,7 @@ def test_a_cluster_gives_the_cached_rows(tmp_path, executor, name, seeds, runs):
     job = get(name) if runs is None else dataclasses.replace(get(name), runs=runs)
     folder = run(job, seeds, out=tmp_path, progress=False, executor=executor)
     cached = store.load_runs(name)
-    assert store.rows_equal(pd.read_csv(folder / "runs.csv"),
+    assert seedfiles.rows_equal(pd.read_csv(folder / "runs.csv"),
                             cached[cached.seed.isin(seeds) & (cached.run < job.runs)])
     records = store.load_manifest(name, tmp_path)["seeds"]
     assert all(r["code"]["identity"] == identity.identity(job) for r in records.values())
@@ -93,7 +93,7 @@ def test_other_package_versions_are_refused():
     job = get("2d-flat-wa")
     said = {"identity": "a" * 64, "packages": {"numpy": "1.0"}}
     with pytest.raises(ForeignWorker, match="numpy 1.0 \\(here 2"):
-        executors.check_worker(job, said, "a" * 64, store.package_versions(), "w:1")
+        executors.check_worker(job, said, "a" * 64, machines.package_versions(), "w:1")
 
 
 def test_no_scheduler_is_a_clear_error(monkeypatch):
@@ -127,7 +127,7 @@ def test_sigterm_cancels_the_cluster_run_and_keeps_what_was_written(tmp_path, ex
     assert lines and "interrupted by SIGTERM" in lines[-1] and "Traceback" not in err
     kept = json.loads(manifest.read_text())["seeds"]
     assert 0 < len(kept) < 10
-    assert store.verify(get("2d-flat-wa"), tmp_path)[0].endswith("runs them")  # resumable
+    assert admission.verify(get("2d-flat-wa"), tmp_path)[0].endswith("runs them")  # resumable
 
 
 def _library_copy(tmp_path) -> Path:
@@ -229,4 +229,4 @@ def test_a_scheduler_that_stops_mid_run_ends_it_in_one_line_keeping_the_seeds(tm
         client.close()
         cluster.close()
     kept = store.load_manifest("slow", tmp_path)["seeds"]
-    assert 0 < len(kept) < 6 and store.verify(slow, tmp_path, complete=False) == []
+    assert 0 < len(kept) < 6 and admission.verify(slow, tmp_path, complete=False) == []

@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 from cases import small
 
-from hrl.engine import runner, store, writer
+from hrl.engine import admission, disk, machines, quarantines, runner, seedfiles, store, writer
 from hrl.engine.cli import main
 from hrl.engine.runner import Interrupted, run
 from hrl.registry import get
@@ -83,12 +83,12 @@ def test_a_manifest_cut_in_half_is_rebuilt_from_the_commit_keeping_every_seed(tm
     path = folder(out) / "manifest.json"
     text = path.read_text()
     path.write_text(text[: len(text) // 2])
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert len(problems) == 1 and "manifest.json cannot be read as JSON" in problems[0]
     run(SMALL, [0], out=out, progress=False)
     err = capsys.readouterr().err
     assert "rebuilt from the last commit's manifest" in err and "quarantine" in err
-    assert store.verify(SMALL, out) == []
+    assert admission.verify(SMALL, out) == []
     assert snapshot(out)["runs.csv"] == before["runs.csv"]   # 3 seeds' rows, none lost
     # the rebuilt manifest is the committed one byte for byte, but for the time it was written
     # again (the same as the committed one's only within the same second)
@@ -127,14 +127,14 @@ def test_a_manifest_of_the_wrong_shape_is_named_by_file_and_field(cache, capsys,
     before = snapshot(cache)
     path = folder(cache) / "manifest.json"
     path.write_text(text)
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and str(path) in problems[0] and field in problems[0]
-    with pytest.raises(store.CacheError, match="cannot be used"):
+    with pytest.raises(disk.CacheError, match="cannot be used"):
         store.load_runs(SMALL, cache)
     run(SMALL, [0, 1, 2], out=cache, progress=False)   # no traceback: set aside, run again
     assert field in capsys.readouterr().err
     everything_kept(before, cache)
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
 
 
 def _edit_manifest(out, edit):
@@ -148,9 +148,9 @@ def test_reordered_columns_are_refused_and_nothing_is_rewritten(cache):
     rows = store.load_runs(SMALL, cache)
     _edit_manifest(cache, lambda m: m["columns"].insert(2, m["columns"].pop()))
     before = snapshot(cache)
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and "field 'columns'" in problems[0] and "header" in problems[0]
-    with pytest.raises(store.CacheError, match="field 'columns'"):
+    with pytest.raises(disk.CacheError, match="field 'columns'"):
         run(SMALL, [0, 1, 2], out=cache, progress=False)
     assert snapshot(cache) == before
     assert main(["verify", "2d-flat-wa", "--out", str(cache)]) == 1  # not there: refused too
@@ -162,38 +162,38 @@ def test_a_record_without_code_costs_that_seed_alone(cache, capsys):
     records = store.load_manifest(SMALL.name, cache)["seeds"]
     rows = store.load_runs(SMALL, cache)
     _edit_manifest(cache, lambda m: m["seeds"]["1"].pop("code"))
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and "seed 1: its field 'code'" in problems[0]
     assert "--fresh" not in problems[0]
     run(SMALL, [0, 1, 2], out=cache, progress=False)
     assert "seed 1 of small is damaged" in capsys.readouterr().err
     after = store.load_manifest(SMALL.name, cache)["seeds"]
     assert after["0"] == records["0"] and after["2"] == records["2"]   # untouched
-    assert store.verify(SMALL, cache) == []
-    assert store.rows_equal(store.load_runs(SMALL, cache), rows)   # rerun exactly
+    assert admission.verify(SMALL, cache) == []
+    assert seedfiles.rows_equal(store.load_runs(SMALL, cache), rows)   # rerun exactly
 
 
 def test_a_seed_key_that_is_no_number_is_named_and_set_aside(cache, capsys):
     _edit_manifest(cache, lambda m: m["seeds"].update(abc=m["seeds"]["0"]))
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and "its key 'abc' is not a seed number" in problems[0]
     run(SMALL, [0, 1, 2], out=cache, progress=False)
     said = capsys.readouterr().err
     assert "its key 'abc' is not a seed number (0 to 2147483647" in said
     assert "; its record is set aside" in said
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
     assert list((folder(cache) / "quarantine").rglob("manifest.json"))
 
 
 def test_seeds_beyond_the_declared_ones_are_dropped_by_name(cache):
     run(SMALL, [3], out=cache, progress=False, beyond_declared=True)
-    npz = store.seed_path(folder(cache), 3).read_bytes()
-    problems = store.verify(SMALL, cache)
+    npz = disk.seed_path(folder(cache), 3).read_bytes()
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and "hrl run small --out" in problems[0]
     assert problems[0].endswith("--drop-seeds 3`")
     kept = {s: r for s, r in store.load_manifest(SMALL.name, cache)["seeds"].items() if s != "3"}
     run(SMALL, [], out=cache, progress=False, drop=[3])
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
     assert store.load_manifest(SMALL.name, cache)["seeds"] == kept
     assert [p.read_bytes() for p in (folder(cache) / "quarantine").rglob("003.npz")] == [npz]
 
@@ -205,19 +205,19 @@ def test_fresh_with_seeds_remakes_those_and_keeps_the_others(cache):
     after = store.load_manifest(SMALL.name, cache)["seeds"]
     assert after["1"] == records["1"] and after["2"] == records["2"]
     assert after["0"]["finished"] >= records["0"]["finished"]
-    assert store.verify(SMALL, cache) == []
-    assert store.rows_equal(store.load_runs(SMALL, cache), rows)   # remade exactly
+    assert admission.verify(SMALL, cache) == []
+    assert seedfiles.rows_equal(store.load_runs(SMALL, cache), rows)   # remade exactly
     assert len(list((folder(cache) / "quarantine").rglob("000.npz"))) == 1
 
 
 def test_fresh_with_seeds_names_the_others_of_other_code_and_keeps_them(cache):
     _edit_manifest(cache, lambda m: m["seeds"]["2"]["code"].update(identity="0" * 64))
     before = snapshot(cache)
-    with pytest.raises(store.CacheError, match=r"seed 2 made by other code.*without --seeds"):
+    with pytest.raises(disk.CacheError, match=r"seed 2 made by other code.*without --seeds"):
         run(SMALL, [0], out=cache, progress=False, fresh=True)
     assert snapshot(cache) == before
     run(SMALL, [0, 1, 2], out=cache, progress=False, fresh=True)   # all of them: set aside
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
     everything_kept(before, cache)
 
 
@@ -225,42 +225,42 @@ def test_archives_are_read_only_and_verified_against_their_own_manifests(tmp_pat
     archive = tmp_path / "archive"
     run(SMALL, [0, 1, 2], out=archive, progress=False)
     _edit_manifest(archive, lambda m: m["config"].update(seeds=3))
-    monkeypatch.setattr(store, "ARCHIVES", (archive,))
+    monkeypatch.setattr(quarantines, "ARCHIVES", (archive,))
     before = snapshot(archive)
     for fresh in (False, True):
         with pytest.raises(ValueError, match="an archive of earlier code's results, read-only"):
             run(SMALL, [0], out=archive, progress=False, fresh=fresh)
     assert snapshot(archive) == before
-    assert store.verify(SMALL, archive) == []
+    assert admission.verify(SMALL, archive) == []
     assert len(store.load_runs(SMALL, archive)) == 9
     path = folder(archive) / "runs.csv"
     path.write_text("".join(path.read_text().splitlines(keepends=True)[:4]))  # seed 0 only
-    problems = store.verify(SMALL, archive)
+    problems = admission.verify(SMALL, archive)
     assert problems and all("--fresh" not in p and "README" in p for p in problems)
-    with pytest.raises(store.CacheError, match="not of the manifest's 0-2 alone"):
+    with pytest.raises(disk.CacheError, match="not of the manifest's 0-2 alone"):
         store.load_runs(SMALL, archive)
 
 
 def test_the_committed_archive_is_refused_by_the_command_line(capsys):
     def files():
-        base = store.PREVIOUS_CORE_DIR / "2d-flat-wa"
+        base = disk.PREVIOUS_CORE_DIR / "2d-flat-wa"
         return {p.name: p.read_bytes() for p in base.rglob("*") if p.is_file()}
     before = files()
     assert set(before) == {"manifest.json", "runs.csv"}
-    assert main(["run", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR), "--fresh",
+    assert main(["run", "2d-flat-wa", "--out", str(disk.PREVIOUS_CORE_DIR), "--fresh",
                  "--quiet"]) == 2
     assert "read-only to the runner" in capsys.readouterr().err
     assert files() == before
-    assert main(["recertify", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR)]) == 2
+    assert main(["recertify", "2d-flat-wa", "--out", str(disk.PREVIOUS_CORE_DIR)]) == 2
     assert "it is not recertified" in capsys.readouterr().err
     assert files() == before
-    assert main(["verify", "2d-flat-wa", "--out", str(store.PREVIOUS_CORE_DIR)]) == 0
+    assert main(["verify", "2d-flat-wa", "--out", str(disk.PREVIOUS_CORE_DIR)]) == 0
     assert "an archive of earlier code" in capsys.readouterr().out
 
 
 def test_fix_commands_are_quoted_for_the_shell(tmp_path):
     out = tmp_path / "with space"
-    problems = store.verify(SMALL, out)
+    problems = admission.verify(SMALL, out)
     assert f"`hrl run small --out '{out}'`" in problems[0]
 
 
@@ -270,12 +270,12 @@ def test_a_full_disk_names_the_file(tmp_path, capsys, monkeypatch):
     target = tmp_path / "runs.csv"
     target.write_text("kept")
     with pytest.raises(OSError) as caught:
-        store.atomic_write(target, full)
+        disk.atomic_write(target, full)
     assert caught.value.filename == str(target) and caught.value.errno == errno.ENOSPC
     assert target.read_text() == "kept" and list(tmp_path.iterdir()) == [target]
 
     def refuse(*args, **kwargs):
-        store.atomic_write(target, full)
+        disk.atomic_write(target, full)
     monkeypatch.setattr("hrl.engine.cli.run", refuse)
     assert main(["run", "2d-flat-wa", "--seeds", "0", "--quiet"]) == 2
     err = capsys.readouterr().err
@@ -310,7 +310,7 @@ def test_seeds_made_on_another_processor_keep_their_own(cache, monkeypatch):
         for record in m["seeds"].values():
             record.pop("cpu")
     _edit_manifest(cache, made_elsewhere)
-    monkeypatch.setattr(store, "machine", lambda: {"cpu": "This CPU", "cores": 2})
+    monkeypatch.setattr(machines, "machine", lambda: {"cpu": "This CPU", "cores": 2})
     run(SMALL, [3], out=cache, progress=False, beyond_declared=True)
     seeds = store.load_manifest(SMALL.name, cache)["seeds"]
     assert {s: r["cpu"] for s, r in seeds.items()} == {
@@ -352,7 +352,7 @@ def test_sigterm_ends_a_run_promptly_after_a_worker_was_killed(tmp_path):
     assert "Traceback" not in err
     assert main(["run", "2d-flat-wa", "--seeds", "0-3", "--jobs", "2", "--quiet",
                  "--out", str(tmp_path)]) == 0
-    problems = store.verify(get("2d-flat-wa"), tmp_path)   # seeds 0-3 whole, the rest not run
+    problems = admission.verify(get("2d-flat-wa"), tmp_path)   # seeds 0-3 whole, the rest not run
     assert len(problems) == 1 and "seeds 4-29 are not finished" in problems[0]
 
 
@@ -367,24 +367,24 @@ def test_json_that_would_be_read_silently_or_crash_is_refused_by_name(cache, cap
     before = snapshot(cache)
     path = folder(cache) / "manifest.json"
     path.write_text(text)
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and problems[0].startswith(f"{path} cannot be read as JSON")
     assert said in problems[0]
     run(SMALL, [0, 1, 2], out=cache, progress=False)   # set aside, not deleted; run again
     assert said in capsys.readouterr().err
     everything_kept(before, cache)
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
 
 
 @pytest.mark.parametrize("key", ["00", "²", "١", "2147483648", " 1"])
 def test_a_seed_key_in_other_digits_or_out_of_range_is_named_and_set_aside(cache, capsys, key):
     _edit_manifest(cache, lambda m: m["seeds"].update({key: m["seeds"]["0"]}))
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and f"its key {key!r} is not a seed number (0 to 2147483647" \
         in problems[0]
     run(SMALL, [0, 1, 2], out=cache, progress=False)
     assert f"its key {key!r} is not a seed number" in capsys.readouterr().err
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
 
 
 @pytest.mark.parametrize("field", ['"1\f2"', '"a\nb"', '"x""y"'])
@@ -395,10 +395,10 @@ def test_rows_with_control_characters_or_quotes_are_set_aside_as_not_whole(cache
     parts[2] = field
     lines[2] = ",".join(parts)
     path.write_text("".join(lines))
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert any("lines are not whole rows" in p for p in problems), problems
     run(SMALL, [0, 1, 2], out=cache, progress=False)
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
 
 
 def test_seeds_are_bounded_where_they_are_read():
@@ -439,12 +439,12 @@ def test_verify_over_everything_names_a_stray_folder_and_goes_on(tmp_path, capsy
 
 def test_rows_missing_are_said_in_one_line_with_the_fix(cache):
     (folder(cache) / "runs.csv").unlink()
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and "runs.csv is missing, so none of the 3 seeds" in problems[0]
     assert "restore it from a copy, or the runner" in problems[0]   # not a git checkout here
-    inside = store.DATA_DIR / "2d-flat-wa" / "runs.csv"                # but in the repository
-    assert store._restore(inside) == f"restore it (`git checkout -- {inside}`, or from a copy)"
-    with pytest.raises(store.CacheError, match="runs.csv is missing") as refused:
+    inside = disk.DATA_DIR / "2d-flat-wa" / "runs.csv"                # but in the repository
+    assert disk.restore_hint(inside) == f"restore it (`git checkout -- {inside}`, or from a copy)"
+    with pytest.raises(disk.CacheError, match="runs.csv is missing") as refused:
         store.load_runs(SMALL, cache)
     assert len(str(refused.value).splitlines()) == 2      # the heading and the one problem
 
@@ -473,7 +473,7 @@ def test_a_configuration_no_manifest_could_hold_is_refused_before_anything_runs(
                                          r"manifest: a number of 41 characters \(1000000000"):
         run(huge, [0], out=tmp_path, progress=False)
     assert not (tmp_path / "small").exists()
-    assert store.config_problem(SMALL.config()) is None
+    assert disk.config_problem(SMALL.config()) is None
 
 
 def test_an_out_folder_that_is_a_dangling_link_is_refused_naming_it(tmp_path):
@@ -488,7 +488,7 @@ def test_an_out_folder_that_is_a_dangling_link_is_refused_naming_it(tmp_path):
 def test_a_byte_order_mark_in_the_rows_is_shown_not_printed_alike(cache):
     path = folder(cache) / "runs.csv"
     path.write_bytes("\ufeff".encode() + path.read_bytes())
-    [problem] = store.verify(SMALL, cache)
+    [problem] = admission.verify(SMALL, cache)
     assert "is not the header of runs.csv ('\\ufeffseed,run," in problem
     assert "which holds characters that do not print" in problem
 
@@ -528,13 +528,13 @@ def test_rows_that_verify_would_misread_are_not_vouched_for(cache, damage):
         text = "".join(lines).replace(",False,", ",Fa\u2028lse,", 1).replace(
             ",True,", ",Tr\u2028ue,", 1)
     path.write_text(text)
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     if damage == "one column":   # the header changed: refused, nothing tells which is right
         assert "is not the header of runs.csv (seed)" in problems[0]   # and no IndexError
         return
     assert any("lines are not whole rows" in p for p in problems), problems
     run(SMALL, [0, 1, 2], out=cache, progress=False)
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
 
 
 def test_an_unreadable_rows_file_is_kept_not_replaced(cache):
@@ -543,7 +543,7 @@ def test_an_unreadable_rows_file_is_kept_not_replaced(cache):
     run(SMALL, [0, 1, 2], out=cache, progress=False)
     kept = list((folder(cache) / "quarantine").glob("*/runs.csv"))
     assert len(kept) == 1 and b"\xff" in kept[0].read_bytes()
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
 
 
 @pytest.mark.parametrize("edit, said", [
@@ -557,15 +557,15 @@ def test_an_unreadable_rows_file_is_kept_not_replaced(cache):
 ])
 def test_fields_read_elsewhere_are_in_the_schema_too(cache, edit, said):
     _edit_manifest(cache, lambda m: (m.setdefault("certifications", []), edit(m)))
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and said in problems[0]
     run(SMALL, [0, 1, 2], out=cache, progress=False)    # repaired, no traceback
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
 
 
 def test_the_store_never_writes_json_it_would_refuse(tmp_path):
     with pytest.raises(ValueError, match="not-a-number or infinity"):
-        store.write_json(tmp_path / "m.json", {"h": float("inf")})
+        disk.write_json(tmp_path / "m.json", {"h": float("inf")})
     assert not (tmp_path / "m.json").exists()
 
 
@@ -585,11 +585,11 @@ def test_rows_in_another_form_are_said_and_rewritten_with_their_values(cache, fo
     else:
         text = header + "".join(sorted(rows, key=lambda line: -int(line.split(",")[0])))
     path.write_bytes(text.encode())
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and "not as the runner writes them" in problems[0], problems
     seeds = {s: r["finished"] for s, r in store.load_manifest(SMALL.name, cache)["seeds"].items()}
     run(SMALL, [0, 1, 2], out=cache, progress=False)
-    assert path.read_text() == written and store.verify(SMALL, cache) == []
+    assert path.read_text() == written and admission.verify(SMALL, cache) == []
     assert {s: r["finished"] for s, r in
             store.load_manifest(SMALL.name, cache)["seeds"].items()} == seeds   # none rerun
     assert [p.read_bytes() for p in folder(cache).glob("quarantine/*/runs.csv")] == [
@@ -598,32 +598,32 @@ def test_rows_in_another_form_are_said_and_rewritten_with_their_values(cache, fo
 
 def test_a_damaged_seed_beyond_the_declared_ones_is_set_aside_not_run(cache, capsys):
     _edit_manifest(cache, lambda m: m["seeds"].update({"7": dict(m["seeds"]["0"])}))
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert any("seed 7: runs.csv holds 0 of its 3 runs; the runner sets it aside" in p
                for p in problems), problems
     run(SMALL, [0, 1, 2], out=cache, progress=False)
     assert "not run again, as it lies beyond the declared 0-2" in capsys.readouterr().err
-    assert store.verify(SMALL, cache) == []
-    assert not store.seed_path(folder(cache), 7).exists()
+    assert admission.verify(SMALL, cache) == []
+    assert not disk.seed_path(folder(cache), 7).exists()
 
 
 def test_a_stray_seed_file_is_named_by_verify_and_set_aside_by_the_runner(cache):
     stray = folder(cache) / "seeds" / "007.npz"
     stray.write_bytes((folder(cache) / "seeds" / "001.npz").read_bytes())
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and problems[0].startswith(f"{stray}: no record of manifest.json "
                                                          "vouches for it; the runner sets it aside")
     run(SMALL, [0, 1, 2], out=cache, progress=False)
-    assert not stray.exists() and store.verify(SMALL, cache) == []
+    assert not stray.exists() and admission.verify(SMALL, cache) == []
     assert any(p.name.startswith("007") for p in (folder(cache) / "quarantine").rglob("*.npz"))
 
 
 def test_a_record_whose_count_of_runs_is_not_the_experiments_is_run_again(cache, capsys):
     _edit_manifest(cache, lambda m: m["seeds"]["1"].update(runs=2))
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert problems == [f"{folder(cache)}: seed 1: manifest.json records 2 runs for it, not the 3 "
                         "each seed of the experiment has; the runner runs it again: "
                         f"`hrl run small --out {cache}`"]
     run(SMALL, [0, 1, 2], out=cache, progress=False)
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
     assert "seed 1 of small is damaged (manifest.json records 2 runs" in capsys.readouterr().err

@@ -12,10 +12,11 @@ import threading
 import pytest
 from cases import small
 
-from hrl.engine import executors, recertify, store
+from hrl.engine import admission, disk, executors, machines, manifests, recertify, store
 from hrl.engine.cli import main
+from hrl.engine.machines import isa_level, replay_class
+from hrl.engine.manifests import replay_note
 from hrl.engine.runner import run
-from hrl.engine.store import isa_level, replay_class, replay_note
 
 SMALL = small(runs=5)
 
@@ -60,26 +61,26 @@ def test_v3_and_v4_machines_replay_one_another_and_no_others():
 
 
 def test_the_machine_reports_its_level():
-    here = store.machine()
+    here = machines.machine()
     assert isinstance(here["isa"], str) and here["isa"]
-    if store.platform.system() == "Linux" and store.platform.machine() == "x86_64":
+    if machines.platform.system() == "Linux" and machines.platform.machine() == "x86_64":
         assert here["isa"].startswith("x86-64")
 
 
 def test_each_seed_records_its_level_and_packages(tmp_path):
     run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
     manifest = store.load_manifest(SMALL.name, tmp_path)
-    versions = store.package_versions()
-    assert {"numpy", "scipy", "numba", "llvmlite", "mujoco", "dm-control"} <= set(store.PACKAGES)
+    versions = machines.package_versions()
+    assert {"numpy", "scipy", "numba", "llvmlite", "mujoco", "dm-control"} <= set(machines.PACKAGES)
     assert {"python", "numpy", "scipy", "numba"} <= set(versions)   # mujoco with the 3d extra
     for record in manifest["seeds"].values():
-        assert record["isa"] == store.machine()["isa"] and record["packages"] == versions
-    assert store.verify(SMALL, tmp_path) == []
+        assert record["isa"] == machines.machine()["isa"] and record["packages"] == versions
+    assert admission.verify(SMALL, tmp_path) == []
     assert replay_note(manifest, SMALL.name) is None
 
 
 def _edit_manifest(out, change):
-    path = out / SMALL.name / store.MANIFEST
+    path = out / SMALL.name / disk.MANIFEST
     manifest = json.loads(path.read_text())
     change(manifest)
     path.write_text(json.dumps(manifest))
@@ -93,12 +94,12 @@ def test_old_records_without_level_or_packages_load_and_keep_the_manifests(tmp_p
         for record in m["seeds"].values():
             del record["isa"], record["packages"]
     _edit_manifest(tmp_path, made_before)
-    assert store.verify(SMALL, tmp_path) == []
+    assert admission.verify(SMALL, tmp_path) == []
     run(SMALL, [3], out=tmp_path, progress=False, beyond_declared=True)
     seeds = store.load_manifest(SMALL.name, tmp_path)["seeds"]
     assert [s for s, r in seeds.items() if "isa" in r] == ["3"]     # no level guessed
     assert {s: r["packages"]["numpy"] for s, r in seeds.items()} == {
-        "0": "2.0.0", "1": "2.0.0", "2": "2.0.0", "3": store.package_versions()["numpy"]}
+        "0": "2.0.0", "1": "2.0.0", "2": "2.0.0", "3": machines.package_versions()["numpy"]}
 
 
 @pytest.mark.parametrize("field, value", [
@@ -106,18 +107,18 @@ def test_old_records_without_level_or_packages_load_and_keep_the_manifests(tmp_p
 def test_a_record_with_a_malformed_level_or_packages_is_named(field, value):
     record = {"runs": 1, "rows_sha256": "a" * 64, "npz_sha256": "a" * 64,
               "code": {"identity": "a" * 64}}
-    assert store.record_problem("0", record) is None
-    assert f"its field {field!r}" in store.record_problem("0", {**record, field: value})
+    assert manifests.record_problem("0", record) is None
+    assert f"its field {field!r}" in manifests.record_problem("0", {**record, field: value})
 
 
 def test_a_cluster_unit_records_the_level_of_the_worker_that_ran_it(tmp_path, monkeypatch):
-    real = store.machine
+    real = machines.machine
 
     def machine():  # the "workers" are threads here: the level they say is not this one's
         here = real()
         worker = threading.current_thread() is not threading.main_thread()
         return {**here, "isa": "aarch64" if worker else "x86-64-v3"}
-    monkeypatch.setattr(store, "machine", machine)
+    monkeypatch.setattr(machines, "machine", machine)
     monkeypatch.setattr(executors, "_PREPARED", {})
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
         run(SMALL, [0], out=tmp_path, progress=False, executor=pool)
@@ -128,9 +129,9 @@ def test_a_cluster_unit_records_the_level_of_the_worker_that_ran_it(tmp_path, mo
 
 def test_a_certification_records_the_machine_and_its_level(tmp_path, monkeypatch):
     run(SMALL, [0, 1, 2], out=tmp_path, progress=False)
-    monkeypatch.setattr(store, "stale_seeds", lambda m, c: {0: "b" * 64})
+    monkeypatch.setattr(manifests, "stale_seeds", lambda m, c: {0: "b" * 64})
     [record] = recertify.recertify(SMALL, runs=2, out=tmp_path, progress=False)
-    assert record["machine"]["isa"] == store.machine()["isa"] and record["machine"]["cpu"]
+    assert record["machine"]["isa"] == machines.machine()["isa"] and record["machine"]["cpu"]
 
 
 H = "a" * 64
@@ -164,9 +165,9 @@ def test_no_note_for_another_python_whose_identities_are_the_same():
 
 
 def test_the_c_library_is_recorded_beside_the_packages():
-    versions = store.package_versions()
-    if store.platform.libc_ver()[0] == "glibc":
-        assert versions["glibc"] == store.platform.libc_ver()[1]
+    versions = machines.package_versions()
+    if machines.platform.libc_ver()[0] == "glibc":
+        assert versions["glibc"] == machines.platform.libc_ver()[1]
     manifest = {"seeds": {"0": _record(isa="x86-64-v3", packages=dict(VERSIONS, glibc="2.36"))},
                 "config": {}}
     assert "glibc 2.36" in replay_note(manifest, "3d-flat", "x86-64-v3",
@@ -221,8 +222,8 @@ def test_verify_notes_other_packages_in_one_line_and_passes(tmp_path, monkeypatc
     capsys.readouterr()
     assert main(["verify", "small", "--out", str(tmp_path)]) == 0
     assert capsys.readouterr().out.splitlines()[1:] == []
-    here = store.package_versions()
-    monkeypatch.setattr(store, "package_versions", lambda: dict(here, numpy="9.9.9"))
+    here = machines.package_versions()
+    monkeypatch.setattr(machines, "package_versions", lambda: dict(here, numpy="9.9.9"))
     assert main(["verify", "small", "--out", str(tmp_path)]) == 0
     ok, note = capsys.readouterr().out.splitlines()
     assert ok.startswith("ok    small")
@@ -238,7 +239,7 @@ def test_git_never_rewrites_the_caches_line_ends():
     committed, with or without it."""
     import subprocess
     said = subprocess.run(["git", "check-attr", "text", "--", "data/2d-flat-wa/runs.csv",
-                           "data/2d-flat-wa/manifest.json"], cwd=store.PACKAGE_DIR.parent,
+                           "data/2d-flat-wa/manifest.json"], cwd=disk.PACKAGE_DIR.parent,
                           capture_output=True, text=True, check=True).stdout.splitlines()
     assert said == ["data/2d-flat-wa/runs.csv: text: unset",
                     "data/2d-flat-wa/manifest.json: text: unset"]

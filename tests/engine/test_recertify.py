@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from cases import edit, small
 
-from hrl.engine import executors, identity, recertify, runner, store
+from hrl.engine import admission, disk, executors, identity, manifests, recertify, runner, store
 from hrl.engine.runner import run
 from hrl.envs import two_room
 from hrl.registry import get
@@ -30,13 +30,13 @@ def cache(tmp_path, sound_cache):
 
 
 def manifest_bytes(out):
-    return (out / SMALL.name / store.MANIFEST).read_bytes()
+    return (out / SMALL.name / disk.MANIFEST).read_bytes()
 
 
 def test_a_docstring_or_comment_edit_leaves_the_cache_valid(cache, tree):
     edit(tree / "core" / "agent.py", '"""', '"""Said otherwise. ')
     edit(tree / "envs" / "two_room.py", "\nimport ", "\n# a comment\nimport ")
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
     assert store.load_runs(SMALL, cache).shape[0] == 15
 
 
@@ -45,12 +45,12 @@ def test_a_code_edit_is_refused_until_recertified(cache, tree, capsys):
     edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
     now = identity.identity(SMALL)
     assert now != made
-    problems = store.verify(SMALL, cache)
+    problems = admission.verify(SMALL, cache)
     assert len(problems) == 1 and "seeds 0-2 made by other code" in problems[0]
     assert f"hrl recertify small --out {cache}" in problems[0]
-    with pytest.raises(store.CacheError, match="not certified"):
+    with pytest.raises(disk.CacheError, match="not certified"):
         store.load_runs(SMALL, cache)
-    with pytest.raises(store.CacheError, match="not certified"):
+    with pytest.raises(disk.CacheError, match="not certified"):
         run(SMALL, [0, 1, 2], out=cache, progress=False)
     # a cheap cache: every seed rerun whole (runs=2 would be the sample's), and it agrees
     records = recertify.recertify(SMALL, runs=2, out=cache, progress=False)
@@ -59,21 +59,21 @@ def test_a_code_edit_is_refused_until_recertified(cache, tree, capsys):
     assert (record["from"], record["to"], record["runs"]) == (made, now, None)
     assert record["seeds"] == [0, 1, 2] and record["seeds_in_full"] == [0, 1, 2]
     assert {"numpy", "python"} <= set(record["packages"]) and record["date"]
-    assert store.verify(SMALL, cache) == []
+    assert admission.verify(SMALL, cache) == []
     manifest = store.load_manifest("small", cache)
     assert manifest["certifications"][-1] == record and now in manifest["identities"]
-    assert store.provenance(manifest, now).startswith(
+    assert manifests.provenance(manifest, now).startswith(
         "certified for the current code by all 3 seeds whole, rerun exactly as cached (")
     # recertifying again has nothing to do; a further seed is made by the current code
     assert recertify.recertify(SMALL, runs=2, out=cache, progress=False) == []
     bigger = dataclasses.replace(SMALL, seeds=4)
     run(bigger, [3], out=cache, progress=False)
-    assert store.verify(bigger, cache) == []
+    assert admission.verify(bigger, cache) == []
     # a second edit chains: made -> now -> later
     edit(tree / "core" / "agent.py", "_UNUSED = 0\n", "_UNUSED = 1\n")
-    assert "seeds 0-3 made by other code" in store.verify(bigger, cache)[0]
+    assert "seeds 0-3 made by other code" in admission.verify(bigger, cache)[0]
     recertify.recertify(bigger, runs=2, out=cache, progress=False, jobs=2)
-    assert store.verify(bigger, cache) == []
+    assert admission.verify(bigger, cache) == []
 
 
 def test_fewer_seeds_than_the_chapters_need_are_recertified_and_then_extended(cache, tree):
@@ -81,14 +81,14 @@ def test_fewer_seeds_than_the_chapters_need_are_recertified_and_then_extended(ca
     # certified for the current code all the same, and the runner then adds the others.
     needing = dataclasses.replace(SMALL, seeds=6, required_seeds=4)
     edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
-    problems = store.verify(needing, cache)
+    problems = admission.verify(needing, cache)
     assert any("not finished (at least 4 are needed)" in p for p in problems)
-    with pytest.raises(store.CacheError, match="made by other code"):
+    with pytest.raises(disk.CacheError, match="made by other code"):
         run(needing, [3], out=cache, progress=False)
     [record] = recertify.recertify(needing, runs=2, out=cache, progress=False)
     assert record["seeds"] == [0, 1, 2]
     run(needing, [3], out=cache, progress=False)
-    assert store.verify(needing, cache) == []
+    assert admission.verify(needing, cache) == []
 
 
 def test_a_behavioural_change_is_refused_with_the_first_differing_row(cache, tree,
@@ -106,7 +106,7 @@ def test_a_behavioural_change_is_refused_with_the_first_differing_row(cache, tre
                              r"[a-z_]+: cached '\d+', rerun '\d+'; nothing certified"):
         recertify.recertify(SMALL, runs=2, out=cache, progress=False)
     assert manifest_bytes(cache) == before
-    assert "not certified" in store.verify(SMALL, cache)[0]
+    assert "not certified" in admission.verify(SMALL, cache)[0]
 
 
 def test_arrays_are_compared_too(cache, tree, monkeypatch):
@@ -128,10 +128,10 @@ def test_arrays_are_compared_too(cache, tree, monkeypatch):
 
 def test_a_damaged_cache_is_not_recertified(cache, tree):
     edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
-    path = cache / SMALL.name / store.RUNS
+    path = cache / SMALL.name / disk.RUNS
     path.write_text(path.read_text().replace("\n1,2,", "\n1,2,9", 1))
     before = manifest_bytes(cache)
-    with pytest.raises(store.CacheError, match="must be sound"):
+    with pytest.raises(disk.CacheError, match="must be sound"):
         recertify.recertify(SMALL, out=cache, progress=False)
     assert manifest_bytes(cache) == before
 
@@ -187,7 +187,7 @@ def test_a_cheap_cache_is_rerun_whole_so_a_change_in_its_last_run_is_caught(cach
     monkeypatch.setattr(identity, "PACKAGE_DIR", tree)
     [record] = recertify.recertify(SMALL, runs=2, out=cache, progress=False)
     assert record["runs"] is None and record["seeds_in_full"] == [0, 1, 2]
-    assert store.provenance(store.load_manifest("small", cache), identity.identity(SMALL)) \
+    assert manifests.provenance(store.load_manifest("small", cache), identity.identity(SMALL)) \
         .startswith("certified for the current code by all 3 seeds whole, rerun exactly as")
 
 
@@ -199,9 +199,9 @@ def test_a_costly_cache_is_certified_by_a_sample_that_says_so_and_whole_reruns_a
     edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
     [sample] = recertify.recertify(SMALL, runs=2, out=cache, progress=False)
     assert sample["runs"] == 2 and sample["seeds_in_full"] == [_cheapest(cache)]
-    assert store.certified_by(sample) == "1 of 3 seeds whole, the rest to run 2"
-    assert store.verify(SMALL, cache) == []
-    assert store.provenance(store.load_manifest("small", cache), identity.identity(SMALL)) \
+    assert manifests.certified_by(sample) == "1 of 3 seeds whole, the rest to run 2"
+    assert admission.verify(SMALL, cache) == []
+    assert manifests.provenance(store.load_manifest("small", cache), identity.identity(SMALL)) \
         .startswith("certified for the current code by 1 of 3 seeds whole, the rest to run 2, ")
     # a change in a seed's last run, which the sample did not rerun: --whole finds it
     seed = next(s for s in (0, 1, 2) if s != _cheapest(cache))
@@ -212,7 +212,7 @@ def test_a_costly_cache_is_certified_by_a_sample_that_says_so_and_whole_reruns_a
     monkeypatch.setattr(identity, "PACKAGE_DIR", tree)
     [record] = recertify.recertify(SMALL, out=cache, progress=False, whole=True)
     assert record["runs"] is None and record["seeds_in_full"] == [0, 1, 2]
-    assert store.certified_by(record) == "all 3 seeds whole"
+    assert manifests.certified_by(record) == "all 3 seeds whole"
     assert parser().parse_args(["recertify", "3d-flat", "--whole"]).whole
 
 
@@ -248,7 +248,7 @@ def test_a_baseline_commit_is_compared_code_with_code(tmp_path, monkeypatch):
     monkeypatch.setattr(identity, "PACKAGE_DIR", copy)
     edit(copy / "jobs" / "field3d" / "report.py", "import dataclasses\n",
          "import dataclasses\n_UNUSED = 0\n")
-    assert "not certified" in store.verify(job, tmp_path)[0]
+    assert "not certified" in admission.verify(job, tmp_path)[0]
     with pytest.raises(ValueError, match="not a commit"):
         recertify.recertify(job, out=tmp_path, progress=False, baseline="no-such-commit")
     [record] = recertify.recertify(job, out=tmp_path, progress=False, baseline="HEAD")
@@ -256,8 +256,8 @@ def test_a_baseline_commit_is_compared_code_with_code(tmp_path, monkeypatch):
     assert record["seeds_in_full"] == [0, 1] and record["runs"] is None
     assert len(record["baseline_commit"]) == 40 and record["machine"]["cpu"]
     assert record["baseline_wall_seconds"] > 0
-    assert store.verify(job, tmp_path) == []
-    provenance = store.provenance(store.load_manifest(job.name, tmp_path),
+    assert admission.verify(job, tmp_path) == []
+    provenance = manifests.provenance(store.load_manifest(job.name, tmp_path),
                                   identity.identity(job))
     assert "as the earlier code (commit" in provenance
 
@@ -275,9 +275,9 @@ def test_a_whole_certification_supersedes_a_sample_of_the_same_change():
     other = {"from": "z", "to": "a", "runs": 15, "seeds": [2], "seeds_in_full": [2]}
     manifest = {"seeds": {"0": {"code": {"identity": "a"}}, "2": {"code": {"identity": "z"}}},
                 "certifications": [other, sample, whole]}
-    assert store.certifications_used(manifest, "b") == [other, whole]
+    assert manifests.certifications_used(manifest, "b") == [other, whole]
     manifest["certifications"] = [other, sample]
-    assert store.certifications_used(manifest, "b") == [other, sample]
+    assert manifests.certifications_used(manifest, "b") == [other, sample]
 
 
 def test_a_whole_rerun_of_every_seed_against_the_cache_stands_alone():
@@ -288,16 +288,16 @@ def test_a_whole_rerun_of_every_seed_against_the_cache_stands_alone():
     whole = {"from": "c", "to": "d", "runs": None, "seeds": [0, 1], "seeds_in_full": [0, 1]}
     manifest = {"seeds": {"0": {"code": {"identity": "a"}}, "1": {"code": {"identity": "a"}}},
                 "certifications": [*chain, whole]}
-    assert store.certifications_used(manifest, "d") == [whole]
-    assert store.provenance({**manifest, "certifications": [*chain, {**whole, "date": "2026"}]},
+    assert manifests.certifications_used(manifest, "d") == [whole]
+    assert manifests.provenance({**manifest, "certifications": [*chain, {**whole, "date": "2026"}]},
                             "d") == ("certified for the current code by all 2 seeds whole, "
                                      "rerun exactly as cached (2026)")
     # one seed it did not rerun, or a rerun against earlier code: the chain is said in full
     partial = {**whole, "seeds": [0], "seeds_in_full": [0]}
-    assert store.certifications_used({**manifest, "certifications": [*chain, partial]}, "d") \
+    assert manifests.certifications_used({**manifest, "certifications": [*chain, partial]}, "d") \
         == [*chain, partial]
     earlier = {**whole, "against": "earlier code"}
-    assert store.certifications_used({**manifest, "certifications": [*chain, earlier]}, "d") \
+    assert manifests.certifications_used({**manifest, "certifications": [*chain, earlier]}, "d") \
         == [*chain, earlier]
 
 
@@ -305,12 +305,12 @@ def test_config_additions_names_each_added_field_and_refuses_any_other_change():
     old = {"agent": {"epsilon": 0.1}, "options": [{"h": 1.0}], "runs": 5}
     new = {"agent": {"epsilon": 0.1, "ties": "random"}, "options": [{"h": 1.0, "x": 2}],
            "runs": 5, "extra": None}
-    assert store.config_additions(old, new) == {"agent.ties": "random", "options[0].x": 2,
+    assert manifests.config_additions(old, new) == {"agent.ties": "random", "options[0].x": 2,
                                                 "extra": None}
-    assert store.config_additions(old, old) == {}
-    assert store.config_additions(old, {**new, "runs": 6}) is None       # a value changed
-    assert store.config_additions(new, old) is None                      # fields went
-    assert store.config_additions(old, {**new, "options": []}) is None   # a list changed
+    assert manifests.config_additions(old, old) == {}
+    assert manifests.config_additions(old, {**new, "runs": 6}) is None       # a value changed
+    assert manifests.config_additions(new, old) is None                      # fields went
+    assert manifests.config_additions(old, {**new, "options": []}) is None   # a list changed
 
 
 def _made_before_ties(monkeypatch, out):
@@ -331,19 +331,19 @@ def _made_before_ties(monkeypatch, out):
 
 def test_a_field_added_to_the_configuration_is_certified_by_a_rerun(tmp_path, monkeypatch):
     _made_before_ties(monkeypatch, tmp_path)
-    [problem] = store.verify(SMALL, tmp_path)
+    [problem] = admission.verify(SMALL, tmp_path)
     assert "made before its configuration gained agent.ties = 'random'" in problem
     assert f"hrl recertify small --out {tmp_path}" in problem
-    with pytest.raises(store.CacheError, match="gained agent.ties"):
+    with pytest.raises(disk.CacheError, match="gained agent.ties"):
         store.load_runs(SMALL, tmp_path)
-    with pytest.raises(store.CacheError, match="gained agent.ties"):
+    with pytest.raises(disk.CacheError, match="gained agent.ties"):
         run(SMALL, [0], out=tmp_path, progress=False)
     # the same code: every seed rerun whole with the new field, and the config then recorded
     [record] = recertify.recertify(SMALL, out=tmp_path, progress=False)
     assert record["config_added"] == {"agent.ties": "random"}
     assert record["seeds_in_full"] == [0, 1, 2]
     assert store.load_manifest("small", tmp_path)["config"] == SMALL.config()
-    assert store.verify(SMALL, tmp_path) == []
+    assert admission.verify(SMALL, tmp_path) == []
 
 
 def test_a_field_added_whose_default_changes_the_rows_is_not_certified(tmp_path, monkeypatch):
@@ -359,10 +359,10 @@ def test_other_code_and_an_added_field_are_one_problem_with_one_fix(tmp_path, mo
     _made_before_ties(monkeypatch, tmp_path)
     monkeypatch.setattr(identity, "PACKAGE_DIR", tree)
     edit(tree / "core" / "agent.py", "import dataclasses\n", "import dataclasses\n_UNUSED = 0\n")
-    [problem] = store.verify(SMALL, tmp_path)
+    [problem] = admission.verify(SMALL, tmp_path)
     assert "seeds 0-2 made by other code" in problem
     assert problem.endswith("(the rerun records the fields its configuration gained since: "
                             "agent.ties = 'random')")
     [record] = recertify.recertify(SMALL, out=tmp_path, progress=False)
     assert record["config_added"] == {"agent.ties": "random"}
-    assert store.verify(SMALL, tmp_path) == []
+    assert admission.verify(SMALL, tmp_path) == []

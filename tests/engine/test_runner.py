@@ -11,11 +11,11 @@ from cases import DyingTask
 
 from hrl.analysis import common
 from hrl.core.hedger import HedgerParams, QFunction
-from hrl.engine import identity, store
+from hrl.engine import admission, disk, identity, seedfiles, store
 from hrl.engine.cli import main
 from hrl.engine.executors import WorkerLost
 from hrl.engine.runner import parse_seeds, run
-from hrl.engine.store import rows_equal
+from hrl.engine.seedfiles import rows_equal
 from hrl.jobs.learning import greedy_map, run_seed
 from hrl.jobs.measurement import Measurement
 from hrl.registry import EXPERIMENTS, get, measurements
@@ -110,18 +110,18 @@ def test_the_engine_runs_measurements_unit_by_unit(tmp_path):
     rows = pd.read_csv(folder / "runs.csv")
     assert rows.to_dict("list") == {"seed": [0, 2, 2, 2], "run": [0, 0, 1, 2],
                                     "square": [0, 0, 1, 4]}
-    assert store.verify(m, tmp_path) == [f"{folder}: seed 1 is not finished (at least 3 are "
+    assert admission.verify(m, tmp_path) == [f"{folder}: seed 1 is not finished (at least 3 are "
                                          "needed); "
                                          f"`hrl run count --out {tmp_path}` runs it"]
     run(m, [0, 1, 2], out=tmp_path, progress=False)
-    assert store.verify(m, tmp_path) == []
-    manifest = store.read_json(folder / store.MANIFEST)
+    assert admission.verify(m, tmp_path) == []
+    manifest = disk.read_json(folder / disk.MANIFEST)
     assert manifest["config"] == {"task_type": "CountTask", "task": {"units": 3}}
     assert manifest["seeds"]["1"]["runs"] == 2
     # a unit's rows altered on disk are caught, whatever their number
     text = (folder / "runs.csv").read_text().replace("2,2,4", "2,2,5")
     (folder / "runs.csv").write_text(text)
-    assert "seed 2: its rows" in " ".join(store.verify(m, tmp_path))
+    assert "seed 2: its rows" in " ".join(admission.verify(m, tmp_path))
 
 
 def test_running_an_experiment_never_imports_presentation_or_the_registry_into_its_job():
@@ -146,7 +146,7 @@ def test_serial_and_parallel_agree_and_resume(tmp_path):
     b = pd.read_csv(tmp_path / "parallel" / "short" / "runs.csv")
     assert rows_equal(a, b) and len(a) == 2 * SHORT.runs
     # two of the three declared seeds: the chapters' loader refuses the folder, and says why
-    with pytest.raises(store.CacheError, match="seed 2 is not finished"):
+    with pytest.raises(disk.CacheError, match="seed 2 is not finished"):
         store.load_runs(SHORT, tmp_path / "serial")
     for seed in (0, 1):
         sa, sb = store.load_seed(SHORT, seed, tmp_path / "serial"), store.load_seed(
@@ -177,13 +177,13 @@ def test_resume_refuses_other_config(tmp_path):
 
 def test_atomic_write_keeps_old_file_on_failure(tmp_path):
     path = tmp_path / "x.json"
-    store.write_json(path, {"a": 1})
+    disk.write_json(path, {"a": 1})
 
     def broken(p):
         p.write_text("half")
         raise RuntimeError("interrupted")
     with pytest.raises(RuntimeError):
-        store.atomic_write(path, broken)
+        disk.atomic_write(path, broken)
     assert json.loads(path.read_text()) == {"a": 1}
     assert [p.name for p in tmp_path.iterdir()] == ["x.json"]
 
@@ -242,7 +242,7 @@ def test_a_unit_with_other_columns_is_refused(tmp_path):
     m = Measurement("shifting", "columns that change", ShiftingTask())
     run(m, [0], out=tmp_path, progress=False)
     before = (tmp_path / "shifting" / "runs.csv").read_text()
-    with pytest.raises(store.CacheError, match=r"seed 1 gives the columns \['seed', 'run', 'b'\]"):
+    with pytest.raises(disk.CacheError, match=r"seed 1 gives the columns \['seed', 'run', 'b'\]"):
         run(m, [1], out=tmp_path, progress=False)
     assert (tmp_path / "shifting" / "runs.csv").read_text() == before
     assert list(store.load_manifest("shifting", tmp_path)["seeds"]) == ["0"]
@@ -251,15 +251,15 @@ def test_a_unit_with_other_columns_is_refused(tmp_path):
 def test_rows_are_compared_as_text_where_they_are_text():
     a = pd.DataFrame({"seed": [0, 0], "run": [0, 1], "variant": ["literal", "calibrated"],
                       "along": [0.25, np.nan], "seconds": [1.0, 2.0]})
-    assert store.rows_equal(a, a.assign(seconds=[5.0, 6.0]))          # times may differ
-    assert store.first_difference(a, a.assign(variant=["literal", "spec"])) == (
+    assert seedfiles.rows_equal(a, a.assign(seconds=[5.0, 6.0]))          # times may differ
+    assert seedfiles.first_difference(a, a.assign(variant=["literal", "spec"])) == (
         "seed 0, run 1, column variant: cached 'calibrated', rerun 'spec'")
-    assert store.first_difference(a, a.assign(along=[0.25000000000000006, np.nan])) == (
+    assert seedfiles.first_difference(a, a.assign(along=[0.25000000000000006, np.nan])) == (
         "seed 0, run 0, column along: cached '0.25', rerun '0.25000000000000006'")
-    assert "columns differ" in store.first_difference(a, a.drop(columns="variant"))
-    assert store.first_difference(a, a.iloc[:1]) == "the cached rows are 2, the rerun's 1"
+    assert "columns differ" in seedfiles.first_difference(a, a.drop(columns="variant"))
+    assert seedfiles.first_difference(a, a.iloc[:1]) == "the cached rows are 2, the rerun's 1"
     # row order does not matter, (seed, run) does
-    assert store.rows_equal(a, a.iloc[::-1])
+    assert seedfiles.rows_equal(a, a.iloc[::-1])
 
 
 def test_a_killed_worker_has_its_seed_run_again(tmp_path, capsys):
@@ -268,7 +268,7 @@ def test_a_killed_worker_has_its_seed_run_again(tmp_path, capsys):
     m = Measurement("dying", "a worker killed once", DyingTask(str(marks), deaths=1, units=4,
                                                                  pause=0.2))
     folder = run(m, [0, 1, 2, 3], jobs=2, out=tmp_path / "out", progress=False)
-    assert store.verify(m, tmp_path / "out") == []
+    assert admission.verify(m, tmp_path / "out") == []
     assert sorted(pd.read_csv(folder / "runs.csv").square) == [0, 1, 4, 9]
     assert ("the worker running seed 1 of dying died (exit status -9); running it again"
             in capsys.readouterr().err)

@@ -10,7 +10,7 @@ import pytest
 from hrl.core.agent import AgentParams
 from hrl.core.discovery import Discovery, DiscoveryParams
 from hrl.core.options import Subgoal, SubgoalOption
-from hrl.engine import store
+from hrl.engine import disk, seedfiles
 from hrl.envs.field3d import geometry
 from hrl.envs.field3d.config import HumanoidFieldConfig
 from hrl.envs.two_room import TwoRoomConfig
@@ -138,9 +138,9 @@ def test_the_3d_experiments_are_the_thesiss():
 
 
 def test_derived_subgoal_table_names_its_columns(tmp_path):
-    store.write_npz(store.seed_path(tmp_path, 3), subgoals=np.array([[7.0, 1.5, -2.0]]),
+    disk.write_npz(disk.seed_path(tmp_path, 3), subgoals=np.array([[7.0, 1.5, -2.0]]),
                     subgoals_columns=np.array(["x", "heading_deg"]))
-    assert store.derived_tables(tmp_path, [3]) == {
+    assert seedfiles.derived_tables(tmp_path, [3]) == {
         "subgoals.csv": "seed,run,x,heading_deg\n3,7,1.5,-2.0\n"}
 
 

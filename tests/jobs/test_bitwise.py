@@ -25,7 +25,7 @@ import pytest  # noqa: E402
 pytest.importorskip("mujoco")
 
 from hrl import registry  # noqa: E402
-from hrl.engine import store  # noqa: E402
+from hrl.engine import seedfiles, store  # noqa: E402
 
 #: numpy's transcendental functions (each has machine code of its own for some processor levels)
 #: and its BLAS products.
@@ -131,7 +131,7 @@ def test_rows_do_not_move_with_numpys_dispatched_functions(monkeypatch, replays_
     assert np.exp(0.0) != 1.0  # the nudge is in force
     for name, unit, runs in GUARDED:
         got = rows(name, unit, runs)
-        difference = store.first_difference(cached(name, unit, len(got)), got)
+        difference = seedfiles.first_difference(cached(name, unit, len(got)), got)
         assert difference is None, (f"{name} unit {unit}, with numpy's {', '.join(DISPATCHED)} "
                                     f"moved by one ulp: {difference}")
 
@@ -150,6 +150,6 @@ def test_rows_do_not_move_with_another_blas_kernel(tmp_path, replays_here):
     assert done.returncode == 0, done.stderr[-2000:]
     for i, (name, unit, _) in enumerate(GUARDED):
         got = pd.read_pickle(tmp_path / f"{i}.pkl")
-        difference = store.first_difference(cached(name, unit, len(got)), got)
+        difference = seedfiles.first_difference(cached(name, unit, len(got)), got)
         assert difference is None, (f"{name} unit {unit}, with OPENBLAS_CORETYPE="
                                     f"{OTHER_KERNEL}: {difference}")

@@ -13,7 +13,7 @@ import pytest  # noqa: E402
 
 from hrl import registry  # noqa: E402
 from hrl.analysis import media  # noqa: E402
-from hrl.engine import store  # noqa: E402
+from hrl.engine import disk, store  # noqa: E402
 from hrl.jobs.field3d import film  # noqa: E402
 from hrl.jobs.learning import run_seed  # noqa: E402
 
@@ -155,7 +155,7 @@ def test_videos_settings_are_checked(raises_naming):
 
 # ------------------------------------------------------------------------------ the cache
 def test_the_cached_videos_show_the_cached_runs():
-    if not (store.experiment_dir("field3d-videos") / store.MANIFEST).exists():
+    if not (disk.experiment_dir("field3d-videos") / disk.MANIFEST).exists():
         pytest.skip("field3d-videos is not cached: hrl run field3d-videos")
     rows = store.load_runs("field3d-videos")
     assert list(rows.video) == ["flat-first", "flat-learned", "flat-standup", "option-learned"]

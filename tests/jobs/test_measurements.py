@@ -12,7 +12,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
 from hrl import registry  # noqa: E402
-from hrl.engine import store  # noqa: E402
+from hrl.engine import seedfiles, store  # noqa: E402
 from hrl.envs.field3d import gait, standup, walker  # noqa: E402
 from hrl.jobs.field3d import calibration, measure, renders, report, standups  # noqa: E402
 from hrl.jobs.measurement import Measurement  # noqa: E402
@@ -153,7 +153,7 @@ def test_speed_rows_are_time_like_where_they_vary():
     assert r.simulated_seconds == 2 * gait.OPTION_DURATION
     assert r.seconds > 0 and r.cpu_seconds > 0
     varying = {"seconds", "cpu_seconds"}
-    assert varying <= set(store.TIME_COLUMNS)
+    assert varying <= set(seedfiles.TIME_COLUMNS)
 
 
 # ------------------------------------------------------------------------------ the caches
@@ -235,9 +235,9 @@ def test_rerunning_a_cached_unit_gives_its_rows(name, unit, replays_here):
     replays_here()
     rows, _ = registry.get(name).run(unit)
     assert len(rows) > 0
-    _, lines = store.csv_lines(rows)
+    _, lines = seedfiles.csv_lines(rows)
     record = store.load_manifest(name)["seeds"][str(unit)]
-    assert store.rows_digest(lines) == record["rows_sha256"]
+    assert seedfiles.rows_digest(lines) == record["rows_sha256"]
 
 
 NAN, INF = float("nan"), float("inf")

@@ -5,7 +5,7 @@ import json
 import pandas as pd
 import pytest
 
-from hrl.engine import store
+from hrl.engine import admission, store
 from hrl.engine.cli import main
 from hrl.registry import get, sweeps
 
@@ -94,7 +94,7 @@ def test_run_set_and_sweep_on_the_command_line(tmp_path, capsys):
     assert main(["sweep", "2d-flat-wa", "--param", "k_max=5,20", "--param", "epsilon=0.1",
                  "--seeds", "4", "--out", str(tmp_path), "--quiet"]) == 0
     assert "2 points x 1 seeds" in capsys.readouterr().err
-    assert store.verify(get("2d-flat-wa+k_max=5"), tmp_path) == []
+    assert admission.verify(get("2d-flat-wa+k_max=5"), tmp_path) == []
     five = json.loads((tmp_path / "2d-flat-wa+k_max=5" / "manifest.json").read_text())
     assert five["sweep"] == "2d-flat-wa:k_max,epsilon"
     twenty = pd.read_csv(tmp_path / "2d-flat-wa+k_max=20" / "runs.csv")
