@@ -53,7 +53,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from hrl.engine import store
+from hrl.engine import disk, store
 from hrl.envs.field3d import arena, sim, standup, walker
 from hrl.envs.field3d.body import Body
 from hrl.envs.field3d.config import HumanoidFieldConfig
@@ -157,7 +157,7 @@ def cached_rows(name: str, task, seed: int, options: int | None = None
         return None, f"--options {options} is not the measurement's {task.options} per chain"
     try:
         runs = store.load_runs(name)
-    except (store.CacheError, FileNotFoundError) as err:
+    except (disk.CacheError, FileNotFoundError) as err:
         reason = str(err).splitlines()
         return None, " ".join(line.strip() for line in reason[1:] or reason)
     if MEASUREMENTS[name].task != task:

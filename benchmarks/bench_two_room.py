@@ -5,8 +5,9 @@ runs (30), and the sensitivity chapter's two sweeps (their points, 10 seeds each
 implementation runs a workload's seeds whole through the one job (``hrl.jobs.learning.run_seed``)
 in a pool of ``--jobs`` processes, as ``hrl run --jobs`` does, and its wall time is the pool's
 from the first seed to the last. The run loop is the reference (``hrl.core.agent.run_episode``,
-Python calling HEDGER's compiled kernels step by step) or the compiled whole run
-(``hrl.envs.two_room_compiled.run_episode``); everything else is the same code. The two
+Python calling HEDGER's compiled kernels step by step, which the job runs where the world
+offers no compiled run) or the compiled whole run (``hrl.envs.two_room_compiled.run_episode``,
+what the job runs); everything else is the same code. The two
 implementations alternate workload by workload, each seed's rows are compared between them
 (they must be equal, timing columns aside), and the load average is recorded before and after
 each phase.
@@ -25,7 +26,7 @@ import time
 import results  # benchmarks/results.py, beside this script
 
 from hrl.core.hedger import warm_up
-from hrl.envs.two_room import TwoRoomConfig
+from hrl.envs.two_room import TwoRoom, TwoRoomConfig
 from hrl.jobs import learning
 from hrl.registry import get, of_chapter
 from hrl.registry.sweeps import SWEEPS
@@ -47,9 +48,8 @@ def sweep_points() -> list[str]:
 
 
 def _init(impl: str) -> None:
-    if impl == "compiled":
-        from hrl.envs import two_room_compiled
-        learning.run_episode = two_room_compiled.run_episode
+    if impl == "reference":  # the world offers no compiled run: the job runs the agent's loop
+        TwoRoom.run_agent = lambda env, agent: None
     warm_up()
 
 

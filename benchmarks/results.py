@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from hrl.engine import store
+from hrl.engine import disk, machines
 
 
 def write(out: str | Path, rows: list[dict], columns, script: str, argv=None, decimals: int = 4,
@@ -19,9 +19,9 @@ def write(out: str | Path, rows: list[dict], columns, script: str, argv=None, de
     out = Path(out)
     lines = [",".join(columns)] + [",".join(f"{r[c]:.{decimals}f}" if isinstance(r[c], float)
                                             else str(r[c]) for c in columns) for r in rows]
-    store.atomic_write(out, lambda p: p.write_text("\n".join(lines) + "\n"))
+    disk.atomic_write(out, lambda p: p.write_text("\n".join(lines) + "\n"))
     record = dict(script=script, argv=sys.argv[1:] if argv is None else argv,
-                  **store.environment(), **manifest)
-    store.atomic_write(out.with_suffix(".json"),
+                  **machines.environment(), **manifest)
+    disk.atomic_write(out.with_suffix(".json"),
                        lambda p: p.write_text(json.dumps(record, indent=2) + "\n"))
     print(f"\nwrote {out} and {out.with_suffix('.json')}")

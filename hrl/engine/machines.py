@@ -7,6 +7,7 @@ runner records both for every seed.
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import subprocess
@@ -31,7 +32,16 @@ def git_version() -> dict:
 
 
 def package_versions() -> dict:
-    """Versions of Python, of the C library, and of the packages that can change the numbers."""
+    """Versions of Python, of the C library, and of the packages that can change the numbers.
+
+    Read once per process (a fresh copy each call): the versions of what it runs with, even if
+    the installation changes under it; reading them costs about 15 ms, which every unit paid.
+    """
+    return dict(_installed_versions())
+
+
+@functools.cache
+def _installed_versions() -> dict:
     versions = {"python": sys.version.split()[0]}
     libc, libc_version = platform.libc_ver()
     if libc == "glibc" and libc_version:
