@@ -341,3 +341,32 @@ def test_an_experiment_with_required_seeds_may_be_used_partly_finished(tmp_path)
     assert main(["verify", "2d-flat-wa", "--out", str(tmp_path)]) == 1  # not partial: refused
     with pytest.raises(ValueError, match=r"required_seeds must be an integer in \[1, 4\], got 5"):
         dataclasses.replace(partial, required_seeds=5)
+
+
+def _other_code(manifest):
+    for record in manifest["seeds"].values():
+        record["code"]["identity"] = "0" * 64
+
+
+def _new_field(manifest):
+    del manifest["config"]["agent"]["ties"]  # made before the configuration gained it
+
+
+@pytest.mark.parametrize("damage, said", [
+    (lambda m: m.update(experiment="other"), "field 'experiment' is 'other', not 'small'"),
+    (lambda m: m["config"]["hedger"].update(alpha=0.5), "another configuration of small"),
+    (_other_code, "seeds 0-2 made by other code"),
+    (_new_field, "made before its configuration gained agent.ties = 'random'"),
+])
+def test_run_and_verify_refuse_a_cache_by_one_policy_in_the_same_words(cache, damage, said):
+    out, _ = cache
+    path = folder(out) / "manifest.json"
+    manifest = json.loads(path.read_text())
+    damage(manifest)
+    path.write_text(json.dumps(manifest))
+    before = path.read_bytes()
+    [verified] = admission.verify(SMALL, out)
+    with pytest.raises(disk.CacheError) as refused:
+        rerun(out)
+    assert str(refused.value) == verified and said in verified
+    assert path.read_bytes() == before  # refused before anything was written
