@@ -60,10 +60,11 @@ def _one(unit: tuple[str, int]) -> tuple[str, int, float, int, object]:
     return name, seed, float(rows.cpu_seconds.sum()), int(rows.steps.sum()), kept
 
 
-def measure(workload: str, units: list[tuple[str, int]], jobs: int) -> list[dict]:
-    """Both implementations on ``units``, one after the other; their rows compared."""
+def measure(workload: str, units: list[tuple[str, int]], jobs: int,
+            implementations=IMPLEMENTATIONS) -> list[dict]:
+    """The implementations on ``units``, one after the other; their rows compared."""
     out, kept = [], {}
-    for impl in IMPLEMENTATIONS:
+    for impl in implementations:
         load = os.getloadavg()[0]
         ctx = multiprocessing.get_context("spawn")
         with ctx.Pool(jobs, initializer=_init, initargs=(impl,)) as pool:
@@ -78,11 +79,13 @@ def measure(workload: str, units: list[tuple[str, int]], jobs: int) -> list[dict
                     "load_after": os.getloadavg()[0]})
         print(f"  {workload:<10} {impl:<9} {len(units)} seeds in {wall:7.1f} s wall",
               flush=True)
-    differ = [u for u in units if not kept["reference"][u].equals(kept["compiled"][u])]
-    if differ:
-        raise SystemExit(f"the implementations' rows differ for {differ[:5]}")
-    for row in out:
-        row["ratio"] = out[0]["wall_seconds"] / row["wall_seconds"]
+    if len(kept) == 2:
+        differ = [u for u in units if not kept["reference"][u].equals(kept["compiled"][u])]
+        if differ:
+            raise SystemExit(f"the implementations' rows differ for {differ[:5]}")
+    for row in out:  # reference / this, where both ran
+        row["ratio"] = (out[0]["wall_seconds"] / row["wall_seconds"] if len(out) == 2
+                        else float("nan"))
     return out
 
 
@@ -99,20 +102,23 @@ def main(argv=None) -> None:
     parser.add_argument("--sweep-seeds", default="0-9", help="the sweeps' seeds (default 0-9)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--only", choices=("chapters", "sweeps"), help="one workload only")
+    parser.add_argument("--impl", choices=IMPLEMENTATIONS, help="one implementation only "
+                        "(no ratio, no comparison of rows): e.g. the compiled run on every seed")
     parser.add_argument("--out", default="data/benchmarks/two_room.csv")
     args = parser.parse_args(argv)
-    rows = []
+    rows, impls = [], (args.impl,) if args.impl else IMPLEMENTATIONS
     if args.only != "sweeps":
         units = [(n, s) for n in chapter_experiments() for s in _seeds(args.seeds)]
-        rows += measure("chapters", units, args.jobs)
+        rows += measure("chapters", units, args.jobs, impls)
     if args.only != "chapters":
         units = [(n, s) for n in sweep_points() for s in _seeds(args.sweep_seeds)]
-        rows += measure("sweeps", units, args.jobs)
+        rows += measure("sweeps", units, args.jobs, impls)
     results.write(args.out, rows, COLUMNS, "benchmarks/bench_two_room.py", argv,
                   experiments=chapter_experiments(), sweep_points=len(sweep_points()))
     for r in rows:
+        ratio = "" if r["ratio"] != r["ratio"] else f", reference / this {r['ratio']:.2f}"
         print(f"{r['workload']:<10} {r['impl']:<9} {r['wall_seconds']:8.1f} s wall, "
-              f"{r['cpu_seconds']:8.1f} CPU s, reference / this {r['ratio']:.2f}")
+              f"{r['cpu_seconds']:8.1f} CPU s{ratio}")
 
 
 if __name__ == "__main__":
