@@ -132,7 +132,6 @@ class QFunction:
         cfg[kernels.RANK_RTOL], cfg[kernels.HULL_RTOL] = reference.RANK_RTOL, reference.HULL_RTOL
         cfg[kernels.LWR_FIT], cfg[kernels.LWR_RIDGE] = LWR_FITS.index(p.lwr_fit), p.lwr_ridge
         self._cfg = cfg
-        self._work = kernels.workspace(cfg, state_dim)  # the kernels' scratch arrays
         # the samples, numbered in the order they are stored
         self._points = np.zeros((1024, state_dim))
         self._q = np.zeros(1024)
@@ -265,7 +264,7 @@ class QFunction:
         idx, dist = np.full((len(states), k), -1), np.full((len(states), k), np.inf)
         for i, (x, a) in enumerate(zip(states, actions, strict=True)):
             if self.compiled:
-                kernels.search(x, a, k, p.d_max, self._tree, idx[i], dist[i], self._work)
+                kernels.search(x, a, k, p.d_max, self._tree, idx[i], dist[i])
             else:
                 found, d = self._nearest_reference(x, a)
                 idx[i, : len(found)], dist[i, : len(found)] = found, d
@@ -320,8 +319,7 @@ class QFunction:
         x = self._state(state)
         mask = self._available(available)
         if self.compiled:
-            return kernels.action_values(x, mask, self._cfg, self._points, self._q, self._tree,
-                                         self._work)
+            return kernels.action_values(x, mask, self._cfg, self._points, self._q, self._tree)
         q = np.full(self.n_actions, -np.inf)
         acts = np.flatnonzero(mask)
         q[acts] = self.predict(np.tile(x, (len(acts), 1)), acts).q
@@ -367,7 +365,7 @@ class QFunction:
             self._reserve(1)
             return float(kernels.train(x, a, float(reward), nxt, float(discount), mask,
                                        self._cfg, self._points, self._q, self._actions,
-                                       self._tree, self._work))
+                                       self._tree))
         p = self.params
         q_next = self.predict_all(nxt, mask).max() if discount > 0.0 else 0.0
         pred = self.predict(x[None], [a])
@@ -411,8 +409,7 @@ class QFunction:
                                                           discounts, available, strict=True)])
         self._reserve(m)
         return kernels.train_batch(states, actions, rewards, next_states, discounts, available,
-                                   self._cfg, self._points, self._q, self._actions, self._tree,
-                                   self._work)
+                                   self._cfg, self._points, self._q, self._actions, self._tree)
 
 
 def _grow(a: np.ndarray, rows: int) -> np.ndarray:

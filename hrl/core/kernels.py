@@ -43,8 +43,6 @@ matrix, if that is larger) taken as zero, as :mod:`hrl.core.reference` does.
 
 from __future__ import annotations
 
-from collections import namedtuple
-
 import numba
 import numpy as np
 from numba import njit
@@ -77,18 +75,6 @@ MINNORM, LSTSQ, RIDGE = 0, 1, 2  # the order of hedger.LWR_FITS
 PRUNE_SLACK = 1e-12
 #: New nodes an insert may need (a block for its chain, two leaves for a split).
 NODES_PER_INSERT = 3
-#: Levels of pending subtrees a workspace holds; a deeper tree's search allocates its own.
-STACK = 64
-
-#: The scratch arrays of a sequence of queries (:func:`workspace`), so that no query allocates:
-#: the search's best squared distances and pending subtrees (``stack``, ``bound``, ``offset``),
-#: the neighbourhood's states and values, the neighbours and weights of Algorithm 2's next-state
-#: predictions (``idx``, ``w``) and of its prediction at s (``used``, ``used_w``), the hull
-#: test's p × p Gram matrix, factor and vectors (p = d + 1 with the intercept, else d), and
-#: LWR's d-vectors and d × d matrices. Every kernel that takes one leaves it fit for the next.
-Work = namedtuple("Work", ("best_sq", "stack", "bound", "offset", "rows", "vals", "idx", "w",
-                           "used", "used_w", "gram", "low", "v", "y", "e", "c_mean", "scatter",
-                           "rhs", "dc", "s_low", "s_y", "s_z", "s_e"))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -219,44 +205,25 @@ def insert(state, action, value, points, values, actions, tree):
 
 
 @njit(cache=True)
-def workspace(cfg, d):
-    """The scratch arrays for queries with parameters ``cfg`` in d dimensions (:data:`Work`)."""
-    k_max = int(cfg[K_MAX])
-    p = d + 1 if int(cfg[HULL]) == INTERCEPT else d
-    return Work(np.empty(k_max), np.empty(STACK, dtype=np.int64), np.empty(STACK),
-                np.zeros((STACK, d)), np.empty((k_max, d)), np.empty(k_max),
-                np.empty(k_max, dtype=np.int64), np.empty(k_max),
-                np.empty(k_max, dtype=np.int64), np.empty(k_max),
-                np.zeros((p, p)), np.zeros((p, p)), np.ones(p), np.zeros(p), np.zeros(p),
-                np.zeros(d), np.zeros((d, d)), np.zeros(d), np.zeros(d), np.zeros((d, d)),
-                np.zeros(d), np.zeros(d), np.zeros(d))
-
-
-@njit(cache=True)
-def search(x, action, k_max, d_max, tree, out_idx, out_dist, work):
+def search(x, action, k_max, d_max, tree, out_idx, out_dist):
     """The at most ``k_max`` nearest samples of ``action`` within ``d_max`` of ``x``.
 
     Writes them into ``out_idx``/``out_dist`` by (distance, index), pads with -1 and inf, and
-    returns how many were found. ``work`` is a :data:`Work` with room for ``k_max``.
+    returns how many were found.
     """
     nodes, splits, leaf_points, leaf_samples, roots, counts = tree
     for j in range(k_max):
         out_idx[j] = -1
         out_dist[j] = np.inf
     n_found = 0
-    best_sq = work.best_sq
+    best_sq = np.empty(k_max)
     limit = d_max * d_max * (1.0 + 1e-9)  # the squared bound until k_max are found
     # pending subtrees, each with the query's offset from its cell along every coordinate
     # and the squared distance bound that these give (Arya and Mount's incremental bound)
     d = len(x)
-    if counts[DEPTH] + 2 <= STACK:
-        stack, bound, offset = work.stack, work.bound, work.offset
-        for c in range(d):
-            offset[0, c] = 0.0  # deeper rows are copied from their parents before use
-    else:
-        stack = np.empty(counts[DEPTH] + 2, dtype=np.int64)
-        bound = np.empty(counts[DEPTH] + 2)
-        offset = np.zeros((counts[DEPTH] + 2, d))
+    stack = np.empty(counts[DEPTH] + 2, dtype=np.int64)
+    bound = np.empty(counts[DEPTH] + 2)
+    offset = np.zeros((counts[DEPTH] + 2, d))
     stack[0], bound[0], top = roots[action], 0.0, 1
     while top > 0:
         top -= 1
@@ -269,8 +236,7 @@ def search(x, action, k_max, d_max, tree, out_idx, out_dist, work):
             near, far = nodes[node, LEFT], nodes[node, RIGHT]
             if diff > 0.0:
                 near, far = far, near
-            for c in range(d):
-                offset[top + 1, c] = offset[top, c]  # the near cell: as its parent
+            offset[top + 1] = offset[top]  # the near cell: as its parent
             stack[top + 1], bound[top + 1] = near, bound[top]
             offset[top, dim] = abs(diff)  # the far cell lies beyond the split
             total = 0.0
@@ -449,20 +415,9 @@ def hull_inside(rows, x, intercept, rank_rtol, hull_rtol):
     Inside iff x̃ᵀ(K̃ᵀK̃)⁺x̃ <= max_i v_ii (1 + hull_rtol), with K̃ = [K 1] and x̃ = [x 1] if
     ``intercept``, else K and x.
     """
-    cfg = np.zeros(N_CFG)
-    cfg[K_MAX], cfg[HULL] = 1, INTERCEPT if intercept else ORIGIN
-    return _hull_inside(rows, x, intercept, rank_rtol, hull_rtol, workspace(cfg, rows.shape[1]))
-
-
-@njit(cache=True)
-def _hull_inside(rows, x, intercept, rank_rtol, hull_rtol, work):
-    """:func:`hull_inside` in ``work``'s hull arrays (sized for ``intercept``)."""
     n, d = rows.shape
     p = d + 1 if intercept else d
-    gram, low, v, y = work.gram, work.low, work.v, work.y
-    for a in range(p):
-        for b in range(p):
-            gram[a, b] = 0.0
+    gram = np.zeros((p, p))
     for i in range(n):
         for a in range(d):
             for b in range(a, d):
@@ -474,12 +429,13 @@ def _hull_inside(rows, x, intercept, rank_rtol, hull_rtol, work):
     for a in range(p):
         for b in range(a):
             gram[a, b] = gram[b, a]
-    fast = _well_conditioned_factor(gram, rank_rtol, 0.0, low, work.e, y)
+    low, v, y = np.zeros((p, p)), np.ones(p), np.zeros(p)
+    fast = _well_conditioned_factor(gram, rank_rtol, 0.0, low, np.zeros(p), y)
     if not fast:
         vec, inv = _pinv_spectrum(gram, rank_rtol, 0.0)
     lev_max, form = 0.0, 0.0
     for i in range(n + 1):
-        for a in range(d):  # v: a row of K̃, or x̃ (its last entry is always 1)
+        for a in range(d):  # v: a row of K̃, or x̃ (its last entry stays 1)
             v[a] = rows[i, a] if i < n else x[a]
         form = _solve_norm(low, v, y) if fast else _spectral_form(v, v, vec, inv)
         if i < n:
@@ -526,15 +482,6 @@ def local_regression(rows, values, weights, x, rank_rtol, fit=MINNORM, ridge=0.0
     Gram matrix) count as zero. ``fit=LSTSQ`` and ``fit=RIDGE`` (S + ridge · I in place of S) are
     the ablations of :data:`hrl.core.hedger.LWR_FITS`.
     """
-    cfg = np.zeros(N_CFG)
-    cfg[K_MAX] = 1
-    return _local_regression(rows, values, weights, x, rank_rtol, fit, ridge,
-                             workspace(cfg, rows.shape[1]))
-
-
-@njit(cache=True)
-def _local_regression(rows, values, weights, x, rank_rtol, fit, ridge, work):
-    """:func:`local_regression` in ``work``'s LWR arrays."""
     if fit == LSTSQ:
         return _lstsq_fit(rows, values, weights, x)
     n, d = rows.shape
@@ -545,18 +492,16 @@ def _local_regression(rows, values, weights, x, rank_rtol, fit, ridge, work):
         for a in range(d):
             sq += (rows[i, a] - x[a]) ** 2
         design += weights[i] * sq
-    c_mean, scatter, rhs, dc = work.c_mean, work.scatter, work.rhs, work.dc
-    for a in range(d):
-        c_mean[a] = 0.0
-        rhs[a] = 0.0
-        for b in range(d):
-            scatter[a, b] = 0.0
+    c_mean = np.zeros(d)
     q_mean = 0.0
     for i in range(n):
         share = weights[i] / total
         q_mean += share * values[i]
         for a in range(d):
             c_mean[a] += share * (rows[i, a] - x[a])
+    scatter = np.zeros((d, d))
+    rhs = np.zeros(d)
+    dc = np.empty(d)
     for i in range(n):
         for a in range(d):
             dc[a] = rows[i, a] - x[a] - c_mean[a]
@@ -570,15 +515,12 @@ def _local_regression(rows, values, weights, x, rank_rtol, fit, ridge, work):
             scatter[a, b] = scatter[b, a]
         if fit == RIDGE:
             scatter[a, a] += ridge
-    low, y, z = work.s_low, work.s_y, work.s_z
-    if _well_conditioned_factor(scatter, rank_rtol, design, low, work.s_e, y):
-        # c̄ᵀS⁻¹r = (L⁻¹c̄)·(L⁻¹r), summed in index order from 0 as an array's sum is
+    low, y, z = np.zeros((d, d)), np.zeros(d), np.zeros(d)
+    if _well_conditioned_factor(scatter, rank_rtol, design, low, np.zeros(d), y):
+        # c̄ᵀS⁻¹r = (L⁻¹c̄)·(L⁻¹r)
         _solve_norm(low, c_mean, y)
         _solve_norm(low, rhs, z)
-        form = 0.0
-        for a in range(d):
-            form += y[a] * z[a]
-        return q_mean - form
+        return q_mean - (y * z).sum()
     vec, inv = _pinv_spectrum(scatter, rank_rtol, design)
     return q_mean - _spectral_form(c_mean, rhs, vec, inv)
 
@@ -588,26 +530,26 @@ def _local_regression(rows, values, weights, x, rank_rtol, fit, ridge, work):
 
 
 @njit(cache=True)
-def predict(x, action, cfg, points, values, tree, out_idx, out_w, work):
+def predict(x, action, cfg, points, values, tree, out_idx, out_w):
     """Algorithm 1 for one (state, action): returns ``(q, known)``.
 
     The neighbours used and their weights go to ``out_idx``/``out_w`` (all -1 and 0 where the
-    prediction is unknown). ``work`` is a :func:`workspace` for ``cfg``.
+    prediction is unknown).
     """
     k_max = int(cfg[K_MAX])
-    n = search(x, action, k_max, cfg[D_MAX], tree, out_idx, out_w, work)  # out_w: distances
+    n = search(x, action, k_max, cfg[D_MAX], tree, out_idx, out_w)  # out_w: distances
     known = n >= int(cfg[K_MIN])
-    rows = work.rows[:n]
+    rows = np.empty((n, len(x)))
     for i in range(n):
         rows[i] = points[out_idx[i]]
     hull = int(cfg[HULL])
     if known and hull != NO_HULL:
-        known = _hull_inside(rows, x, hull == INTERCEPT, cfg[RANK_RTOL], cfg[HULL_RTOL], work)
+        known = hull_inside(rows, x, hull == INTERCEPT, cfg[RANK_RTOL], cfg[HULL_RTOL])
     if not known:
         out_idx[:] = -1
         out_w[:] = 0.0
         return cfg[Q_DEFAULT], False
-    vals = work.vals[:n]
+    vals = np.empty(n)
     h = cfg[H]
     for i in range(n):
         out_w[i] = np.exp(-((out_w[i] / h) ** 2))
@@ -615,8 +557,8 @@ def predict(x, action, cfg, points, values, tree, out_idx, out_w, work):
     out_w[n:] = 0.0
     if int(cfg[METHOD]) == WA:
         return weighted_average(vals, out_w[:n]), True
-    return _local_regression(rows, vals, out_w[:n], x, cfg[RANK_RTOL], int(cfg[LWR_FIT]),
-                             cfg[LWR_RIDGE], work), True
+    return local_regression(rows, vals, out_w[:n], x, cfg[RANK_RTOL], int(cfg[LWR_FIT]),
+                            cfg[LWR_RIDGE]), True
 
 
 @njit(cache=True)
@@ -627,20 +569,21 @@ def predict_batch(states, actions, cfg, points, values, tree):
     known = np.empty(m, dtype=np.bool_)
     idx = np.empty((m, k_max), dtype=np.int64)
     w = np.empty((m, k_max))
-    work = workspace(cfg, states.shape[1])
     for i in range(m):
-        q[i], known[i] = predict(states[i], actions[i], cfg, points, values, tree, idx[i], w[i],
-                                 work)
+        q[i], known[i] = predict(states[i], actions[i], cfg, points, values, tree, idx[i], w[i])
     return q, known, idx, w
 
 
 @njit(cache=True)
-def action_values(x, available, cfg, points, values, tree, work):
+def action_values(x, available, cfg, points, values, tree):
     """Predicted values of every action in state ``x``; -inf where ``available`` is False."""
+    k_max = int(cfg[K_MAX])
+    idx = np.empty(k_max, dtype=np.int64)
+    w = np.empty(k_max)
     q = np.full(len(available), -np.inf)
     for a in range(len(available)):
         if available[a]:
-            q[a] = predict(x, a, cfg, points, values, tree, work.idx, work.w, work)[0]
+            q[a] = predict(x, a, cfg, points, values, tree, idx, w)[0]
     return q
 
 
@@ -651,22 +594,24 @@ _neighbour_rule = njit(cache=True, inline="always")(reference.neighbour_rule)
 
 @njit(cache=True)
 def train(state, action, reward, next_state, discount, available, cfg, points, values,
-          actions, tree, work):
+          actions, tree):
     """Algorithm 2 for one experience; returns the new sample's value.
 
     q_new = q_t + α(r + discount · max_{a′ available} q(s′, a′) − q_t), with no next value
     where ``discount`` is 0; (s, q_new) joins the action's set and each neighbour i used for
-    q_t moves q_i ← q_i + α w_i (q_new − q_i). ``work`` is a :func:`workspace` for ``cfg``.
+    q_t moves q_i ← q_i + α w_i (q_new − q_i).
     """
     alpha = cfg[ALPHA]
     q_next = 0.0
     if discount > 0.0:
-        q_next = action_values(next_state, available, cfg, points, values, tree, work).max()
-    used, w = work.used, work.used_w
-    q_t = predict(state, action, cfg, points, values, tree, used, w, work)[0]
+        q_next = action_values(next_state, available, cfg, points, values, tree).max()
+    k_max = int(cfg[K_MAX])
+    used = np.empty(k_max, dtype=np.int64)
+    w = np.empty(k_max)
+    q_t = predict(state, action, cfg, points, values, tree, used, w)[0]
     q_new = _learning_rule(q_t, reward, discount, q_next, alpha)
     insert(state, action, q_new, points, values, actions, tree)
-    for i in range(len(used)):
+    for i in range(k_max):
         j = used[i]
         if j >= 0:
             values[j] = _neighbour_rule(values[j], w[i], q_new, alpha)
@@ -675,11 +620,11 @@ def train(state, action, reward, next_state, discount, available, cfg, points, v
 
 @njit(cache=True)
 def train_batch(states, actions_t, rewards, next_states, discounts, available, cfg, points,
-                values, actions, tree, work):
+                values, actions, tree):
     """Algorithm 2 for m experiences in the order given."""
     m = len(actions_t)
     out = np.empty(m)
     for i in range(m):
         out[i] = train(states[i], actions_t[i], rewards[i], next_states[i], discounts[i],
-                       available[i], cfg, points, values, actions, tree, work)
+                       available[i], cfg, points, values, actions, tree)
     return out

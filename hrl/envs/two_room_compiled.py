@@ -100,7 +100,7 @@ def step(position, action, steps, params, obstacles, directions):
 # --- The agent -------------------------------------------------------------------------------
 
 @njit(cache=True)
-def choose(rng, epsilon, greedy, first, x, mask, cfg, points, values, tree, work):
+def choose(rng, epsilon, greedy, first, x, mask, cfg, points, values, tree):
     """:meth:`hrl.core.agent.Learner.act` with :func:`hrl.core.agent.greedy_action`.
 
     Explores with probability ``epsilon`` (not when ``greedy``), uniformly among the True
@@ -118,7 +118,7 @@ def choose(rng, epsilon, greedy, first, x, mask, cfg, points, values, tree, work
                 if k == 0:
                     return i
                 k -= 1
-    q = kernels.action_values(x, mask, cfg, points, values, tree, work)
+    q = kernels.action_values(x, mask, cfg, points, values, tree)
     top = q[0]
     for i in range(1, n):
         if q[i] > top:
@@ -158,7 +158,7 @@ def gauss(x, centre, h, two):
 
 
 @njit(cache=True)
-def _replay(stack, count, n_choices, cfg, points, values, actions, tree, work):
+def _replay(stack, count, n_choices, cfg, points, values, actions, tree):
     """Replays the first ``count`` experiences of ``stack`` newest first (Algorithm 2)."""
     states, choices, rewards, nexts, discounts, masks = stack
     m = count
@@ -176,7 +176,7 @@ def _replay(stack, count, n_choices, cfg, points, values, actions, tree, work):
         nx[i] = nexts[j]
         d[i] = discounts[j]
         av[i] = masks[j]
-    kernels.train_batch(s, a, r, nx, d, av, cfg, points, values, actions, tree, work)
+    kernels.train_batch(s, a, r, nx, d, av, cfg, points, values, actions, tree)
 
 
 @njit(cache=True)
@@ -240,7 +240,6 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
     stacks = [_new_stack(max_steps, dim, n_options if j == 0 else n_actions)
               for j in range(n_learners)]
     counts = np.zeros(n_learners, dtype=np.int64)
-    works = [kernels.workspace(cfgs[j], dim) for j in range(n_learners)]
     mask = np.ones(n_options, dtype=np.bool_)
     next_mask = np.ones(n_options, dtype=np.bool_)
     every = np.ones(n_actions, dtype=np.bool_)
@@ -252,7 +251,7 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
     status = MOVED
     while True:
         choice = choose(rng, epsilon[0], greedy[0], first[0], state, mask, cfgs[0], points[0],
-                        values[0], trees[0], works[0])
+                        values[0], trees[0])
         offered += offered_here
         # -- execute the option (hrl.core.agent.execute)
         j = option_learner[choice]
@@ -263,7 +262,7 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
                 action = option_action[choice]
             else:
                 action = choose(rng, epsilon[j], greedy[j], first[j], here, every, cfgs[j],
-                                points[j], values[j], trees[j], works[j])
+                                points[j], values[j], trees[j])
             reward, status = step(position, action, steps, params, obstacles, directions)
             taken[steps], paid[steps] = action, reward
             steps += 1
@@ -287,19 +286,19 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
                         r_sub, d_sub = 0.0, gamma
                     if replay[j] == 2:
                         kernels.train(here, action, r_sub, position, d_sub, every, cfgs[j],
-                                      points[j], values[j], actions[j], trees[j], works[j])
+                                      points[j], values[j], actions[j], trees[j])
                     counts[j] = _push(stacks[j], counts[j], here, action, r_sub, position,
                                       d_sub, every)
                     if r_sub != 0.0:
                         _replay(stacks[j], counts[j], n_actions, cfgs[j], points[j],
-                                values[j], actions[j], trees[j], works[j])
+                                values[j], actions[j], trees[j])
                         counts[j] = 0
             here[:] = position
             if terminated or status != MOVED:
                 if kinds[choice] == SUBGOAL:  # the sub-task's run ends (Learner.end_run)
                     if replay[j] == 1 and counts[j] > 0:
                         _replay(stacks[j], counts[j], n_actions, cfgs[j], points[j],
-                                values[j], actions[j], trees[j], works[j])
+                                values[j], actions[j], trees[j])
                     counts[j] = 0
                 break
         k = steps - start
@@ -320,12 +319,12 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
             d_top = 0.0 if status == GOAL else discount
             if replay[0] == 2:
                 kernels.train(state, choice, total, position, d_top, next_mask, cfgs[0],
-                              points[0], values[0], actions[0], trees[0], works[0])
+                              points[0], values[0], actions[0], trees[0])
             counts[0] = _push(stacks[0], counts[0], state, choice, total, position, d_top,
                               next_mask)
             if total != 0.0:
                 _replay(stacks[0], counts[0], n_options, cfgs[0], points[0],
-                        values[0], actions[0], trees[0], works[0])
+                        values[0], actions[0], trees[0])
                 counts[0] = 0
         decisions += 1
         if kinds[choice] == SUBGOAL:
@@ -338,7 +337,7 @@ def run(rng, position, params, obstacles, directions, kinds, option_action, opti
             break
     if learning[0] and replay[0] == 1 and counts[0] > 0:  # the top level's end of run
         _replay(stacks[0], counts[0], n_options, cfgs[0], points[0], values[0],
-                actions[0], trees[0], works[0])
+                actions[0], trees[0])
     return (trajectory[:steps + 1], taken[:steps], paid[:steps], status == GOAL, decisions,
             option_calls, option_steps, offered)
 
@@ -362,23 +361,6 @@ def supports(env, agent) -> bool:
         elif type(option) is not Primitive:
             return False
     return agent.top.rng is agent.rng
-
-
-#: The last run's learners' arrays and their typed lists (building a typed list from Python
-#: costs about 20 µs an item, and most runs find the same arrays as the run before).
-_last_lists: list = [[], ()]
-
-
-def _typed_lists(arrays: list[tuple]) -> tuple:
-    """The learners' ``(cfg, points, values, actions, tree)`` as five typed lists."""
-    held, lists = _last_lists
-    if len(held) == len(arrays) and all(
-            x is y for old, new in zip(held, arrays, strict=True)
-            for x, y in zip(old, new, strict=True)):
-        return lists
-    lists = tuple(List([a[i] for a in arrays]) for i in range(5))
-    _last_lists[:] = [arrays, lists]
-    return lists
 
 
 def run_episode(env: TwoRoom, agent: Agent) -> RunResult:
@@ -421,7 +403,7 @@ def run_episode(env: TwoRoom, agent: Agent) -> RunResult:
         r_terms[i], gauss_reward[i] = o.spec.r_term, o.spec.reward == "gauss"
     # online replay trains every step and replays the stack too: at most two samples a step
     arrays = [learner.q.kernel_arrays(2 * max_steps) for learner in learners]
-    cfgs, points, values, actions, trees = _typed_lists(arrays)
+    cfgs, points, values, actions, trees = (List([a[i] for a in arrays]) for i in range(5))
     p = [learner.params for learner in learners]
     out = run(agent.rng, position, params, obstacles, directions, kinds, option_action,
               option_learner, lows, highs, centres, widths, r_terms, gauss_reward,

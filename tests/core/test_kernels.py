@@ -89,30 +89,6 @@ def test_search_identical_states_beyond_a_leaf():
     assert idx[1].tolist() == list(range(10)) and np.all(dist[1] == 0.0)
 
 
-def test_search_deeper_than_a_workspace_holds():
-    # states stored in increasing order keep splitting the last leaf, so the tree grows about a
-    # level per half leaf: past the workspace's STACK levels the search takes its own arrays,
-    # and it still gives brute force's answer, before and after, with the same workspace
-    qf = QFunction(1, 1, HedgerParams(k_min=1, k_max=10, d_max=40.0))
-    xs = np.arange(1500) * 0.1
-    queries = np.array([[0.05], [3.7], [9.93], [74.93], [149.9], [200.0]])
-    depths = []
-    for stop in (100, 1500, 100):  # shallow, deep, and shallow again on the same workspace
-        shallow = QFunction(1, 1, qf.params)
-        shallow._work = qf._work
-        target = qf if stop == 1500 else shallow
-        for i in range(len(target), stop):
-            target.add([xs[i]], 0, 0.0)
-        idx, dist = target.neighbours(queries, np.zeros(len(queries), dtype=int))
-        for row, x in enumerate(queries):
-            found, d = R.nearest(xs[:stop, None], x, 10, 40.0)
-            np.testing.assert_array_equal(idx[row, : len(found)], found)
-            np.testing.assert_array_equal(dist[row, : len(found)], d)
-            assert np.all(idx[row, len(found):] == -1)
-        depths.append(target.kernel_arrays(0)[4][5][K.DEPTH])
-    assert depths[0] + 2 <= K.STACK < depths[1] + 2
-
-
 def test_samples_of_an_added_action():
     qf = QFunction(2, 4, HedgerParams(k_min=1))
     rng = np.random.default_rng(0)

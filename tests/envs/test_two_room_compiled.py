@@ -81,7 +81,7 @@ def test_the_choice_draws_as_the_learner_does(ties, epsilon):
         mask[int(fill.integers(4))] = True
         want = learner.act(x, mask)
         got = tc.choose(twin, epsilon, False, ties == "first", x, mask, q._cfg, q._points, q._q,
-                        q._tree, q._work)
+                        q._tree)
         assert got == want
         assert twin.random() == learner.rng.random()   # the same draws, in the same order
     # a greedy learner never explores, whatever its ε
@@ -89,7 +89,7 @@ def test_the_choice_draws_as_the_learner_does(ties, epsilon):
     x = np.array([10.0, 10.0])
     every = np.ones(4, dtype=bool)
     assert learner.act(x) == tc.choose(twin, epsilon, True, ties == "first", x, every, q._cfg,
-                                       q._points, q._q, q._tree, q._work)
+                                       q._points, q._q, q._tree)
 
 
 def _build(name: str, seed: int, **changes):
