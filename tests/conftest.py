@@ -9,6 +9,24 @@ import pytest
 from hrl.engine import machines
 
 
+def pytest_configure(config):
+    """Each test process set up as a process that runs units is: numba's list helpers cached."""
+    from hrl.engine import executors
+
+    executors.cache_list_helpers()
+
+
+def pytest_collection_modifyitems(config, items):
+    """The built book's browser tests first, the others as collected.
+
+    They take longest, and share one browser and the pages they open again (test_book_html's
+    ``opened``) within a process: first, they go to one worker together (pytest-xdist hands
+    out the first tests in large consecutive batches), and the run does not end waiting on them.
+    """
+    first = [item for item in items if item.path.name == "test_book_html.py"]
+    items[:] = first + [item for item in items if item.path.name != "test_book_html.py"]
+
+
 def _replays_here() -> None:
     """Skips a test that reruns the humanoid against its cache where the cache cannot replay.
 
@@ -56,10 +74,51 @@ def cached_scorecard():
     """Every claim's result computed from the cache, once per test process.
 
     Computing it reads and verifies every cache (some ten seconds); the tests only read it.
+    Meanwhile three checks the loaders repeat for each of the 330 seed files read (first as a
+    cache is verified, then as the seed's arrays are loaded) are remembered by their inputs:
+    a manifest's check against the schema (the same manifest's, by its path and content), a
+    job's code identity (the same job's, by the library folder and the job's modules; the code
+    does not change meanwhile) and a seed file's check against its record (the same file, by
+    its inode, time and size, and the same record). Each cache is still checked whole, and each
+    seed file against its manifest, once.
     """
-    from hrl.analysis import scorecard
+    import json
+    import os
 
-    return scorecard.scorecard()
+    from hrl.analysis import scorecard
+    from hrl.engine import disk, identity, manifests, seedfiles
+
+    schema_check, code_identity = manifests.manifest_problem, identity.identity
+    file_check = seedfiles.seed_file_problem
+    said: dict[tuple, object] = {}
+
+    def once(key, check, *args):
+        if key not in said:
+            said[key] = check(*args)
+        return said[key]
+
+    def manifest_problem(manifest, path):
+        return once(("schema", str(path), json.dumps(manifest, sort_keys=True)), schema_check,
+                    manifest, path)
+
+    def job_identity(job):
+        return once(("identity", str(identity.PACKAGE_DIR), tuple(job.code_roots())),
+                    code_identity, job)
+
+    def seed_file_problem(folder, seed, record):
+        try:
+            found = os.lstat(disk.seed_path(folder, seed))
+        except OSError:
+            return file_check(folder, seed, record)
+        return once(("seed file", str(folder), seed, json.dumps(record, sort_keys=True),
+                     found.st_ino, found.st_mtime_ns, found.st_size), file_check,
+                    folder, seed, record)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(manifests, "manifest_problem", manifest_problem)
+        patch.setattr(identity, "identity", job_identity)
+        patch.setattr(seedfiles, "seed_file_problem", seed_file_problem)
+        return scorecard.scorecard()
 
 
 @pytest.fixture(scope="session")

@@ -13,8 +13,10 @@ sideways) and on a figure with text (a plot or a diagram) shown below MIN_FIGURE
 natural width. A picture without text, such as a render, is exempt when it, or the figure it
 is in, has a class whose name says ``render`` or ``photo`` (``:figclass: render`` on a
 ``{glue:figure}``). The figures are drawn for the content column that
-test_figures_are_drawn_for_the_column measures (hrl.analysis.figures.COLUMN_PX). A full-page
-screenshot of each page goes to _build/screenshots/.
+test_figures_are_drawn_for_the_column measures (hrl.analysis.figures.COLUMN_PX). When this file
+is named on the command line (`pytest -q tests/test_book_html.py`, as the README and .ci/run
+run it), a full-page screenshot of each page goes to _build/screenshots/; the whole suite's run
+checks the same pages without writing them (a long page's screenshot costs seconds).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import shutil
 import threading
 from html.parser import HTMLParser
 from pathlib import Path
+from typing import NamedTuple
 from urllib.parse import unquote, urldefrag, urlsplit
 
 import pytest
@@ -176,6 +179,14 @@ def base_url():
 
 
 @pytest.fixture(scope="module")
+def screenshots(request) -> bool:
+    """Whether test_page writes its screenshot: when this file is named on the command line."""
+    here = Path(__file__).resolve()
+    start = Path(request.config.invocation_params.dir)
+    return any((start / arg.split("::")[0]).resolve() == here for arg in request.config.args)
+
+
+@pytest.fixture(scope="module")
 def browser():
     executable = CHROMIUM if CHROMIUM.exists() else Path(shutil.which("chromium"))
     with sync_api.sync_playwright() as playwright:
@@ -274,8 +285,18 @@ def _local_target(url: str, base_url: str) -> tuple[str, str] | None:
     return path, unquote(fragment)
 
 
-@pytest.mark.parametrize("page", PAGES)
-def test_page(page, base_url, browser):
+class _Shown(NamedTuple):
+    """A page opened in a fresh browser context and inspected (:data:`_INSPECT`)."""
+
+    context: object
+    tab: object
+    report: dict
+    problems: list[str]
+    """What went wrong as it loaded (console, page errors, requests), as it still goes on."""
+
+
+def _open(browser, base_url: str, page: str) -> _Shown:
+    """``page`` loaded in a fresh context (empty local storage), idle, and inspected."""
     problems: list[str] = []
     context = browser.new_context(viewport=VIEWPORT)
     tab = context.new_page()
@@ -310,12 +331,48 @@ def test_page(page, base_url, browser):
         tab.wait_for_load_state("networkidle", timeout=60_000)
         report = tab.evaluate(_INSPECT)
         tab.wait_for_load_state("networkidle", timeout=60_000)  # fonts MathJax asked for
-        shot = SCREENSHOTS / (page.removesuffix(".html").replace("/", "__") + ".png")
-        shot.parent.mkdir(parents=True, exist_ok=True)
-        _screenshot(context, tab, shot)
-    finally:
+    except BaseException:
         context.close()
+        raise
+    return _Shown(context, tab, report, problems)
 
+
+#: The pages that tests after test_page read again (the figure column and the videos of the
+#: chapters, the scorecard's badges): each is opened and inspected once per process, by
+#: whichever test comes first, and kept open for the others (a page's load costs seconds).
+KEPT = {"book/ch2_rl.html", "book/ch3_options.html", "book/scorecard.html"}
+
+
+@pytest.fixture(scope="module")
+def opened(base_url, browser):
+    """``opened(page)``: the page of KEPT as :func:`_open` shows it, opened once."""
+    shown: dict[str, _Shown] = {}
+
+    def get(page: str) -> _Shown:
+        assert page in KEPT, page
+        if page not in shown:
+            shown[page] = _open(browser, base_url, page)
+        return shown[page]
+
+    yield get
+    for kept in shown.values():
+        kept.context.close()
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_page(page, base_url, browser, opened, screenshots):
+    shown = opened(page) if page in KEPT else _open(browser, base_url, page)
+    try:
+        if screenshots:
+            shot = SCREENSHOTS / (page.removesuffix(".html").replace("/", "__") + ".png")
+            shot.parent.mkdir(parents=True, exist_ok=True)
+            _screenshot(shown.context, shown.tab, shot)
+        problems = list(shown.problems)   # what went wrong until now
+    finally:
+        if page not in KEPT:
+            shown.context.close()
+
+    report = shown.report
     problems += [f"broken image: {src}" for src in report["brokenImages"]]
     problems += [f"a table wider than its container ({t['width']} px in {t['container']} px): "
                  f"{t['name']}" for t in report["wideTables"]]
@@ -353,7 +410,7 @@ def test_the_book_has_pages():
     assert "book/intro.html" in PAGES, PAGES
 
 
-def test_figures_are_drawn_for_the_column(base_url, browser):
+def test_figures_are_drawn_for_the_column(opened):
     """The theme's content column is as wide as the figures are drawn for.
 
     hrl.analysis.figures draws a figure COLUMN_PX wide at most, so that it is shown at its
@@ -361,13 +418,7 @@ def test_figures_are_drawn_for_the_column(base_url, browser):
     """
     from hrl.analysis import figures
 
-    context = browser.new_context(viewport=VIEWPORT)
-    tab = context.new_page()
-    try:
-        tab.goto(base_url + "book/ch2_rl.html", wait_until="load", timeout=60_000)
-        width = tab.evaluate(_INSPECT)["figureWidth"]
-    finally:
-        context.close()
+    width = opened("book/ch2_rl.html").report["figureWidth"]
     assert width is not None, "chapter 2 shows no figure"
     assert abs(width - figures.COLUMN_PX) <= 2, (
         f"the theme's figure column is {width} px wide; hrl.analysis.figures.COLUMN_PX is "
@@ -378,23 +429,17 @@ def test_figures_are_drawn_for_the_column(base_url, browser):
 FIRST_SCREENS_PX = 1800
 
 
-def test_every_verdict_is_on_the_scorecards_first_two_screens(base_url, browser):
+def test_every_verdict_is_on_the_scorecards_first_two_screens(opened):
     """At 1280 × 900 every conclusion's badge lies within FIRST_SCREENS_PX of the page's top."""
     from hrl.analysis import scorecard
 
-    context = browser.new_context(viewport=VIEWPORT)
-    tab = context.new_page()
-    try:
-        tab.goto(base_url + "book/scorecard.html", wait_until="load", timeout=60_000)
-        badges = tab.evaluate("""() => Array.from(document.querySelectorAll(
-            ".hrl-grid tr[data-claim]")).map((row) => {
-              const badge = row.querySelector(".hrl-verdict");
-              const box = badge.getBoundingClientRect();
-              return {claim: row.dataset.claim, bottom: box.bottom + window.scrollY,
-                      word: badge.textContent, shown: box.width > 0 && box.height > 0};
-            })""")
-    finally:
-        context.close()
+    badges = opened("book/scorecard.html").tab.evaluate("""() => Array.from(
+        document.querySelectorAll(".hrl-grid tr[data-claim]")).map((row) => {
+          const badge = row.querySelector(".hrl-verdict");
+          const box = badge.getBoundingClientRect();
+          return {claim: row.dataset.claim, bottom: box.bottom + window.scrollY,
+                  word: badge.textContent, shown: box.width > 0 && box.height > 0};
+        })""")
     expected = {c.key for c in scorecard.CLAIMS if c.kind == scorecard.CONCLUSION}
     assert {b["claim"] for b in badges} == expected
     late = [(b["claim"], round(b["bottom"])) for b in badges
@@ -448,15 +493,9 @@ VIDEO_PAGES = {"book/ch2_rl.html": 3, "book/ch3_options.html": 1}
 
 
 @pytest.mark.parametrize("page", sorted(VIDEO_PAGES))
-def test_videos_load_play_and_have_a_poster(page, base_url, browser):
+def test_videos_load_play_and_have_a_poster(page, base_url, opened):
     """Every video of the page plays offline in Chromium: poster shown, enough data, moving."""
-    context = browser.new_context(viewport=VIEWPORT)
-    tab = context.new_page()
-    try:
-        tab.goto(base_url + page, wait_until="load", timeout=60_000)
-        videos = tab.evaluate(_PLAY)
-    finally:
-        context.close()
+    videos = opened(page).tab.evaluate(_PLAY)
     assert len(videos) == VIDEO_PAGES[page], videos
     for v in videos:
         assert v["src"].startswith(base_url) and v["src"].endswith(".mp4"), v

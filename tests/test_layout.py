@@ -6,6 +6,7 @@ from the sources with ``ast`` (at the top of a module or inside a function), so 
 counts as much as any other.
 """
 
+import json
 import os
 import subprocess
 import sys
@@ -73,29 +74,56 @@ importlib.util.find_spec = lambda name, *a: None if name.split('.')[0] in (
 """
 
 
-def without_3d(*args: str) -> subprocess.CompletedProcess:
-    code = ("import importlib.util; _find = importlib.util.find_spec\n" + BLOCK
-            + "import sys; from hrl.engine.cli import main; sys.exit(main(sys.argv[1:]))")
+#: Runs each command line given (a JSON list of argument lists) through the command's main, in
+#: turn, in this one process, and prints each one's exit status, output and errors as JSON.
+COMMANDS = """
+import contextlib, io, json, sys
+from hrl.engine.cli import main
+said = []
+for argv in json.loads(sys.argv[1]):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as stop:
+            code = stop.code
+    said.append({"returncode": code, "stdout": out.getvalue(), "stderr": err.getvalue()})
+print(json.dumps(said))
+"""
+
+
+def without_3d(*commands: list[str]) -> list[dict]:
+    """What ``hrl`` says to each command line, in one Python where mujoco and dm_control are not.
+
+    One process for all of them (a Python's start costs more than most commands here); each
+    gives its exit status, ``stdout`` and ``stderr``.
+    """
+    code = "import importlib.util; _find = importlib.util.find_spec\n" + BLOCK + COMMANDS
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                          env=env, cwd=ROOT)
+    done = subprocess.run([sys.executable, "-c", code, json.dumps(commands)],
+                          capture_output=True, text=True, env=env, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def test_2d_runs_without_the_3d_extra(tmp_path):
-    listed = without_3d("list")
-    assert listed.returncode == 0, listed.stderr
-    assert "2d-flat-wa" in listed.stdout and "3d-flat" in listed.stdout
-    assert "need the 3d extra" in listed.stderr
-    ran = without_3d("run", "2d-flat-wa", "--seeds", "0", "--out", str(tmp_path), "--quiet")
-    assert ran.returncode == 0, ran.stderr
+    # seed 19 of 2d-flat-wa: its cheapest (a third of a second)
+    listed, ran, refused, measurement = without_3d(
+        ["list"], ["run", "2d-flat-wa", "--seeds", "19", "--out", str(tmp_path), "--quiet"],
+        ["run", "3d-flat", "--seeds", "0", "--out", str(tmp_path)],
+        ["run", "field3d-speed", "--out", str(tmp_path)])
+    assert listed["returncode"] == 0, listed["stderr"]
+    assert "2d-flat-wa" in listed["stdout"] and "3d-flat" in listed["stdout"]
+    assert "need the 3d extra" in listed["stderr"]
+    assert ran["returncode"] == 0, ran["stderr"]
     rows = pd.read_csv(tmp_path / "2d-flat-wa" / "runs.csv")
     cached = store.load_runs("2d-flat-wa")
-    assert seedfiles.first_difference(cached[cached.seed == 0], rows) is None
-    refused = without_3d("run", "3d-flat", "--seeds", "0", "--out", str(tmp_path))
-    assert refused.returncode == 2
-    assert refused.stderr.strip().splitlines() == [
+    assert sorted(rows.seed.unique()) == [19]
+    assert seedfiles.first_difference(cached[cached.seed == 19], rows) is None
+    assert refused["returncode"] == 2
+    assert refused["stderr"].strip().splitlines() == [
         "hrl: error: 3d-flat needs the 3d extra (mujoco, dm_control not installed): "
         "pip install -c constraints.txt -e '.[3d]'"]
-    measurement = without_3d("run", "field3d-speed", "--out", str(tmp_path))
-    assert measurement.returncode == 2 and len(measurement.stderr.strip().splitlines()) == 1
-    assert "3d extra" in measurement.stderr
+    assert measurement["returncode"] == 2
+    assert len(measurement["stderr"].strip().splitlines()) == 1
+    assert "3d extra" in measurement["stderr"]

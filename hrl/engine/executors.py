@@ -56,6 +56,36 @@ def run_unit(job: Job, task: tuple[int, int | None]) -> Unit:
                 here["cpu"], here.get("isa"), machines.package_versions())
 
 
+def prepare(job: Job) -> None:
+    """Sets this process up to run ``job``'s units: numba's list helpers cached, then the job's own.
+
+    Called once per process before the first unit (forked workers inherit it), so that no unit's
+    time includes it.
+    """
+    cache_list_helpers()
+    job.prepare()
+
+
+@functools.cache
+def cache_list_helpers() -> None:
+    """Keeps what numba compiles to build a typed list from Python in its on-disk cache.
+
+    numba compiles the helpers behind ``numba.typed.List`` (making a list, appending to it) for
+    each item type in every process, without keeping them: some two seconds in the first run of
+    the compiled 2D world, which passes its learners' arrays as typed lists. From here on they
+    are cached beside numba's own sources (or in ``NUMBA_CACHE_DIR``) as our kernels are beside
+    ours, and later processes load them. The machine code is the same either way; only where it
+    comes from changes. Where no cache can be written they are compiled, as before.
+    """
+    from numba.typed import typedlist
+
+    for helper in (typedlist._make_list, typedlist._append):
+        try:
+            helper.enable_caching()
+        except RuntimeError:  # no cache folder can be written: compiled in each process
+            return
+
+
 class ForeignWorker(RuntimeError):
     """A worker of a cluster runs other code or other package versions than this process."""
 
@@ -80,7 +110,7 @@ def remote_unit(job: Job, task: tuple[int, int | None]) -> tuple[Unit, dict]:
     except identity.CodeChanged as err:
         raise identity.CodeChanged(f"worker {worker}: {err}; nothing of it written") from None
     if job.name not in _PREPARED:
-        job.prepare()
+        prepare(job)
         _PREPARED[job.name] = {"identity": loaded, "packages": machines.package_versions(),
                                "host": socket.gethostname(), "pid": os.getpid()}
     if loaded != _PREPARED[job.name]["identity"]:

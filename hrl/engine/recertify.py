@@ -326,7 +326,7 @@ def _rerun(job: Job, todo, jobs: int, expected: dict, out, current: str, progres
     bar = tqdm(total=len(todo), desc=f"recertify {job.name}", unit="seed", disable=not progress)
     wall = cpu = 0.0
     try:
-        job.prepare()  # once here; forked workers inherit it
+        executors.prepare(job)  # once here; forked workers inherit it
         for unit in executors.results(job, todo, jobs):
             seed, rows, arrays = unit.seed, unit.rows, unit.arrays
             k = runs_of[seed]

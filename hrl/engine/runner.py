@@ -270,7 +270,7 @@ def _run_locked(experiment, seeds, jobs, folder, progress, fresh, drop, executor
                 if progress and not kernels_compiled():
                     _say("compiling the numerical kernels for this machine (the first run "
                          "only, about 30 s)")
-                experiment.prepare()
+                executors.prepare(experiment)
             bar = tqdm(total=len(todo), desc=experiment.name, unit="seed", disable=not progress)
             for unit in executors.results(experiment, [(s, None) for s in todo], jobs, executor):
                 _same_code(experiment, current, unit.seed)

@@ -270,9 +270,14 @@ def _alive(pid):
     return stat.exists() and stat.read_text().split()[2] != "Z"
 
 
+SIGNALLED = "4,17-19"
+
+
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
-    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", "0-3",
+    # the four seeds of 2d-flat-wa that cost least (about 0.6 s each); the signal follows the
+    # first seed written within a poll (50 ms), while two or more are still to run
+    cmd = [sys.executable, "-m", "hrl.engine.cli", "run", "2d-flat-wa", "--seeds", SIGNALLED,
            "--jobs", "2", "--quiet", "--out", str(tmp_path)]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     manifest = tmp_path / "2d-flat-wa" / "manifest.json"
@@ -281,7 +286,7 @@ def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
         if manifest.exists() and json.loads(manifest.read_text())["seeds"] and \
                 len(_children(proc.pid)) >= 2:
             break
-        time.sleep(0.2)
+        time.sleep(0.05)
     workers = _children(proc.pid)
     assert workers, "no workers started"
     proc.send_signal(signum)
@@ -296,12 +301,14 @@ def test_signals_stop_workers_and_keep_finished_seeds(tmp_path, signum, code):
     assert not list((tmp_path / "2d-flat-wa").rglob(".*.tmp"))
     kept = set(json.loads(manifest.read_text())["seeds"])
     assert 0 < len(kept) < 4
-    # the resume equals an uninterrupted run: the committed cache's rows for these seeds
-    assert main(["run", "2d-flat-wa", "--seeds", "0-3", "--jobs", "2", "--quiet",
+    # the resume (here, in this process) equals an uninterrupted run: the committed cache's
+    # rows for these seeds
+    assert main(["run", "2d-flat-wa", "--seeds", SIGNALLED, "--jobs", "1", "--quiet",
                  "--out", str(tmp_path)]) == 0
     resumed = pd.read_csv(tmp_path / "2d-flat-wa" / "runs.csv")
     cached = store.load_runs("2d-flat-wa")
-    assert rows_equal(resumed, cached[cached.seed < 4])
+    assert sorted(resumed.seed.unique()) == [4, 17, 18, 19]
+    assert rows_equal(resumed, cached[cached.seed.isin([4, 17, 18, 19])])
 
 
 def test_workers_die_with_their_parent(tmp_path):

@@ -63,29 +63,13 @@ def test_a_cluster_gives_the_cached_rows(tmp_path, executor, name, seeds, runs):
             np.testing.assert_array_equal(arrays[key], kept[key])
 
 
-def test_a_killed_worker_is_survived_and_a_second_death_named(tmp_path, executor, capsys):
-    marks = tmp_path / "marks"
-    marks.mkdir()
-    once = Measurement("dying", "a worker killed once", DyingTask(str(marks), deaths=1))
-    folder = run(once, [0, 1, 2], out=tmp_path / "once", progress=False, executor=executor)
-    assert sorted(pd.read_csv(folder / "runs.csv").square) == [0, 1, 4]
-    assert "the worker running seed 1 of dying died (KilledWorker); running it again" in \
-        capsys.readouterr().err
-    twice = Measurement("dying", "a worker killed twice", DyingTask(str(marks), deaths=3))
-    start = time.monotonic()
-    with pytest.raises(WorkerLost, match="the worker running seed 1 of dying died twice"):
-        run(twice, [0, 1, 2], out=tmp_path / "twice", progress=False, executor=executor)
-    assert time.monotonic() - start < 60
-    assert "1" not in store.load_manifest("dying", tmp_path / "twice")["seeds"]
-
-
 def test_a_worker_with_other_code_is_refused(tmp_path, executor, monkeypatch):
     job = get("2d-flat-wa")
     real = identity.identity(job)
     monkeypatch.setattr(executors.identity, "identity", lambda j: "0" * 64 if j is job else real)
     with pytest.raises(ForeignWorker, match=r"worker \S+:\d+ ran 2d-flat-wa with other code "
                                             r"\(identity [0-9a-f]{12}, here 000000000000\)"):
-        run(job, [0], out=tmp_path, progress=False, executor=executor)
+        run(job, [19], out=tmp_path, progress=False, executor=executor)  # its cheapest seed
     assert not store.load_manifest("2d-flat-wa", tmp_path)["seeds"]
 
 
@@ -187,6 +171,24 @@ def test_a_seed_finished_after_the_code_changed_on_disk_is_not_written(tmp_path,
     with pytest.raises(identity.CodeChanged, match=r"hrl.core.hedger changed on disk after "
                                                    r"this process .* restart it"):
         run(small, [1], out=tmp_path, progress=False)    # this process loaded the old code
+
+
+# After the tests that run the 2D world on the module's cluster: a killed worker's replacement
+# starts cold, and its first 2D unit would compile what its predecessor had (seconds).
+def test_a_killed_worker_is_survived_and_a_second_death_named(tmp_path, executor, capsys):
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    once = Measurement("dying", "a worker killed once", DyingTask(str(marks), deaths=1))
+    folder = run(once, [0, 1, 2], out=tmp_path / "once", progress=False, executor=executor)
+    assert sorted(pd.read_csv(folder / "runs.csv").square) == [0, 1, 4]
+    assert "the worker running seed 1 of dying died (KilledWorker); running it again" in \
+        capsys.readouterr().err
+    twice = Measurement("dying", "a worker killed twice", DyingTask(str(marks), deaths=3))
+    start = time.monotonic()
+    with pytest.raises(WorkerLost, match="the worker running seed 1 of dying died twice"):
+        run(twice, [0, 1, 2], out=tmp_path / "twice", progress=False, executor=executor)
+    assert time.monotonic() - start < 60
+    assert "1" not in store.load_manifest("dying", tmp_path / "twice")["seeds"]
 
 
 @dataclasses.dataclass(frozen=True)

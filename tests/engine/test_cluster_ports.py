@@ -201,8 +201,7 @@ def test_the_readme_cluster_listens_on_loopback_only(tmp_path, processes):
     assert address == _scheduler_address(worker), "hrl run and dask worker name other addresses"
     n = int(worker[worker.index("--nworkers") + 1])
     processes.start(scheduler, tmp_path)
-    time.sleep(1)
-    processes.start(worker, tmp_path)
+    processes.start(worker, tmp_path)   # it retries until the scheduler listens
     with distributed.Client(address, timeout="20s") as client:
         _wait_for_workers(client, n, processes)
         pids = processes.pids()
@@ -276,8 +275,7 @@ def test_the_readme_tls_cluster_lets_in_its_certificate_only(tmp_path, processes
     assert address == _scheduler_address(worker) and address.startswith("tls://")
     n = int(worker[worker.index("--nworkers") + 1])
     processes.start(scheduler, certs)
-    time.sleep(1)
-    processes.start(worker, certs)
+    processes.start(worker, certs)   # it retries until the scheduler listens
     ours = Security(tls_ca_file=str(certs / "ca.pem"), tls_client_cert=str(certs / "me.pem"),
                     tls_client_key=str(certs / "me.key"), require_encryption=True)
     with distributed.Client(address, security=ours, timeout="20s") as client:

@@ -1,6 +1,7 @@
 """A job's code identity follows what its code does, and only the code it imports."""
 
 import ast
+import concurrent.futures
 import glob
 import hashlib
 import json
@@ -309,18 +310,27 @@ def interpreters() -> dict[str, str]:
         candidates += [shutil.which(f"python{major}.{minor}", path=folder)
                        for major, minor in SUPPORTED]
     here = os.path.realpath(sys.executable)
-    found: dict[str, str] = {}
-    for candidate in filter(None, candidates):
+
+    def probe(candidate):
         try:
-            probe = subprocess.run(
+            return subprocess.run(
                 [candidate, "-I", "-c", "import os, sys; print(os.path.realpath(sys.executable),"
                  " '.'.join(map(str, sys.version_info[:3])))"],
                 capture_output=True, text=True, timeout=60)
         except (OSError, subprocess.TimeoutExpired):
-            continue
-        if probe.returncode != 0 or len(probe.stdout.split()) != 2:
+            return None
+
+    # each once (/bin/x and /usr/bin/x alike; the name kept, which a shim reads), all probed
+    # at once: a pyenv shim takes a good part of a second to answer
+    unique = list(dict.fromkeys(os.path.join(os.path.realpath(os.path.dirname(c)),
+                                             os.path.basename(c)) for c in candidates if c))
+    found: dict[str, str] = {}
+    with concurrent.futures.ThreadPoolExecutor(8) as pool:
+        probes = list(pool.map(probe, unique))
+    for answer in probes:
+        if answer is None or answer.returncode != 0 or len(answer.stdout.split()) != 2:
             continue  # e.g. a pyenv shim for a version that is not selected
-        real, version = probe.stdout.split()
+        real, version = answer.stdout.split()
         if tuple(map(int, version.split(".")[:2])) in SUPPORTED and real != here:
             found.setdefault(real, version)
     return found
@@ -336,10 +346,16 @@ def test_every_supported_python_gives_the_same_digests():
     text = identity.canonical(CONSTRUCTS.read_bytes())
     here = {name: identity.module_digest(name) for name in names}
     source = Path(identity.__file__).resolve()
+
+    def digests(executable):
+        return subprocess.run([executable, "-I", "-c", OTHER_INTERPRETER, str(source)],
+                              input=json.dumps([names, str(CONSTRUCTS)]), capture_output=True,
+                              text=True, timeout=300)
+
+    with concurrent.futures.ThreadPoolExecutor(len(others)) as pool:   # the Pythons at once
+        results = dict(zip(sorted(others), pool.map(digests, sorted(others)), strict=True))
     for executable, version in sorted(others.items()):
-        result = subprocess.run([executable, "-I", "-c", OTHER_INTERPRETER, str(source)],
-                                input=json.dumps([names, str(CONSTRUCTS)]), capture_output=True,
-                                text=True, timeout=300)
+        result = results[executable]
         assert result.returncode == 0, f"Python {version} ({executable}): {result.stderr}"
         there = json.loads(result.stdout)
         if there["constructs"] != text:

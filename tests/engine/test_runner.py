@@ -1,5 +1,6 @@
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 import time
@@ -57,21 +58,24 @@ def test_rerun_reproduces_cached_rows(name):
 @pytest.mark.parametrize("name", ["3d-flat", "3d-option-uninit", "3d-discovery-filter",
                                   "3d-discovery-pose"])
 def test_rerun_reproduces_cached_humanoid_rows(name, replays_here):
-    # The humanoid's cache too: the first two runs of a cached seed again, physics and stand-ups
-    # included, exactly (times aside). Of the seeds whose first two runs have a stand-up (and
-    # call an option, where the learner has options), the one of the fewest steps: a run of the
-    # humanoid costs some ten milliseconds a step.
+    # The humanoid's cache too: the first run of a cached seed again, physics and stand-ups
+    # included, exactly (times aside). Of the seeds whose first run has a stand-up (and an
+    # option that runs for more than a step, where the learner has options), the one of the
+    # fewest steps: a run of the humanoid costs some ten milliseconds a step. (A run that starts
+    # from what the ones before learned: test_bitwise reruns the humanoid's second, of the flat
+    # learner with discovery, and test_rerun_reproduces_cached_rows the 2D world's, options'
+    # included.)
     replays_here()
     cached = common.load_humanoid(name)
-    first = cached[cached.run < 2].groupby("seed")[["steps", "standups", "option_calls",
-                                                     "option_offered"]].sum()
+    first = cached[cached.run == 0].set_index("seed")
     exercised = first[(first.standups > 0)
-                      & ((first.option_calls > 0) | (first.option_offered.max() == 0))]
+                      & (((first.option_calls > 0) & (first.option_steps > first.option_calls))
+                         | (first.option_offered.max() == 0))]
     seed = int(exercised.steps.idxmin())
-    rows, arrays = run_seed(get(name), seed, runs=2)
-    assert rows_equal(rows, cached[(cached.seed == seed) & (cached.run < 2)])
-    np.testing.assert_array_equal(arrays["trajectory_1"],
-                                  store.load_seed(name, seed)["trajectory_1"])
+    rows, arrays = run_seed(get(name), seed, runs=1)
+    assert rows_equal(rows, cached[(cached.seed == seed) & (cached.run == 0)])
+    np.testing.assert_array_equal(arrays["trajectory_0"],
+                                  store.load_seed(name, seed)["trajectory_0"])
 
 
 def test_flat_agent_is_the_options_agent_with_primitives_only():
@@ -129,7 +133,7 @@ def test_running_an_experiment_never_imports_presentation_or_the_registry_into_i
     # identity is what its seed run imports, and the registry is only read for its config.
     code = ("import sys; from hrl.engine.cli import main; from hrl.registry import get; "
             "from hrl.jobs.learning import run_seed; "
-            "run_seed(get('2d-option-init'), 0, runs=2); get('3d-flat'); "
+            "run_seed(get('2d-option-init'), 0, runs=1); get('3d-flat'); "
             "print(','.join(sorted(m for m in sys.modules if m.startswith('hrl'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip().split(",")
@@ -300,6 +304,33 @@ def test_kernels_count_as_compiled_once_any_has_numbas_index(tmp_path):
     assert not kernels_compiled([module])                    # a fresh machine: none compiled
     (tmp_path / "wa.nbi").write_text("")
     assert kernels_compiled([module])                        # LWR's not needed yet
+
+
+#: Builds a typed list of an item type no other test uses, after what a process running units
+#: is set up with, and says what numba's list helpers compiled (misses) and loaded (hits).
+LIST_HELPERS = """
+import json, numpy as np
+from numba.typed import List, typedlist
+from hrl.engine import executors
+executors.cache_list_helpers()
+made = List([np.zeros((2, 2, 2), dtype=np.int16)])
+print(json.dumps({f.py_func.__name__: [len(f.stats.cache_hits), len(f.stats.cache_misses)]
+                  for f in (typedlist._make_list, typedlist._append)}))
+"""
+
+
+def test_a_process_set_up_for_units_loads_numbas_list_helpers_from_its_cache(tmp_path):
+    # the first process compiles them and keeps them in the cache; the second only loads
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+
+    def said():
+        done = subprocess.run([sys.executable, "-c", LIST_HELPERS], capture_output=True,
+                              text=True, env=env, check=True)
+        return json.loads(done.stdout)
+
+    assert said() == {"_make_list": [0, 1], "_append": [0, 1]}
+    assert list(tmp_path.rglob("typedlist._make_list-*.nbi"))
+    assert said() == {"_make_list": [1, 0], "_append": [1, 0]}
 
 
 def test_a_run_says_when_everything_was_cached_already(tmp_path, capsys):
