@@ -20,6 +20,7 @@ from pathlib import Path
 
 import results  # benchmarks/results.py, beside this script
 
+from hrl.engine import executors
 from hrl.engine.runner import run
 from hrl.registry import get
 
@@ -48,14 +49,14 @@ def main(argv=None) -> None:
         import distributed
     except ImportError:
         ap.error("needs the cluster extra: pip install -c constraints.txt -e '.[cluster]'")
-    job.prepare()
+    executors.prepare(job)
     start = time.perf_counter()
     cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1,
                                        processes=True, host="127.0.0.1",
                                        dashboard_address=None)
     client = distributed.Client(cluster)
     executor = client.get_executor(pure=False)
-    client.run(job.prepare)  # every worker's kernels loaded before the clock starts
+    client.run(executors.prepare, job)  # every worker set up before the clock starts
     startup = time.perf_counter() - start
     seeds, rows = list(range(args.seeds)), []
     try:
