@@ -26,6 +26,7 @@ import time
 import results  # benchmarks/results.py, beside this script
 
 from hrl.core.hedger import warm_up
+from hrl.engine import executors
 from hrl.envs.two_room import TwoRoom, TwoRoomConfig
 from hrl.jobs import learning
 from hrl.registry import get, of_chapter
@@ -50,6 +51,7 @@ def sweep_points() -> list[str]:
 def _init(impl: str) -> None:
     if impl == "reference":  # the world offers no compiled run: the job runs the agent's loop
         TwoRoom.run_agent = lambda env, agent: None
+    executors.cache_list_helpers()  # as hrl run's workers are set up
     warm_up()
 
 

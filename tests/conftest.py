@@ -9,8 +9,12 @@ import pytest
 from hrl.engine import machines
 
 
-def pytest_configure(config):
-    """Each test process set up as a process that runs units is: numba's list helpers cached."""
+@pytest.fixture(scope="session", autouse=True)
+def _list_helpers_cached():
+    """Each process that runs tests set up as one that runs units is: numba's list helpers cached.
+
+    A fixture, not a configure hook: xdist's controller runs no test and need not import numba.
+    """
     from hrl.engine import executors
 
     executors.cache_list_helpers()
